@@ -1,0 +1,9 @@
+//! flapsweep: design-space exploration for flexible flapping-wing micro aerial vehicles.
+//!
+//! [`solver`] is the pure numerical core (multibody dynamics); [`deck`] reads and validates model
+//! decks and turns them into solver models; [`run`] drives an analysis of a deck and collects its
+//! results for output.
+
+pub mod deck;
+pub mod run;
+pub mod solver;

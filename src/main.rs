@@ -1,0 +1,83 @@
+//! The `flapsweep` command line: runs model decks and (later) the sweep service.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+
+use flapsweep::deck::Deck;
+use flapsweep::run::run_deck;
+
+#[derive(Parser)]
+#[command(name = "flapsweep", version, about = "Flexible flapping-wing design-space exploration")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a model deck (static, dynamic or modal analysis) and write its results as JSON.
+    Solve {
+        /// The deck (TOML, or JSON).
+        deck: PathBuf,
+        /// Write the JSON results here instead of standard output.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Do not print progress on standard error.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+fn main() {
+    if let Err(err) = run() {
+        eprintln!("error: {err:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Solve { deck, out, quiet } => solve(&deck, out.as_deref(), quiet),
+    }
+}
+
+fn solve(path: &std::path::Path, out: Option<&std::path::Path>, quiet: bool) -> Result<()> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read deck {}", path.display()))?;
+    let deck = Deck::parse(&text)
+        .and_then(|d| d.build())
+        .with_context(|| format!("in deck {}", path.display()))?;
+    let mut last_percent = -1i64;
+    let mut progress = |f: f64| {
+        if quiet {
+            return;
+        }
+        let p = (f * 100.0).floor() as i64;
+        if p != last_percent && p % 5 == 0 {
+            last_percent = p;
+            eprint!("\r{} {:>3}%", deck.title, p);
+            if p >= 100 {
+                eprintln!();
+            }
+        }
+    };
+    let output = run_deck(&deck, Vec::new(), &mut progress).with_context(|| format!("solving {}", path.display()))?;
+    let json = serde_json::to_string_pretty(&output).context("serialising results")?;
+    match out {
+        Some(p) => std::fs::write(p, json + "\n").with_context(|| format!("cannot write {}", p.display()))?,
+        None => {
+            let mut stdout = std::io::stdout().lock();
+            writeln!(stdout, "{json}").context("writing results")?;
+        }
+    }
+    if !quiet {
+        eprintln!(
+            "{}: {} steps, {} Newton iterations, {:.3} s",
+            output.analysis, output.diagnostics.steps, output.diagnostics.newton_iterations, output.diagnostics.wall_time_s
+        );
+    }
+    Ok(())
+}

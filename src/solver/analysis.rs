@@ -1,0 +1,514 @@
+//! The three analyses on an assembled [`System`]: static equilibrium (Newton with load stepping and
+//! automatic cut-back), dynamics (Lie-group generalized-α of Brüls, Cardona & Arnold 2012 with a
+//! fixed step and Newton on the full iteration matrix), and modal analysis (linearised about the
+//! reference or a loaded static state, constraints eliminated through the null space of B).
+//!
+//! Results reach the caller through an observer closure, so the caller decides what to record.
+
+use faer::{Mat, Side};
+use nalgebra::{Matrix3, Vector3, Vector6};
+
+use crate::solver::error::{NewtonReport, SolveError};
+use crate::solver::lie::{so3_exp, so3_tangent};
+use crate::solver::sparse::SparseLu;
+use crate::solver::system::{Coefficients, State, System};
+
+/// Newton controls shared by the analyses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonSettings {
+    pub max_iterations: usize,
+    /// Convergence when max(|δx|/L_ref, |δθ|, |Φ|/L_ref) falls below this.
+    pub tolerance: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticSettings {
+    pub load_steps: usize,
+    /// Halvings of a load increment allowed before giving up.
+    pub max_cutbacks: usize,
+    /// Time at which time functions and prescribed motions are evaluated.
+    pub time: f64,
+    pub newton: NewtonSettings,
+}
+
+impl Default for StaticSettings {
+    fn default() -> Self {
+        Self {
+            load_steps: 1,
+            max_cutbacks: 10,
+            time: 0.0,
+            newton: NewtonSettings {
+                max_iterations: 30,
+                tolerance: 1e-11,
+            },
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicSettings {
+    pub t_end: f64,
+    pub dt: f64,
+    pub rho_inf: f64,
+    pub newton: NewtonSettings,
+}
+
+impl Default for DynamicSettings {
+    fn default() -> Self {
+        Self {
+            t_end: 1.0,
+            dt: 1e-3,
+            rho_inf: 0.8,
+            newton: NewtonSettings {
+                max_iterations: 25,
+                tolerance: 1e-10,
+            },
+        }
+    }
+}
+
+/// Work counters of an analysis.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Diagnostics {
+    pub steps: usize,
+    pub newton_iterations: usize,
+    pub cutbacks: usize,
+}
+
+/// Generalized-α parameters for a spectral radius at infinity ρ∞ ∈ [0, 1] (Chung & Hulbert 1993).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GenAlpha {
+    pub alpha_m: f64,
+    pub alpha_f: f64,
+    pub gamma: f64,
+    pub beta: f64,
+}
+
+impl GenAlpha {
+    pub fn new(rho_inf: f64) -> Self {
+        let alpha_m = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0);
+        let alpha_f = rho_inf / (rho_inf + 1.0);
+        let gamma = 0.5 + alpha_f - alpha_m;
+        let beta = 0.25 * (gamma + 0.5) * (gamma + 0.5);
+        Self {
+            alpha_m,
+            alpha_f,
+            gamma,
+            beta,
+        }
+    }
+}
+
+/// Characteristic length: the model's bounding-box diagonal (at least 1e-12).
+fn reference_length(system: &System) -> f64 {
+    let nodes = &system.model.nodes;
+    if nodes.is_empty() {
+        return 1.0;
+    }
+    let mut lo = nodes[0].position;
+    let mut hi = lo;
+    for n in nodes {
+        lo = lo.inf(&n.position);
+        hi = hi.sup(&n.position);
+    }
+    (hi - lo).norm().max(1e-12)
+}
+
+/// Norm used for convergence: translations relative to `length`, rotations in radians.
+fn increment_norm(delta: &[f64], nodes: usize, length: f64) -> f64 {
+    let mut worst: f64 = 0.0;
+    for i in 0..nodes {
+        for c in 0..6 {
+            let v = delta[6 * i + c].abs();
+            worst = worst.max(if c < 3 { v / length } else { v });
+        }
+    }
+    worst
+}
+
+fn worst_dof(system: &System) -> String {
+    let (i, _) = system
+        .residual
+        .iter()
+        .enumerate()
+        .fold((0, -1.0), |(bi, bv), (i, &v)| if v.abs() > bv { (i, v.abs()) } else { (bi, bv) });
+    system.describe_dof(i)
+}
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, &x| m.max(x.abs()))
+}
+
+fn finite(state: &State) -> bool {
+    state.position.iter().all(|x| x.iter().all(|v| v.is_finite()))
+        && state.rotation.iter().all(|q| q.coords.iter().all(|v| v.is_finite()))
+        && state.multipliers.iter().all(|v| v.is_finite())
+}
+
+/// Scale of the static node equations: the largest sectional stiffness over element length, so that
+/// the saddle-point blocks are of comparable size.
+fn static_row_scale(system: &System) -> f64 {
+    let k = system
+        .model
+        .elements
+        .iter()
+        .map(|e| (0..6).map(|i| e.stiffness[(i, i)]).fold(0.0, f64::max) / e.length)
+        .fold(0.0, f64::max);
+    if k > 0.0 {
+        1.0 / k
+    } else {
+        1.0
+    }
+}
+
+/// Static equilibrium at load factor `factor`, Newton from `state` (modified in place).
+fn static_newton(
+    system: &mut System,
+    lu: &mut SparseLu,
+    state: &mut State,
+    factor: f64,
+    settings: &StaticSettings,
+    length: f64,
+) -> Result<usize, SolveError> {
+    let s = static_row_scale(system);
+    let n = system.node_count();
+    let stage = format!("static load factor {factor}");
+    let mut residuals = Vec::new();
+    let mut increments = Vec::new();
+    let mut rhs = vec![0.0; system.size()];
+    for it in 1..=settings.newton.max_iterations {
+        let coeffs = Coefficients {
+            row_scale: s,
+            mass: 0.0,
+            damping: 0.0,
+            stiffness: 1.0,
+            rotation_tangent: None,
+            time: settings.time,
+            load_factor: factor,
+            inertia: false,
+        };
+        system.assemble(state, &coeffs, true);
+        residuals.push(inf_norm(&system.residual));
+        lu.factor(&system.values).map_err(|_| SolveError::Singular { stage: stage.clone() })?;
+        for (r, v) in rhs.iter_mut().zip(&system.residual) {
+            *r = -v;
+        }
+        lu.solve(&mut rhs);
+        state.increment_configuration(&rhs[..6 * n]);
+        for (l, d) in state.multipliers.iter_mut().zip(&rhs[6 * n..]) {
+            *l += d / s;
+        }
+        if !finite(state) {
+            return Err(SolveError::NonFinite { stage });
+        }
+        let inc = increment_norm(&rhs, n, length);
+        increments.push(inc);
+        if inc <= settings.newton.tolerance {
+            return Ok(it);
+        }
+    }
+    Err(SolveError::NotConverged {
+        stage,
+        report: NewtonReport {
+            iterations: settings.newton.max_iterations,
+            residual_norms: residuals,
+            increment_norms: increments,
+            worst_dof: worst_dof(system),
+        },
+    })
+}
+
+/// Static analysis: load factors k/N, k = 1..N; a step that fails is retried with half the
+/// increment, up to `max_cutbacks` halvings. `observe(load_factor, state)` is called after every
+/// planned load step.
+pub fn solve_static(
+    system: &mut System,
+    state: &mut State,
+    settings: &StaticSettings,
+    mut observe: impl FnMut(f64, &State),
+) -> Result<Diagnostics, SolveError> {
+    let steps = settings.load_steps.max(1);
+    let mut lu = SparseLu::new(&system.pattern);
+    let length = reference_length(system);
+    let mut diag = Diagnostics::default();
+    let mut current = 0.0;
+    for k in 1..=steps {
+        let target = k as f64 / steps as f64;
+        let mut increment = target - current;
+        let min_increment = increment / 2f64.powi(settings.max_cutbacks as i32);
+        while current < target {
+            let trial = (current + increment).min(target);
+            let saved = state.clone();
+            match static_newton(system, &mut lu, state, trial, settings, length) {
+                Ok(it) => {
+                    diag.newton_iterations += it;
+                    current = trial;
+                }
+                Err(err) => {
+                    *state = saved;
+                    diag.cutbacks += 1;
+                    increment *= 0.5;
+                    if increment < min_increment * (1.0 - 1e-12) {
+                        return Err(SolveError::CutBackExhausted {
+                            load_factor: current,
+                            min_increment,
+                            source: Box::new(err),
+                        });
+                    }
+                }
+            }
+        }
+        diag.steps += 1;
+        observe(target, state);
+    }
+    Ok(diag)
+}
+
+/// Consistent initial accelerations and multipliers: M a + Bᵀλ = −(f_int + g − f_ext), B a = −Φ_tt.
+pub fn initial_accelerations(system: &mut System, state: &mut State, t: f64) -> Result<(), SolveError> {
+    let n = system.node_count();
+    state.acceleration.iter_mut().for_each(|a| *a = Vector6::zeros());
+    state.multipliers.iter_mut().for_each(|l| *l = 0.0);
+    let coeffs = Coefficients {
+        row_scale: 1.0,
+        mass: 1.0,
+        damping: 0.0,
+        stiffness: 0.0,
+        rotation_tangent: None,
+        time: t,
+        load_factor: 1.0,
+        inertia: true,
+    };
+    system.assemble(state, &coeffs, true);
+    let mut lu = SparseLu::new(&system.pattern);
+    lu.factor(&system.values).map_err(|_| SolveError::Singular {
+        stage: format!("initial accelerations at t={t} (a node without mass?)"),
+    })?;
+    let h = 1e-4 * (1.0 + t.abs());
+    let (p, c, m) = (
+        system.constraint_values(state, t + h),
+        system.constraint_values(state, t),
+        system.constraint_values(state, t - h),
+    );
+    let mut rhs: Vec<f64> = system.residual[..6 * n].iter().map(|v| -v).collect();
+    rhs.extend(p.iter().zip(&c).zip(&m).map(|((p, c), m)| -(p - 2.0 * c + m) / (h * h)));
+    lu.solve(&mut rhs);
+    for i in 0..n {
+        state.acceleration[i] = Vector6::from_column_slice(&rhs[6 * i..6 * i + 6]);
+    }
+    state.multipliers.copy_from_slice(&rhs[6 * n..]);
+    Ok(())
+}
+
+/// Dynamic analysis from `state` at t = 0 to `t_end` with fixed steps. `observe(t, state)` is called
+/// at t = 0 and after every step.
+pub fn solve_dynamic(
+    system: &mut System,
+    state: &mut State,
+    settings: &DynamicSettings,
+    mut observe: impl FnMut(f64, &State),
+) -> Result<Diagnostics, SolveError> {
+    let h = settings.dt;
+    let p = GenAlpha::new(settings.rho_inf);
+    let beta_p = (1.0 - p.alpha_m) / (h * h * p.beta * (1.0 - p.alpha_f));
+    let gamma_p = p.gamma / (h * p.beta);
+    let s = p.beta * h * h;
+    let n = system.node_count();
+    let nc = state.multipliers.len();
+    let length = reference_length(system);
+    let mut lu = SparseLu::new(&system.pattern);
+    let mut diag = Diagnostics::default();
+
+    initial_accelerations(system, state, 0.0)?;
+    // The auxiliary acceleration starts equal to the true one.
+    let mut aux: Vec<Vector6<f64>> = state.acceleration.clone();
+    observe(0.0, state);
+    let steps = (settings.t_end / h - 1e-9).ceil().max(0.0) as usize;
+    let mut tangents = vec![Matrix3::identity(); n];
+    let mut rhs = vec![0.0; n * 6 + nc];
+    let mut hdq = vec![Vector6::zeros(); n];
+    let (mut q0_x, mut q0_r) = (state.position.clone(), state.rotation.clone());
+    for step in 1..=steps {
+        let t = step as f64 * h;
+        q0_x.clone_from(&state.position);
+        q0_r.clone_from(&state.rotation);
+        let v0 = state.velocity.clone();
+        let vd0 = state.acceleration.clone();
+        // Predictor: unchanged acceleration.
+        for i in 0..n {
+            let a_new = (vd0[i] - p.alpha_m * aux[i]) / (1.0 - p.alpha_m);
+            hdq[i] = h * v0[i] + h * h * ((0.5 - p.beta) * aux[i] + p.beta * a_new);
+            state.velocity[i] = v0[i] + h * ((1.0 - p.gamma) * aux[i] + p.gamma * a_new);
+        }
+        let mut converged = false;
+        let mut residuals = Vec::new();
+        let mut increments = Vec::new();
+        for _ in 0..settings.newton.max_iterations {
+            for i in 0..n {
+                let d = &hdq[i];
+                state.position[i] = q0_x[i] + Vector3::new(d[0], d[1], d[2]);
+                let rot = Vector3::new(d[3], d[4], d[5]);
+                state.rotation[i] = q0_r[i] * so3_exp(&rot);
+                tangents[i] = so3_tangent(&rot);
+            }
+            let coeffs = Coefficients {
+                row_scale: s,
+                mass: beta_p,
+                damping: gamma_p,
+                stiffness: 1.0,
+                rotation_tangent: Some(&tangents),
+                time: t,
+                load_factor: 1.0,
+                inertia: true,
+            };
+            system.assemble(state, &coeffs, true);
+            residuals.push(inf_norm(&system.residual));
+            diag.newton_iterations += 1;
+            lu.factor(&system.values).map_err(|_| SolveError::Singular {
+                stage: format!("time {t}"),
+            })?;
+            for (r, v) in rhs.iter_mut().zip(&system.residual) {
+                *r = -v;
+            }
+            lu.solve(&mut rhs);
+            for i in 0..n {
+                let d = Vector6::from_column_slice(&rhs[6 * i..6 * i + 6]);
+                hdq[i] += d;
+                state.velocity[i] += gamma_p * d;
+                state.acceleration[i] += beta_p * d;
+            }
+            for (l, d) in state.multipliers.iter_mut().zip(&rhs[6 * n..]) {
+                *l += d / s;
+            }
+            let inc = increment_norm(&rhs, n, length);
+            increments.push(inc);
+            if !inc.is_finite() {
+                return Err(SolveError::NonFinite { stage: format!("time {t}") });
+            }
+            if inc <= settings.newton.tolerance {
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            return Err(SolveError::NotConverged {
+                stage: format!("time {t} (step {step})"),
+                report: NewtonReport {
+                    iterations: settings.newton.max_iterations,
+                    residual_norms: residuals,
+                    increment_norms: increments,
+                    worst_dof: worst_dof(system),
+                },
+            });
+        }
+        for i in 0..n {
+            let d = &hdq[i];
+            state.position[i] = q0_x[i] + Vector3::new(d[0], d[1], d[2]);
+            state.rotation[i] = q0_r[i] * so3_exp(&Vector3::new(d[3], d[4], d[5]));
+            aux[i] = (p.alpha_f * vd0[i] + (1.0 - p.alpha_f) * state.acceleration[i] - p.alpha_m * aux[i])
+                / (1.0 - p.alpha_m);
+        }
+        diag.steps += 1;
+        observe(t, state);
+    }
+    Ok(diag)
+}
+
+/// Natural frequencies and mode shapes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Modes {
+    /// Ascending; negative values flag negative eigenvalues (unstable or unconstrained directions).
+    pub frequencies_hz: Vec<f64>,
+    /// One vector per mode over all node unknowns (δx global, δθ body), mass-normalised.
+    pub shapes: Vec<Vec<f64>>,
+}
+
+/// Modes of the linearisation about `state` (the reference, or a converged static state whose
+/// multipliers and load factor 1 define the geometric stiffness).
+pub fn solve_modal(system: &mut System, state: &State, count: usize, time: f64, loaded: bool) -> Result<Modes, SolveError> {
+    let n6 = 6 * system.node_count();
+    let nc = state.multipliers.len();
+    let dense = |system: &System| -> Mat<f64> {
+        let size = system.size();
+        let mut m = Mat::<f64>::zeros(size, size);
+        for col in 0..size {
+            for (row, v) in system.pattern.column(col).zip(system.pattern.column_values(col, &system.values)) {
+                m[(row, col)] += v;
+            }
+        }
+        m
+    };
+    let mut coeffs = Coefficients {
+        row_scale: 1.0,
+        mass: 0.0,
+        damping: 0.0,
+        stiffness: 1.0,
+        rotation_tangent: None,
+        time,
+        load_factor: if loaded { 1.0 } else { 0.0 },
+        inertia: false,
+    };
+    let mut st = state.clone();
+    st.velocity.iter_mut().for_each(|v| *v = Vector6::zeros());
+    st.acceleration.iter_mut().for_each(|v| *v = Vector6::zeros());
+    if !loaded {
+        st.multipliers.iter_mut().for_each(|l| *l = 0.0);
+    }
+    system.assemble(&st, &coeffs, true);
+    let full_k = dense(system);
+    coeffs.stiffness = 0.0;
+    coeffs.mass = 1.0;
+    coeffs.inertia = true;
+    system.assemble(&st, &coeffs, true);
+    let full_m = dense(system);
+    let k = full_k.submatrix(0, 0, n6, n6).to_owned();
+    let m = full_m.submatrix(0, 0, n6, n6).to_owned();
+    // Null space of B (rows n6.. of the constraint block).
+    let basis: Mat<f64> = if nc == 0 {
+        Mat::identity(n6, n6)
+    } else {
+        let b = full_k.submatrix(n6, 0, nc, n6).to_owned();
+        let svd = b.svd().map_err(|e| SolveError::Modal(format!("SVD of the constraint Jacobian failed: {e:?}")))?;
+        let sv = svd.S().column_vector();
+        let smax = (0..sv.nrows()).map(|i| sv[i]).fold(0.0, f64::max);
+        let rank = (0..sv.nrows()).filter(|&i| sv[i] > 1e-10 * smax).count();
+        svd.V().submatrix(0, rank, n6, n6 - rank).to_owned()
+    };
+    let kr = basis.transpose() * &k * &basis;
+    let kr = (&kr + kr.transpose()) * 0.5;
+    let mr = basis.transpose() * &m * &basis;
+    let mr = (&mr + mr.transpose()) * 0.5;
+    let llt = mr.llt(Side::Lower).map_err(|_| {
+        SolveError::Modal(
+            "the reduced mass matrix is not positive definite: every free motion needs mass (give beams rotary inertia and bodies a full inertia tensor)".into(),
+        )
+    })?;
+    let l = llt.L().to_owned();
+    // A = L⁻¹ K L⁻ᵀ.
+    let mut a = kr.clone();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l.as_ref(), a.as_mut(), faer::Par::Seq);
+    let mut at = a.transpose().to_owned();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l.as_ref(), at.as_mut(), faer::Par::Seq);
+    let a = (&at + at.transpose()) * 0.5;
+    let eig = a
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| SolveError::Modal(format!("eigen-decomposition failed: {e:?}")))?;
+    let values = eig.S().column_vector();
+    let vectors = eig.U();
+    let take = count.min(values.nrows());
+    let mut frequencies_hz = Vec::with_capacity(take);
+    let mut shapes = Vec::with_capacity(take);
+    let lt = l.transpose().to_owned();
+    for j in 0..take {
+        let lam = values[j];
+        frequencies_hz.push(lam.signum() * lam.abs().sqrt() / std::f64::consts::TAU);
+        let mut y = vectors.col(j).to_owned().as_mat().to_owned();
+        faer::linalg::triangular_solve::solve_upper_triangular_in_place(lt.as_ref(), y.as_mut(), faer::Par::Seq);
+        let x = &basis * &y;
+        shapes.push((0..n6).map(|i| x[(i, 0)]).collect());
+    }
+    Ok(Modes {
+        frequencies_hz,
+        shapes,
+    })
+}

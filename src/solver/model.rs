@@ -1,0 +1,507 @@
+//! The multibody model: nodes (the carriers of all unknowns), beam elements, rigid bodies, joints and
+//! loads, plus the builders that mesh a beam's reference line into nodes and elements.
+//!
+//! Every node has six unknowns: its position (global components) and its orientation (a rotation
+//! from its body/section frame to the global frame, updated on the right). Beam nodes carry the
+//! lumped sectional inertia of their half-elements; a rigid body is one node with the body's inertia.
+
+use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
+
+use crate::solver::error::ModelError;
+use crate::solver::functions::{Motion, TimeFunction};
+use crate::solver::lie::{se3_relative_log, skew};
+
+/// Inertia carried by a node: mass, first moment of mass (body frame) and the inertia tensor about
+/// the node (body frame).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NodeInertia {
+    pub mass: f64,
+    pub first_moment: Vector3<f64>,
+    pub inertia: Matrix3<f64>,
+}
+
+impl NodeInertia {
+    /// Inertia of a body of mass `mass` whose centre lies at `offset` (body frame) from the node, with
+    /// inertia `inertia_cg` about its centre (body frame).
+    pub fn from_centre(mass: f64, offset: Vector3<f64>, inertia_cg: Matrix3<f64>) -> Self {
+        let s = skew(&offset);
+        Self {
+            mass,
+            first_moment: mass * offset,
+            inertia: inertia_cg - mass * s * s,
+        }
+    }
+
+    pub fn add(&mut self, other: &NodeInertia) {
+        self.mass += other.mass;
+        self.first_moment += other.first_moment;
+        self.inertia += other.inertia;
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Node {
+    pub label: String,
+    pub position: Vector3<f64>,
+    pub orientation: UnitQuaternion<f64>,
+    pub inertia: NodeInertia,
+}
+
+/// Sectional properties of a beam: 6×6 stiffness and mass in the strain ordering
+/// (axial, shear 2, shear 3, twist, bending about 2, bending about 3), and stiffness-proportional
+/// damping coefficients μ (seconds) for the six strain rates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    pub stiffness: Matrix6<f64>,
+    pub mass: Matrix6<f64>,
+    pub damping_s: Vector6<f64>,
+}
+
+impl Section {
+    /// Mass per length, first moment per length (section frame) and inertia per length about the
+    /// reference line, extracted from the 6×6 mass matrix [[m I, −m η~], [m η~, ϱ]].
+    pub fn inertia_per_length(&self, what: &str) -> Result<NodeInertia, ModelError> {
+        let m = &self.mass;
+        let mass = m[(0, 0)];
+        let tol = 1e-9 * m.abs().max().max(f64::MIN_POSITIVE);
+        let asym = (m - m.transpose()).abs().max();
+        if asym > tol {
+            return Err(ModelError::invalid(what, "the 6×6 mass matrix must be symmetric"));
+        }
+        let trans = m.fixed_view::<3, 3>(0, 0);
+        if (trans - Matrix3::identity() * mass).abs().max() > tol {
+            return Err(ModelError::invalid(
+                what,
+                "the translational 3×3 block of the mass matrix must be m·I",
+            ));
+        }
+        if mass < 0.0 {
+            return Err(ModelError::invalid(what, "mass per length must be non-negative"));
+        }
+        let coupling = m.fixed_view::<3, 3>(3, 0).into_owned();
+        if (coupling + coupling.transpose()).abs().max() > tol {
+            return Err(ModelError::invalid(
+                what,
+                "the rotation–translation block of the mass matrix must be skew (m η~)",
+            ));
+        }
+        let first_moment = Vector3::new(coupling[(2, 1)], coupling[(0, 2)], coupling[(1, 0)]);
+        Ok(NodeInertia {
+            mass,
+            first_moment,
+            inertia: m.fixed_view::<3, 3>(3, 3).into_owned(),
+        })
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeamElement {
+    pub nodes: [usize; 2],
+    /// Reference arc length of the element.
+    pub length: f64,
+    pub stiffness: Matrix6<f64>,
+    pub damping_s: Vector6<f64>,
+    /// Reference strains (unit axial stretch, initial twist and curvature): log(H_A⁰⁻¹H_B⁰)/L.
+    pub reference_strain: Vector6<f64>,
+}
+
+/// A named beam: its nodes in order along the reference line, with their arc lengths.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeamMesh {
+    pub name: String,
+    pub nodes: Vec<usize>,
+    pub arc_length: Vec<f64>,
+    pub elements: Vec<usize>,
+}
+
+impl BeamMesh {
+    /// Node at arc length `s` (must be a mesh station, within 1e-9 of the length).
+    pub fn node_at(&self, s: f64) -> Option<usize> {
+        let total = *self.arc_length.last()?;
+        let tol = 1e-9 * total.max(1.0);
+        self.arc_length
+            .iter()
+            .position(|&a| (a - s).abs() <= tol)
+            .map(|i| self.nodes[i])
+    }
+}
+
+/// One end of a joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Endpoint {
+    Ground,
+    Node(usize),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum JointKind {
+    /// b fixed to the ground (or to a): all six relative motions locked.
+    Clamp,
+    /// b rigidly attached to a with the reference offset.
+    Rigid,
+    /// Relative rotation about the axis only, optionally driven or elastically restrained.
+    Revolute {
+        stiffness: f64,
+        damping: f64,
+        prescribed: Option<Motion>,
+    },
+    /// Coincident points, rotations free.
+    Spherical,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    pub a: Endpoint,
+    pub b: Endpoint,
+    /// Hinge point in the reference configuration (global).
+    pub point: Vector3<f64>,
+    /// Joint frame in the reference configuration (columns e1, e2, e3; e3 is a revolute's axis).
+    pub frame: Matrix3<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointLoad {
+    pub node: usize,
+    pub force: Vector3<f64>,
+    pub moment: Vector3<f64>,
+    /// If true, the load's components are fixed in the node's frame (given in the reference
+    /// configuration) and turn with it; otherwise they are fixed in space.
+    pub follower: bool,
+    pub time: TimeFunction,
+}
+
+/// A uniform dead load per unit length on some elements of a beam, lumped half to each node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DistributedLoad {
+    pub elements: Vec<usize>,
+    pub force_per_length: Vector3<f64>,
+    pub moment_per_length: Vector3<f64>,
+    pub time: TimeFunction,
+}
+
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Model {
+    pub nodes: Vec<Node>,
+    pub elements: Vec<BeamElement>,
+    pub beams: Vec<BeamMesh>,
+    /// Rigid bodies by name and node.
+    pub bodies: Vec<(String, usize)>,
+    pub joints: Vec<Joint>,
+    pub point_loads: Vec<PointLoad>,
+    pub distributed_loads: Vec<DistributedLoad>,
+    pub gravity: Vector3<f64>,
+}
+
+/// The reference line of a beam.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ReferenceLine {
+    /// Straight segments through key points.
+    Polyline(Vec<Vector3<f64>>),
+    /// A circular arc from `start` about `normal` through `sweep_rad` (right-hand rule).
+    Arc {
+        center: Vector3<f64>,
+        start: Vector3<f64>,
+        sweep_rad: f64,
+        normal: Vector3<f64>,
+    },
+}
+
+/// What is needed to mesh one beam.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeamSpec {
+    pub name: String,
+    pub line: ReferenceLine,
+    pub elements: usize,
+    /// Direction that fixes section axis 2 after projection normal to the tangent; `None` picks the
+    /// arc's inward normal, or global y (global z if y is nearly tangent).
+    pub section_axis2: Option<Vector3<f64>>,
+    /// Section twist (radians) at the key points (polyline) or at the two ends (arc).
+    pub twist_rad: Vec<f64>,
+    pub section: Section,
+    /// Arc lengths at which a node must exist (connection points).
+    pub stations: Vec<f64>,
+}
+
+struct LinePoint {
+    position: Vector3<f64>,
+    tangent: Vector3<f64>,
+    twist: f64,
+    /// Arc's inward principal normal, if any.
+    inward: Option<Vector3<f64>>,
+}
+
+impl ReferenceLine {
+    fn length(&self) -> f64 {
+        match self {
+            ReferenceLine::Polyline(p) => p.windows(2).map(|w| (w[1] - w[0]).norm()).sum(),
+            ReferenceLine::Arc {
+                center,
+                start,
+                sweep_rad,
+                ..
+            } => (start - center).norm() * sweep_rad.abs(),
+        }
+    }
+
+    fn key_lengths(&self) -> Vec<f64> {
+        match self {
+            ReferenceLine::Polyline(p) => {
+                let mut acc = vec![0.0];
+                for w in p.windows(2) {
+                    let last = acc[acc.len() - 1];
+                    acc.push(last + (w[1] - w[0]).norm());
+                }
+                acc
+            }
+            ReferenceLine::Arc { .. } => vec![0.0, self.length()],
+        }
+    }
+
+    fn at(&self, s: f64, twist: &[f64]) -> LinePoint {
+        let keys = self.key_lengths();
+        let twist_at = |s: f64| -> f64 {
+            if twist.is_empty() {
+                return 0.0;
+            }
+            let i = keys.partition_point(|&k| k <= s).clamp(1, keys.len() - 1) - 1;
+            let f = ((s - keys[i]) / (keys[i + 1] - keys[i])).clamp(0.0, 1.0);
+            twist[i] + f * (twist[i + 1] - twist[i])
+        };
+        match self {
+            ReferenceLine::Polyline(p) => {
+                let i = keys.partition_point(|&k| k <= s).clamp(1, keys.len() - 1) - 1;
+                let seg = p[i + 1] - p[i];
+                let f = ((s - keys[i]) / (keys[i + 1] - keys[i])).clamp(0.0, 1.0);
+                let mut tangent = seg.normalize();
+                // At an interior key point, bisect the two segment directions.
+                let tol = 1e-12 * keys[keys.len() - 1];
+                if (s - keys[i]).abs() <= tol && i > 0 {
+                    tangent = ((p[i] - p[i - 1]).normalize() + tangent).normalize();
+                } else if (s - keys[i + 1]).abs() <= tol && i + 2 < p.len() {
+                    tangent = ((p[i + 2] - p[i + 1]).normalize() + tangent).normalize();
+                }
+                LinePoint {
+                    position: p[i] + f * seg,
+                    tangent,
+                    twist: twist_at(s),
+                    inward: None,
+                }
+            }
+            ReferenceLine::Arc {
+                center,
+                start,
+                sweep_rad,
+                normal,
+            } => {
+                let r0 = start - center;
+                let radius = r0.norm();
+                let n = normal.normalize();
+                let er = r0 / radius;
+                let et = n.cross(&er);
+                let phi = s / radius * sweep_rad.signum();
+                let radial = phi.cos() * er + phi.sin() * et;
+                let tangent = (-phi.sin() * er + phi.cos() * et) * sweep_rad.signum();
+                LinePoint {
+                    position: center + radius * radial,
+                    tangent,
+                    twist: twist_at(s),
+                    inward: Some(-radial),
+                }
+            }
+        }
+    }
+}
+
+impl Model {
+    pub fn add_node(&mut self, label: String, position: Vector3<f64>, orientation: UnitQuaternion<f64>) -> usize {
+        self.nodes.push(Node {
+            label,
+            position,
+            orientation,
+            inertia: NodeInertia::default(),
+        });
+        self.nodes.len() - 1
+    }
+
+    /// Adds a rigid body as a node at its mass centre.
+    pub fn add_body(
+        &mut self,
+        name: &str,
+        mass: f64,
+        inertia_cg: Matrix3<f64>,
+        position: Vector3<f64>,
+        orientation: UnitQuaternion<f64>,
+    ) -> usize {
+        let id = self.add_node(format!("body {name}"), position, orientation);
+        self.nodes[id].inertia = NodeInertia::from_centre(mass, Vector3::zeros(), inertia_cg);
+        self.bodies.push((name.to_string(), id));
+        id
+    }
+
+    /// Meshes a beam: uniform elements in arc length, split further at required stations.
+    pub fn add_beam(&mut self, spec: &BeamSpec) -> Result<usize, ModelError> {
+        let what = format!("beam '{}'", spec.name);
+        if spec.elements == 0 {
+            return Err(ModelError::invalid(format!("{what}.elements"), "must be at least 1"));
+        }
+        let keys = match &spec.line {
+            ReferenceLine::Polyline(p) => {
+                if p.len() < 2 {
+                    return Err(ModelError::invalid(
+                        format!("{what}.points"),
+                        "a reference line needs at least two key points",
+                    ));
+                }
+                for (i, w) in p.windows(2).enumerate() {
+                    if (w[1] - w[0]).norm() <= 0.0 {
+                        return Err(ModelError::invalid(
+                            format!("{what}.points"),
+                            format!("key points {i} and {} coincide", i + 1),
+                        ));
+                    }
+                }
+                p.len()
+            }
+            ReferenceLine::Arc {
+                center,
+                start,
+                sweep_rad,
+                normal,
+            } => {
+                let r0 = start - center;
+                if r0.norm() <= 0.0 || normal.norm() <= 0.0 {
+                    return Err(ModelError::invalid(
+                        format!("{what}.arc"),
+                        "start must differ from center and normal must be non-zero",
+                    ));
+                }
+                if r0.normalize().dot(&normal.normalize()).abs() > 1e-9 {
+                    return Err(ModelError::invalid(
+                        format!("{what}.arc"),
+                        "normal must be perpendicular to start − center",
+                    ));
+                }
+                if *sweep_rad == 0.0 || !sweep_rad.is_finite() {
+                    return Err(ModelError::invalid(format!("{what}.arc.sweep_deg"), "must be non-zero"));
+                }
+                2
+            }
+        };
+        if !spec.twist_rad.is_empty() && spec.twist_rad.len() != keys {
+            return Err(ModelError::invalid(
+                format!("{what}.twist_deg"),
+                format!("needs one value per key point ({keys}), got {}", spec.twist_rad.len()),
+            ));
+        }
+        let per_length = spec.section.inertia_per_length(&format!("{what}.section"))?;
+        let total = spec.line.length();
+        let mut stations: Vec<f64> = (0..=spec.elements)
+            .map(|i| total * i as f64 / spec.elements as f64)
+            .collect();
+        for &s in &spec.stations {
+            if !(0.0..=total * (1.0 + 1e-12)).contains(&s) {
+                return Err(ModelError::invalid(
+                    what.clone(),
+                    format!("station s={s} lies outside the beam (length {total})"),
+                ));
+            }
+            stations.push(s.min(total));
+        }
+        stations.sort_by(f64::total_cmp);
+        let tol = 1e-9 * total.max(1.0);
+        stations.dedup_by(|b, a| (*b - *a).abs() <= tol);
+
+        let base = self.nodes.len();
+        let mut node_ids = Vec::with_capacity(stations.len());
+        for (i, &s) in stations.iter().enumerate() {
+            let p = spec.line.at(s, &spec.twist_rad);
+            let axis2 = match (spec.section_axis2, p.inward) {
+                (Some(a), _) => a,
+                (None, Some(inward)) => inward,
+                (None, None) => {
+                    if p.tangent.y.abs() < 0.99 {
+                        Vector3::y()
+                    } else {
+                        Vector3::z()
+                    }
+                }
+            };
+            let e1 = p.tangent;
+            let proj = axis2 - e1 * e1.dot(&axis2);
+            if proj.norm() < 1e-6 * axis2.norm().max(1e-300) {
+                return Err(ModelError::invalid(
+                    format!("{what}.section_axis2"),
+                    format!("is parallel to the reference line at s={s}; choose a direction across it"),
+                ));
+            }
+            let e2 = proj.normalize();
+            let e3 = e1.cross(&e2);
+            let frame = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[e1, e2, e3]));
+            let twist = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), p.twist);
+            let orientation = UnitQuaternion::from_rotation_matrix(&frame) * twist;
+            node_ids.push(self.add_node(
+                format!("{} node {i} (s={s})", spec.name),
+                p.position,
+                orientation,
+            ));
+        }
+        let mut element_ids = Vec::new();
+        for w in 0..node_ids.len() - 1 {
+            let (a, b) = (node_ids[w], node_ids[w + 1]);
+            let length = stations[w + 1] - stations[w];
+            let d0 = se3_relative_log(
+                &self.nodes[a].position,
+                &self.nodes[a].orientation,
+                &self.nodes[b].position,
+                &self.nodes[b].orientation,
+            );
+            let mut lump = per_length;
+            lump.mass *= 0.5 * length;
+            lump.first_moment *= 0.5 * length;
+            lump.inertia *= 0.5 * length;
+            self.nodes[a].inertia.add(&lump);
+            self.nodes[b].inertia.add(&lump);
+            self.elements.push(BeamElement {
+                nodes: [a, b],
+                length,
+                stiffness: spec.section.stiffness,
+                damping_s: spec.section.damping_s,
+                reference_strain: d0 / length,
+            });
+            element_ids.push(self.elements.len() - 1);
+        }
+        debug_assert_eq!(node_ids[0], base);
+        self.beams.push(BeamMesh {
+            name: spec.name.clone(),
+            nodes: node_ids,
+            arc_length: stations,
+            elements: element_ids,
+        });
+        Ok(self.beams.len() - 1)
+    }
+
+    pub fn beam(&self, name: &str) -> Option<&BeamMesh> {
+        self.beams.iter().find(|b| b.name == name)
+    }
+
+    pub fn body(&self, name: &str) -> Option<usize> {
+        self.bodies.iter().find(|(n, _)| n == name).map(|&(_, id)| id)
+    }
+
+    /// Number of scalar constraint equations.
+    pub fn constraint_count(&self) -> usize {
+        self.joints.iter().map(|j| j.kind.equations()).sum()
+    }
+}
+
+impl JointKind {
+    pub fn equations(&self) -> usize {
+        match self {
+            JointKind::Clamp | JointKind::Rigid => 6,
+            JointKind::Revolute { prescribed, .. } => 5 + usize::from(prescribed.is_some()),
+            JointKind::Spherical => 3,
+        }
+    }
+}
