@@ -292,7 +292,10 @@ fn non_negative(what: &str, v: f64) -> Result<f64, DeckError> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {
-        Err(invalid(what, format!("must be a non-negative number, got {v}")))
+        Err(invalid(
+            what,
+            format!("must be a non-negative number, got {v}"),
+        ))
     }
 }
 
@@ -357,7 +360,9 @@ fn time_function(what: &str, t: &Option<TimeDeck>) -> Result<TimeFunction, DeckE
             phase_rad: phase_deg.to_radians(),
             offset: *offset,
         },
-        Some(TimeDeck::Table { points }) => TimeFunction::Table(Table::new(points, &format!("{what}.points"))?),
+        Some(TimeDeck::Table { points }) => {
+            TimeFunction::Table(Table::new(points, &format!("{what}.points"))?)
+        }
     })
 }
 
@@ -385,7 +390,10 @@ fn motion(what: &str, m: &MotionDeck) -> Result<Motion, DeckError> {
             ramp_s: non_negative(&format!("{what}.ramp_s"), *ramp_s)?,
         },
         MotionDeck::Table { points_deg, ramp_s } => {
-            let rad: Vec<[f64; 2]> = points_deg.iter().map(|p| [p[0], p[1].to_radians()]).collect();
+            let rad: Vec<[f64; 2]> = points_deg
+                .iter()
+                .map(|p| [p[0], p[1].to_radians()])
+                .collect();
             Motion {
                 kind: MotionKind::Table(Table::new(&rad, &format!("{what}.points_deg"))?),
                 ramp_s: non_negative(&format!("{what}.ramp_s"), *ramp_s)?,
@@ -398,7 +406,10 @@ fn section(what: &str, s: &SectionDeck) -> Result<Section, DeckError> {
     let engineering = [s.EA, s.GA2, s.GA3, s.GJ, s.EI2, s.EI3];
     let stiffness = match (&s.stiffness, engineering.iter().any(Option::is_some)) {
         (Some(_), true) => {
-            return Err(invalid(what, "give either EA..EI3 or a full `stiffness` matrix, not both"))
+            return Err(invalid(
+                what,
+                "give either EA..EI3 or a full `stiffness` matrix, not both",
+            ))
         }
         (Some(k), false) => {
             let m = Matrix6::from_fn(|r, c| k[r][c]);
@@ -406,10 +417,16 @@ fn section(what: &str, s: &SectionDeck) -> Result<Section, DeckError> {
                 return Err(invalid(format!("{what}.stiffness"), "must be symmetric"));
             }
             if m.iter().any(|v| !v.is_finite()) {
-                return Err(invalid(format!("{what}.stiffness"), "entries must be finite"));
+                return Err(invalid(
+                    format!("{what}.stiffness"),
+                    "entries must be finite",
+                ));
             }
             if m.cholesky().is_none() {
-                return Err(invalid(format!("{what}.stiffness"), "must be positive definite"));
+                return Err(invalid(
+                    format!("{what}.stiffness"),
+                    "must be positive definite",
+                ));
             }
             m
         }
@@ -428,40 +445,46 @@ fn section(what: &str, s: &SectionDeck) -> Result<Section, DeckError> {
             Matrix6::from_diagonal(&d)
         }
     };
-    let engineering_mass = s.mass_per_length.is_some() || s.inertia.is_some() || s.mass_centre.is_some();
-    let mass = match (&s.mass, engineering_mass) {
-        (Some(_), true) => {
-            return Err(invalid(
+    let engineering_mass =
+        s.mass_per_length.is_some() || s.inertia.is_some() || s.mass_centre.is_some();
+    let mass =
+        match (&s.mass, engineering_mass) {
+            (Some(_), true) => return Err(invalid(
                 what,
                 "give either mass_per_length/inertia/mass_centre or a full `mass` matrix, not both",
-            ))
-        }
-        (Some(m), false) => Matrix6::from_fn(|r, c| m[r][c]),
-        (None, _) => {
-            let mpl = non_negative(&format!("{what}.mass_per_length"), s.mass_per_length.unwrap_or(0.0))?;
-            let inertia = s.inertia.unwrap_or([0.0; 3]);
-            for (i, v) in inertia.iter().enumerate() {
-                non_negative(&format!("{what}.inertia[{i}]"), *v)?;
+            )),
+            (Some(m), false) => Matrix6::from_fn(|r, c| m[r][c]),
+            (None, _) => {
+                let mpl = non_negative(
+                    &format!("{what}.mass_per_length"),
+                    s.mass_per_length.unwrap_or(0.0),
+                )?;
+                let inertia = s.inertia.unwrap_or([0.0; 3]);
+                for (i, v) in inertia.iter().enumerate() {
+                    non_negative(&format!("{what}.inertia[{i}]"), *v)?;
+                }
+                let c = s.mass_centre.unwrap_or([0.0; 2]);
+                let eta = Vector3::new(0.0, c[0], c[1]);
+                let n = crate::solver::model::NodeInertia::from_centre(
+                    mpl,
+                    eta,
+                    Matrix3::from_diagonal(&Vector3::new(inertia[0], inertia[1], inertia[2])),
+                );
+                let st = crate::solver::lie::skew(&n.first_moment);
+                let mut m = Matrix6::zeros();
+                m.fixed_view_mut::<3, 3>(0, 0)
+                    .copy_from(&(Matrix3::identity() * mpl));
+                m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-st));
+                m.fixed_view_mut::<3, 3>(3, 0).copy_from(&st);
+                m.fixed_view_mut::<3, 3>(3, 3).copy_from(&n.inertia);
+                m
             }
-            let c = s.mass_centre.unwrap_or([0.0; 2]);
-            let eta = Vector3::new(0.0, c[0], c[1]);
-            let n = crate::solver::model::NodeInertia::from_centre(
-                mpl,
-                eta,
-                Matrix3::from_diagonal(&Vector3::new(inertia[0], inertia[1], inertia[2])),
-            );
-            let st = crate::solver::lie::skew(&n.first_moment);
-            let mut m = Matrix6::zeros();
-            m.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * mpl));
-            m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-st));
-            m.fixed_view_mut::<3, 3>(3, 0).copy_from(&st);
-            m.fixed_view_mut::<3, 3>(3, 3).copy_from(&n.inertia);
-            m
-        }
-    };
+        };
     let damping_s = match &s.damping {
         None => Vector6::zeros(),
-        Some(Damping::Uniform(m)) => Vector6::from_element(non_negative(&format!("{what}.damping"), *m)?),
+        Some(Damping::Uniform(m)) => {
+            Vector6::from_element(non_negative(&format!("{what}.damping"), *m)?)
+        }
         Some(Damping::PerStrain(m)) => {
             for (i, v) in m.iter().enumerate() {
                 non_negative(&format!("{what}.damping[{i}]"), *v)?;
@@ -520,33 +543,55 @@ fn reject(a: &AnalysisDeck, kind: &str, keys: &[(&str, bool)]) -> Result<(), Dec
 fn analysis(a: &AnalysisDeck) -> Result<Analysis, DeckError> {
     match a.kind.as_str() {
         "static" => {
-            reject(a, "static", &[
-                ("t_end", a.t_end.is_some()),
-                ("dt", a.dt.is_some()),
-                ("rho_inf", a.rho_inf.is_some()),
-                ("output_every", a.output_every.is_some()),
-                ("modes", a.modes.is_some()),
-                ("about", a.about.is_some()),
-            ])?;
+            reject(
+                a,
+                "static",
+                &[
+                    ("t_end", a.t_end.is_some()),
+                    ("dt", a.dt.is_some()),
+                    ("rho_inf", a.rho_inf.is_some()),
+                    ("output_every", a.output_every.is_some()),
+                    ("modes", a.modes.is_some()),
+                    ("about", a.about.is_some()),
+                ],
+            )?;
             Ok(Analysis::Static(static_settings(a)?))
         }
         "dynamic" => {
-            reject(a, "dynamic", &[
-                ("load_steps", a.load_steps.is_some()),
-                ("max_cutbacks", a.max_cutbacks.is_some()),
-                ("time", a.time.is_some()),
-                ("modes", a.modes.is_some()),
-                ("about", a.about.is_some()),
-            ])?;
+            reject(
+                a,
+                "dynamic",
+                &[
+                    ("load_steps", a.load_steps.is_some()),
+                    ("max_cutbacks", a.max_cutbacks.is_some()),
+                    ("time", a.time.is_some()),
+                    ("modes", a.modes.is_some()),
+                    ("about", a.about.is_some()),
+                ],
+            )?;
             let d = DynamicSettings::default();
-            let t_end = positive("analysis.t_end", a.t_end.ok_or_else(|| invalid("analysis.t_end", "is required for a dynamic analysis"))?)?;
-            let dt = positive("analysis.dt", a.dt.ok_or_else(|| invalid("analysis.dt", "is required for a dynamic analysis"))?)?;
+            let t_end = positive(
+                "analysis.t_end",
+                a.t_end.ok_or_else(|| {
+                    invalid("analysis.t_end", "is required for a dynamic analysis")
+                })?,
+            )?;
+            let dt = positive(
+                "analysis.dt",
+                a.dt.ok_or_else(|| invalid("analysis.dt", "is required for a dynamic analysis"))?,
+            )?;
             if dt > t_end {
-                return Err(invalid("analysis.dt", format!("({dt}) exceeds t_end ({t_end})")));
+                return Err(invalid(
+                    "analysis.dt",
+                    format!("({dt}) exceeds t_end ({t_end})"),
+                ));
             }
             let rho_inf = a.rho_inf.unwrap_or(d.rho_inf);
             if !(0.0..=1.0).contains(&rho_inf) {
-                return Err(invalid("analysis.rho_inf", format!("must lie in [0, 1], got {rho_inf}")));
+                return Err(invalid(
+                    "analysis.rho_inf",
+                    format!("must lie in [0, 1], got {rho_inf}"),
+                ));
             }
             let output_every = match a.output_every {
                 Some(0) => return Err(invalid("analysis.output_every", "must be at least 1")),
@@ -564,12 +609,16 @@ fn analysis(a: &AnalysisDeck) -> Result<Analysis, DeckError> {
             })
         }
         "modal" => {
-            reject(a, "modal", &[
-                ("t_end", a.t_end.is_some()),
-                ("dt", a.dt.is_some()),
-                ("rho_inf", a.rho_inf.is_some()),
-                ("output_every", a.output_every.is_some()),
-            ])?;
+            reject(
+                a,
+                "modal",
+                &[
+                    ("t_end", a.t_end.is_some()),
+                    ("dt", a.dt.is_some()),
+                    ("rho_inf", a.rho_inf.is_some()),
+                    ("output_every", a.output_every.is_some()),
+                ],
+            )?;
             let modes = match a.modes {
                 Some(0) => return Err(invalid("analysis.modes", "must be at least 1")),
                 Some(n) => n,
@@ -577,10 +626,14 @@ fn analysis(a: &AnalysisDeck) -> Result<Analysis, DeckError> {
             };
             let about_static = match a.about.as_deref() {
                 None | Some("reference") => {
-                    reject(a, "modal analysis about the reference", &[
-                        ("load_steps", a.load_steps.is_some()),
-                        ("max_cutbacks", a.max_cutbacks.is_some()),
-                    ])?;
+                    reject(
+                        a,
+                        "modal analysis about the reference",
+                        &[
+                            ("load_steps", a.load_steps.is_some()),
+                            ("max_cutbacks", a.max_cutbacks.is_some()),
+                        ],
+                    )?;
                     None
                 }
                 Some("static") => Some(static_settings(a)?),
@@ -591,7 +644,10 @@ fn analysis(a: &AnalysisDeck) -> Result<Analysis, DeckError> {
                     ))
                 }
             };
-            Ok(Analysis::Modal { modes, about_static })
+            Ok(Analysis::Modal {
+                modes,
+                about_static,
+            })
         }
         other => Err(invalid(
             "analysis.type",
@@ -610,7 +666,11 @@ fn unit(what: &str, v: &[f64; 3]) -> Result<Vector3<f64>, DeckError> {
 
 /// A frame whose third axis is `axis`.
 fn frame_with_axis(axis: &Vector3<f64>) -> Matrix3<f64> {
-    let trial = if axis.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let trial = if axis.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let e1 = (trial - axis * axis.dot(&trial)).normalize();
     let e2 = axis.cross(&e1);
     Matrix3::from_columns(&[e1, e2, *axis])
@@ -628,31 +688,58 @@ impl Deck {
         let mut names = BTreeMap::new();
         for (i, b) in self.beams.iter().enumerate() {
             if b.name.is_empty() || b.name.contains(':') || b.name == "ground" {
-                return Err(invalid(format!("beam[{i}].name"), format!("'{}' is not a usable name (non-empty, no ':', not \"ground\")", b.name)));
+                return Err(invalid(
+                    format!("beam[{i}].name"),
+                    format!(
+                        "'{}' is not a usable name (non-empty, no ':', not \"ground\")",
+                        b.name
+                    ),
+                ));
             }
             if names.insert(b.name.clone(), format!("beam[{i}]")).is_some() {
-                return Err(invalid(format!("beam[{i}].name"), format!("'{}' is used twice", b.name)));
+                return Err(invalid(
+                    format!("beam[{i}].name"),
+                    format!("'{}' is used twice", b.name),
+                ));
             }
         }
         for (i, b) in self.bodies.iter().enumerate() {
             if b.name.is_empty() || b.name.contains(':') || b.name == "ground" {
-                return Err(invalid(format!("body[{i}].name"), format!("'{}' is not a usable name", b.name)));
+                return Err(invalid(
+                    format!("body[{i}].name"),
+                    format!("'{}' is not a usable name", b.name),
+                ));
             }
             if let Some(prev) = names.insert(b.name.clone(), format!("body[{i}]")) {
-                return Err(invalid(format!("body[{i}].name"), format!("'{}' is already used by {prev}", b.name)));
+                return Err(invalid(
+                    format!("body[{i}].name"),
+                    format!("'{}' is already used by {prev}", b.name),
+                ));
             }
         }
         // Every referenced point, parsed once, to know the stations each beam must have.
         let mut refs: Vec<(String, PointRef)> = Vec::new();
         for (i, j) in self.joints.iter().enumerate() {
-            refs.push((format!("joint[{i}].a"), parse_point(&format!("joint[{i}].a"), &j.a)?));
-            refs.push((format!("joint[{i}].b"), parse_point(&format!("joint[{i}].b"), &j.b)?));
+            refs.push((
+                format!("joint[{i}].a"),
+                parse_point(&format!("joint[{i}].a"), &j.a)?,
+            ));
+            refs.push((
+                format!("joint[{i}].b"),
+                parse_point(&format!("joint[{i}].b"), &j.b)?,
+            ));
         }
         for (i, l) in self.loads.iter().enumerate() {
-            refs.push((format!("load[{i}].at"), parse_point(&format!("load[{i}].at"), &l.at)?));
+            refs.push((
+                format!("load[{i}].at"),
+                parse_point(&format!("load[{i}].at"), &l.at)?,
+            ));
         }
         for (i, p) in self.probes.iter().enumerate() {
-            refs.push((format!("probe[{i}].at"), parse_point(&format!("probe[{i}].at"), &p.at)?));
+            refs.push((
+                format!("probe[{i}].at"),
+                parse_point(&format!("probe[{i}].at"), &p.at)?,
+            ));
         }
         for (what, r) in &refs {
             match r {
@@ -660,7 +747,10 @@ impl Deck {
                     return Err(invalid(what, format!("no beam named '{beam}'")))
                 }
                 PointRef::Body(body) if !self.bodies.iter().any(|b| &b.name == body) => {
-                    return Err(invalid(what, format!("'{body}' is neither \"ground\", a body, nor BEAM:<station>")))
+                    return Err(invalid(
+                        what,
+                        format!("'{body}' is neither \"ground\", a body, nor BEAM:<station>"),
+                    ))
                 }
                 _ => {}
             }
@@ -668,8 +758,12 @@ impl Deck {
         for (i, b) in self.beams.iter().enumerate() {
             let what = format!("beam[{i}] '{}'", b.name);
             let line = match (&b.points, &b.arc) {
-                (Some(_), Some(_)) => return Err(invalid(&what, "give either `points` or `arc`, not both")),
-                (None, None) => return Err(invalid(&what, "needs a reference line: `points` or `arc`")),
+                (Some(_), Some(_)) => {
+                    return Err(invalid(&what, "give either `points` or `arc`, not both"))
+                }
+                (None, None) => {
+                    return Err(invalid(&what, "needs a reference line: `points` or `arc`"))
+                }
                 (Some(p), None) => {
                     let pts = p
                         .iter()
@@ -699,15 +793,29 @@ impl Deck {
                 }
             };
             let length = match &line {
-                ReferenceLine::Polyline(p) => p.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>(),
-                ReferenceLine::Arc { center, start, sweep_rad, .. } => (start - center).norm() * sweep_rad.abs(),
+                ReferenceLine::Polyline(p) => {
+                    p.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>()
+                }
+                ReferenceLine::Arc {
+                    center,
+                    start,
+                    sweep_rad,
+                    ..
+                } => (start - center).norm() * sweep_rad.abs(),
             };
             let mut stations = Vec::new();
             for (rw, r) in &refs {
-                if let PointRef::Beam { beam, s: Station::Arc(s) } = r {
+                if let PointRef::Beam {
+                    beam,
+                    s: Station::Arc(s),
+                } = r
+                {
                     if beam == &b.name {
                         if *s < 0.0 || *s > length * (1.0 + 1e-12) {
-                            return Err(invalid(rw, format!("s={s} lies outside beam '{beam}' (length {length})")));
+                            return Err(invalid(
+                                rw,
+                                format!("s={s} lies outside beam '{beam}' (length {length})"),
+                            ));
                         }
                         stations.push(*s);
                     }
@@ -737,29 +845,49 @@ impl Deck {
             if (inertia - inertia.transpose()).abs().max() > 1e-12 * inertia.abs().max()
                 || inertia.cholesky().is_none()
             {
-                return Err(invalid(format!("{what}.inertia"), "must be symmetric positive definite"));
+                return Err(invalid(
+                    format!("{what}.inertia"),
+                    "must be symmetric positive definite",
+                ));
             }
             let orientation = match &b.orientation {
                 None => UnitQuaternion::identity(),
                 Some(o) => UnitQuaternion::from_axis_angle(
-                    &nalgebra::Unit::new_normalize(unit(&format!("{what}.orientation.axis"), &o.axis)?),
+                    &nalgebra::Unit::new_normalize(unit(
+                        &format!("{what}.orientation.axis"),
+                        &o.axis,
+                    )?),
                     o.angle_deg.to_radians(),
                 ),
             };
-            model.add_body(&b.name, mass, inertia, finite3(&format!("{what}.position"), &b.position)?, orientation);
+            model.add_body(
+                &b.name,
+                mass,
+                inertia,
+                finite3(&format!("{what}.position"), &b.position)?,
+                orientation,
+            );
         }
         let resolve = |model: &Model, what: &str, r: &PointRef| -> Result<Endpoint, DeckError> {
             Ok(match r {
                 PointRef::Ground => Endpoint::Ground,
-                PointRef::Body(name) => Endpoint::Node(model.body(name).ok_or_else(|| invalid(what, format!("no body '{name}'")))?),
+                PointRef::Body(name) => Endpoint::Node(
+                    model
+                        .body(name)
+                        .ok_or_else(|| invalid(what, format!("no body '{name}'")))?,
+                ),
                 PointRef::Beam { beam, s } => {
-                    let mesh = model.beam(beam).ok_or_else(|| invalid(what, format!("no beam '{beam}'")))?;
+                    let mesh = model
+                        .beam(beam)
+                        .ok_or_else(|| invalid(what, format!("no beam '{beam}'")))?;
                     let node = match s {
                         Station::Root => mesh.nodes.first().copied(),
                         Station::Tip => mesh.nodes.last().copied(),
                         Station::Arc(s) => mesh.node_at(*s),
                     };
-                    Endpoint::Node(node.ok_or_else(|| invalid(what, "station not found in the mesh"))?)
+                    Endpoint::Node(
+                        node.ok_or_else(|| invalid(what, "station not found in the mesh"))?,
+                    )
                 }
             })
         };
@@ -775,7 +903,10 @@ impl Deck {
                 return Err(invalid(&what, "a and b are the same point"));
             }
             if b == Endpoint::Ground {
-                return Err(invalid(format!("{what}.b"), "must not be the ground (put the ground in `a`)"));
+                return Err(invalid(
+                    format!("{what}.b"),
+                    "must not be the ground (put the ground in `a`)",
+                ));
             }
             let point = match (&j.at, b) {
                 (Some(p), _) => finite3(&format!("{what}.at"), p)?,
@@ -784,7 +915,10 @@ impl Deck {
             };
             let only_revolute = |key: &str, present: bool| -> Result<(), DeckError> {
                 if present {
-                    Err(invalid(format!("{what}.{key}"), format!("applies only to revolute joints, not '{}'", j.kind)))
+                    Err(invalid(
+                        format!("{what}.{key}"),
+                        format!("applies only to revolute joints, not '{}'", j.kind),
+                    ))
                 } else {
                     Ok(())
                 }
@@ -808,22 +942,41 @@ impl Deck {
                     (kind, Matrix3::identity())
                 }
                 "revolute" => {
-                    let axis = unit(&format!("{what}.axis"), &j.axis.ok_or_else(|| invalid(format!("{what}.axis"), "is required for a revolute joint"))?)?;
+                    let axis = unit(
+                        &format!("{what}.axis"),
+                        &j.axis.ok_or_else(|| {
+                            invalid(format!("{what}.axis"), "is required for a revolute joint")
+                        })?,
+                    )?;
                     let prescribed = match &j.prescribed {
                         Some(m) => Some(motion(&format!("{what}.prescribed"), m)?),
                         None => None,
                     };
-                    let stiffness = non_negative(&format!("{what}.stiffness"), j.stiffness.unwrap_or(0.0))?;
-                    let damping = non_negative(&format!("{what}.damping"), j.damping.unwrap_or(0.0))?;
+                    let stiffness =
+                        non_negative(&format!("{what}.stiffness"), j.stiffness.unwrap_or(0.0))?;
+                    let damping =
+                        non_negative(&format!("{what}.damping"), j.damping.unwrap_or(0.0))?;
                     if prescribed.is_some() && (stiffness > 0.0 || damping > 0.0) {
-                        return Err(invalid(&what, "a prescribed revolute cannot also have a spring or damper"));
+                        return Err(invalid(
+                            &what,
+                            "a prescribed revolute cannot also have a spring or damper",
+                        ));
                     }
-                    (JointKind::Revolute { stiffness, damping, prescribed }, frame_with_axis(&axis))
+                    (
+                        JointKind::Revolute {
+                            stiffness,
+                            damping,
+                            prescribed,
+                        },
+                        frame_with_axis(&axis),
+                    )
                 }
                 other => {
                     return Err(invalid(
                         format!("{what}.type"),
-                        format!("'{other}': expected \"clamp\", \"rigid\", \"revolute\" or \"spherical\""),
+                        format!(
+                        "'{other}': expected \"clamp\", \"rigid\", \"revolute\" or \"spherical\""
+                    ),
                     ))
                 }
             };
@@ -841,7 +994,12 @@ impl Deck {
             let (w, r) = next_ref().ok_or_else(|| invalid(&what, "internal: reference list"))?;
             let node = match resolve(&model, &w, &r)? {
                 Endpoint::Node(n) => n,
-                Endpoint::Ground => return Err(invalid(format!("{what}.at"), "a load cannot act on the ground")),
+                Endpoint::Ground => {
+                    return Err(invalid(
+                        format!("{what}.at"),
+                        "a load cannot act on the ground",
+                    ))
+                }
             };
             if l.force.is_none() && l.moment.is_none() {
                 return Err(invalid(&what, "needs `force` or `moment`"));
@@ -860,30 +1018,53 @@ impl Deck {
             let (w, r) = next_ref().ok_or_else(|| invalid(&what, "internal: reference list"))?;
             let node = match resolve(&model, &w, &r)? {
                 Endpoint::Node(n) => n,
-                Endpoint::Ground => return Err(invalid(format!("{what}.at"), "the ground does not move; probe a part")),
+                Endpoint::Ground => {
+                    return Err(invalid(
+                        format!("{what}.at"),
+                        "the ground does not move; probe a part",
+                    ))
+                }
             };
             if probes.insert(p.name.clone(), node).is_some() {
-                return Err(invalid(format!("{what}.name"), format!("'{}' is used twice", p.name)));
+                return Err(invalid(
+                    format!("{what}.name"),
+                    format!("'{}' is used twice", p.name),
+                ));
             }
         }
         for (i, d) in self.distributed_loads.iter().enumerate() {
             let what = format!("distributed_load[{i}]");
-            let mesh = model
-                .beam(&d.beam)
-                .ok_or_else(|| invalid(format!("{what}.beam"), format!("no beam named '{}'", d.beam)))?;
+            let mesh = model.beam(&d.beam).ok_or_else(|| {
+                invalid(
+                    format!("{what}.beam"),
+                    format!("no beam named '{}'", d.beam),
+                )
+            })?;
             if d.force_per_length.is_none() && d.moment_per_length.is_none() {
-                return Err(invalid(&what, "needs `force_per_length` or `moment_per_length`"));
+                return Err(invalid(
+                    &what,
+                    "needs `force_per_length` or `moment_per_length`",
+                ));
             }
             let load = DistributedLoad {
                 elements: mesh.elements.clone(),
-                force_per_length: finite3(&format!("{what}.force_per_length"), &d.force_per_length.unwrap_or([0.0; 3]))?,
-                moment_per_length: finite3(&format!("{what}.moment_per_length"), &d.moment_per_length.unwrap_or([0.0; 3]))?,
+                force_per_length: finite3(
+                    &format!("{what}.force_per_length"),
+                    &d.force_per_length.unwrap_or([0.0; 3]),
+                )?,
+                moment_per_length: finite3(
+                    &format!("{what}.moment_per_length"),
+                    &d.moment_per_length.unwrap_or([0.0; 3]),
+                )?,
                 time: time_function(&format!("{what}.time"), &d.time)?,
             };
             model.distributed_loads.push(load);
         }
         if model.nodes.is_empty() {
-            return Err(invalid("deck", "defines no beam and no body: nothing to analyse"));
+            return Err(invalid(
+                "deck",
+                "defines no beam and no body: nothing to analyse",
+            ));
         }
         let _ = Rotation3::<f64>::identity();
         Ok(ModelDeck {

@@ -10,7 +10,11 @@ use flapsweep::deck::Deck;
 use flapsweep::run::run_deck;
 
 #[derive(Parser)]
-#[command(name = "flapsweep", version, about = "Flexible flapping-wing design-space exploration")]
+#[command(
+    name = "flapsweep",
+    version,
+    about = "Flexible flapping-wing design-space exploration"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -46,7 +50,8 @@ fn run() -> Result<()> {
 }
 
 fn solve(path: &std::path::Path, out: Option<&std::path::Path>, quiet: bool) -> Result<()> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read deck {}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read deck {}", path.display()))?;
     let deck = Deck::parse(&text)
         .and_then(|d| d.build())
         .with_context(|| format!("in deck {}", path.display()))?;
@@ -64,10 +69,12 @@ fn solve(path: &std::path::Path, out: Option<&std::path::Path>, quiet: bool) -> 
             }
         }
     };
-    let output = run_deck(&deck, Vec::new(), &mut progress).with_context(|| format!("solving {}", path.display()))?;
+    let output = run_deck(&deck, Vec::new(), &mut progress)
+        .with_context(|| format!("solving {}", path.display()))?;
     let json = serde_json::to_string_pretty(&output).context("serialising results")?;
     match out {
-        Some(p) => std::fs::write(p, json + "\n").with_context(|| format!("cannot write {}", p.display()))?,
+        Some(p) => std::fs::write(p, json + "\n")
+            .with_context(|| format!("cannot write {}", p.display()))?,
         None => {
             let mut stdout = std::io::stdout().lock();
             writeln!(stdout, "{json}").context("writing results")?;
@@ -76,7 +83,10 @@ fn solve(path: &std::path::Path, out: Option<&std::path::Path>, quiet: bool) -> 
     if !quiet {
         eprintln!(
             "{}: {} steps, {} Newton iterations, {:.3} s",
-            output.analysis, output.diagnostics.steps, output.diagnostics.newton_iterations, output.diagnostics.wall_time_s
+            output.analysis,
+            output.diagnostics.steps,
+            output.diagnostics.newton_iterations,
+            output.diagnostics.wall_time_s
         );
     }
     Ok(())

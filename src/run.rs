@@ -97,9 +97,17 @@ impl<'a> Recorder<'a> {
     fn new(probes: &'a BTreeMap<String, usize>, state: &State) -> Self {
         Self {
             probes,
-            reference: state.position.iter().copied().zip(state.rotation.iter().copied()).collect(),
+            reference: state
+                .position
+                .iter()
+                .copied()
+                .zip(state.rotation.iter().copied())
+                .collect(),
             steps: Vec::new(),
-            histories: probes.keys().map(|k| (k.clone(), ProbeHistory::default())).collect(),
+            histories: probes
+                .keys()
+                .map(|k| (k.clone(), ProbeHistory::default()))
+                .collect(),
         }
     }
 
@@ -138,7 +146,10 @@ pub fn run_deck(
             })?;
             ("static", d)
         }
-        Analysis::Dynamic { settings, output_every } => {
+        Analysis::Dynamic {
+            settings,
+            output_every,
+        } => {
             let mut count = 0usize;
             let every = *output_every;
             let t_end = settings.t_end;
@@ -151,7 +162,10 @@ pub fn run_deck(
             })?;
             ("dynamic", d)
         }
-        Analysis::Modal { modes: count, about_static } => {
+        Analysis::Modal {
+            modes: count,
+            about_static,
+        } => {
             let mut d = Diagnostics::default();
             let time = about_static.map(|s| s.time).unwrap_or(0.0);
             if let Some(settings) = about_static {
@@ -167,7 +181,8 @@ pub fn run_deck(
                     .iter()
                     .map(|s| {
                         let t = Vector3::new(s[6 * node], s[6 * node + 1], s[6 * node + 2]);
-                        let th = r * Vector3::new(s[6 * node + 3], s[6 * node + 4], s[6 * node + 5]);
+                        let th =
+                            r * Vector3::new(s[6 * node + 3], s[6 * node + 4], s[6 * node + 5]);
                         ModeShapeAtProbe {
                             translation: t.into(),
                             rotation: th.into(),

@@ -99,19 +99,35 @@ impl GenAlpha {
     }
 }
 
-/// Characteristic length: the model's bounding-box diagonal (at least 1e-12).
+/// Characteristic length for the translational convergence test: the bounding-box diagonal of the
+/// nodes and joint points, or the longest element, whichever is larger (1 for a degenerate model).
 fn reference_length(system: &System) -> f64 {
-    let nodes = &system.model.nodes;
-    if nodes.is_empty() {
-        return 1.0;
+    let points = system
+        .model
+        .nodes
+        .iter()
+        .map(|n| n.position)
+        .chain(system.model.joints.iter().map(|j| j.point));
+    let mut bounds: Option<(Vector3<f64>, Vector3<f64>)> = None;
+    for p in points {
+        bounds = Some(match bounds {
+            None => (p, p),
+            Some((lo, hi)) => (lo.inf(&p), hi.sup(&p)),
+        });
     }
-    let mut lo = nodes[0].position;
-    let mut hi = lo;
-    for n in nodes {
-        lo = lo.inf(&n.position);
-        hi = hi.sup(&n.position);
+    let diagonal = bounds.map(|(lo, hi)| (hi - lo).norm()).unwrap_or(0.0);
+    let longest = system
+        .model
+        .elements
+        .iter()
+        .map(|e| e.length)
+        .fold(0.0, f64::max);
+    let length = diagonal.max(longest);
+    if length > 0.0 {
+        length
+    } else {
+        1.0
     }
-    (hi - lo).norm().max(1e-12)
 }
 
 /// Norm used for convergence: translations relative to `length`, rotations in radians.
@@ -131,7 +147,13 @@ fn worst_dof(system: &System) -> String {
         .residual
         .iter()
         .enumerate()
-        .fold((0, -1.0), |(bi, bv), (i, &v)| if v.abs() > bv { (i, v.abs()) } else { (bi, bv) });
+        .fold((0, -1.0), |(bi, bv), (i, &v)| {
+            if v.abs() > bv {
+                (i, v.abs())
+            } else {
+                (bi, bv)
+            }
+        });
     system.describe_dof(i)
 }
 
@@ -140,8 +162,14 @@ fn inf_norm(v: &[f64]) -> f64 {
 }
 
 fn finite(state: &State) -> bool {
-    state.position.iter().all(|x| x.iter().all(|v| v.is_finite()))
-        && state.rotation.iter().all(|q| q.coords.iter().all(|v| v.is_finite()))
+    state
+        .position
+        .iter()
+        .all(|x| x.iter().all(|v| v.is_finite()))
+        && state
+            .rotation
+            .iter()
+            .all(|q| q.coords.iter().all(|v| v.is_finite()))
         && state.multipliers.iter().all(|v| v.is_finite())
 }
 
@@ -189,7 +217,10 @@ fn static_newton(
         };
         system.assemble(state, &coeffs, true);
         residuals.push(inf_norm(&system.residual));
-        lu.factor(&system.values).map_err(|_| SolveError::Singular { stage: stage.clone() })?;
+        lu.factor(&system.values)
+            .map_err(|_| SolveError::Singular {
+                stage: stage.clone(),
+            })?;
         for (r, v) in rhs.iter_mut().zip(&system.residual) {
             *r = -v;
         }
@@ -265,9 +296,16 @@ pub fn solve_static(
 }
 
 /// Consistent initial accelerations and multipliers: M a + Bᵀλ = −(f_int + g − f_ext), B a = −Φ_tt.
-pub fn initial_accelerations(system: &mut System, state: &mut State, t: f64) -> Result<(), SolveError> {
+pub fn initial_accelerations(
+    system: &mut System,
+    state: &mut State,
+    t: f64,
+) -> Result<(), SolveError> {
     let n = system.node_count();
-    state.acceleration.iter_mut().for_each(|a| *a = Vector6::zeros());
+    state
+        .acceleration
+        .iter_mut()
+        .for_each(|a| *a = Vector6::zeros());
     state.multipliers.iter_mut().for_each(|l| *l = 0.0);
     let coeffs = Coefficients {
         row_scale: 1.0,
@@ -281,9 +319,10 @@ pub fn initial_accelerations(system: &mut System, state: &mut State, t: f64) -> 
     };
     system.assemble(state, &coeffs, true);
     let mut lu = SparseLu::new(&system.pattern);
-    lu.factor(&system.values).map_err(|_| SolveError::Singular {
-        stage: format!("initial accelerations at t={t} (a node without mass?)"),
-    })?;
+    lu.factor(&system.values)
+        .map_err(|_| SolveError::Singular {
+            stage: format!("initial accelerations at t={t} (a node without mass?)"),
+        })?;
     let h = 1e-4 * (1.0 + t.abs());
     let (p, c, m) = (
         system.constraint_values(state, t + h),
@@ -291,7 +330,12 @@ pub fn initial_accelerations(system: &mut System, state: &mut State, t: f64) -> 
         system.constraint_values(state, t - h),
     );
     let mut rhs: Vec<f64> = system.residual[..6 * n].iter().map(|v| -v).collect();
-    rhs.extend(p.iter().zip(&c).zip(&m).map(|((p, c), m)| -(p - 2.0 * c + m) / (h * h)));
+    rhs.extend(
+        p.iter()
+            .zip(&c)
+            .zip(&m)
+            .map(|((p, c), m)| -(p - 2.0 * c + m) / (h * h)),
+    );
     lu.solve(&mut rhs);
     for i in 0..n {
         state.acceleration[i] = Vector6::from_column_slice(&rhs[6 * i..6 * i + 6]);
@@ -364,9 +408,10 @@ pub fn solve_dynamic(
             system.assemble(state, &coeffs, true);
             residuals.push(inf_norm(&system.residual));
             diag.newton_iterations += 1;
-            lu.factor(&system.values).map_err(|_| SolveError::Singular {
-                stage: format!("time {t}"),
-            })?;
+            lu.factor(&system.values)
+                .map_err(|_| SolveError::Singular {
+                    stage: format!("time {t}"),
+                })?;
             for (r, v) in rhs.iter_mut().zip(&system.residual) {
                 *r = -v;
             }
@@ -383,7 +428,9 @@ pub fn solve_dynamic(
             let inc = increment_norm(&rhs, n, length);
             increments.push(inc);
             if !inc.is_finite() {
-                return Err(SolveError::NonFinite { stage: format!("time {t}") });
+                return Err(SolveError::NonFinite {
+                    stage: format!("time {t}"),
+                });
             }
             if inc <= settings.newton.tolerance {
                 converged = true;
@@ -405,7 +452,8 @@ pub fn solve_dynamic(
             let d = &hdq[i];
             state.position[i] = q0_x[i] + Vector3::new(d[0], d[1], d[2]);
             state.rotation[i] = q0_r[i] * so3_exp(&Vector3::new(d[3], d[4], d[5]));
-            aux[i] = (p.alpha_f * vd0[i] + (1.0 - p.alpha_f) * state.acceleration[i] - p.alpha_m * aux[i])
+            aux[i] = (p.alpha_f * vd0[i] + (1.0 - p.alpha_f) * state.acceleration[i]
+                - p.alpha_m * aux[i])
                 / (1.0 - p.alpha_m);
         }
         diag.steps += 1;
@@ -425,14 +473,24 @@ pub struct Modes {
 
 /// Modes of the linearisation about `state` (the reference, or a converged static state whose
 /// multipliers and load factor 1 define the geometric stiffness).
-pub fn solve_modal(system: &mut System, state: &State, count: usize, time: f64, loaded: bool) -> Result<Modes, SolveError> {
+pub fn solve_modal(
+    system: &mut System,
+    state: &State,
+    count: usize,
+    time: f64,
+    loaded: bool,
+) -> Result<Modes, SolveError> {
     let n6 = 6 * system.node_count();
     let nc = state.multipliers.len();
     let dense = |system: &System| -> Mat<f64> {
         let size = system.size();
         let mut m = Mat::<f64>::zeros(size, size);
         for col in 0..size {
-            for (row, v) in system.pattern.column(col).zip(system.pattern.column_values(col, &system.values)) {
+            for (row, v) in system
+                .pattern
+                .column(col)
+                .zip(system.pattern.column_values(col, &system.values))
+            {
                 m[(row, col)] += v;
             }
         }
@@ -450,7 +508,9 @@ pub fn solve_modal(system: &mut System, state: &State, count: usize, time: f64, 
     };
     let mut st = state.clone();
     st.velocity.iter_mut().for_each(|v| *v = Vector6::zeros());
-    st.acceleration.iter_mut().for_each(|v| *v = Vector6::zeros());
+    st.acceleration
+        .iter_mut()
+        .for_each(|v| *v = Vector6::zeros());
     if !loaded {
         st.multipliers.iter_mut().for_each(|l| *l = 0.0);
     }
@@ -468,7 +528,9 @@ pub fn solve_modal(system: &mut System, state: &State, count: usize, time: f64, 
         Mat::identity(n6, n6)
     } else {
         let b = full_k.submatrix(n6, 0, nc, n6).to_owned();
-        let svd = b.svd().map_err(|e| SolveError::Modal(format!("SVD of the constraint Jacobian failed: {e:?}")))?;
+        let svd = b.svd().map_err(|e| {
+            SolveError::Modal(format!("SVD of the constraint Jacobian failed: {e:?}"))
+        })?;
         let sv = svd.S().column_vector();
         let smax = (0..sv.nrows()).map(|i| sv[i]).fold(0.0, f64::max);
         let rank = (0..sv.nrows()).filter(|&i| sv[i] > 1e-10 * smax).count();
@@ -478,37 +540,82 @@ pub fn solve_modal(system: &mut System, state: &State, count: usize, time: f64, 
     let kr = (&kr + kr.transpose()) * 0.5;
     let mr = basis.transpose() * &m * &basis;
     let mr = (&mr + mr.transpose()) * 0.5;
-    let llt = mr.llt(Side::Lower).map_err(|_| {
-        SolveError::Modal(
-            "the reduced mass matrix is not positive definite: every free motion needs mass (give beams rotary inertia and bodies a full inertia tensor)".into(),
-        )
-    })?;
-    let l = llt.L().to_owned();
-    // A = L⁻¹ K L⁻ᵀ.
-    let mut a = kr.clone();
-    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l.as_ref(), a.as_mut(), faer::Par::Seq);
-    let mut at = a.transpose().to_owned();
-    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l.as_ref(), at.as_mut(), faer::Par::Seq);
-    let a = (&at + at.transpose()) * 0.5;
-    let eig = a
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|e| SolveError::Modal(format!("eigen-decomposition failed: {e:?}")))?;
-    let values = eig.S().column_vector();
-    let vectors = eig.U();
-    let take = count.min(values.nrows());
+    let (eigenvalues, vectors) = symmetric_generalized_eigen(&kr, &mr)?;
+    let take = count.min(eigenvalues.len());
     let mut frequencies_hz = Vec::with_capacity(take);
     let mut shapes = Vec::with_capacity(take);
-    let lt = l.transpose().to_owned();
-    for j in 0..take {
-        let lam = values[j];
+    for (lam, y) in eigenvalues.iter().zip(&vectors).take(take) {
         frequencies_hz.push(lam.signum() * lam.abs().sqrt() / std::f64::consts::TAU);
-        let mut y = vectors.col(j).to_owned().as_mat().to_owned();
-        faer::linalg::triangular_solve::solve_upper_triangular_in_place(lt.as_ref(), y.as_mut(), faer::Par::Seq);
-        let x = &basis * &y;
+        let x = &basis * y;
         shapes.push((0..n6).map(|i| x[(i, 0)]).collect());
     }
     Ok(Modes {
         frequencies_hz,
         shapes,
     })
+}
+
+/// Eigenpairs of K x = λ M x (both symmetric, M positive definite), ascending in λ, with
+/// M-normalised vectors.
+///
+/// When K is positive definite (a constrained structure) the inverse problem M x = μ K x is solved
+/// instead, μ = 1/λ: the low modes then carry the largest eigenvalues, so round-off, which scales
+/// with the largest eigenvalue, no longer swamps them when stiff axial or shear modes sit ten or
+/// more decades above the bending modes. Otherwise (rigid-body or unstable directions) the direct
+/// form L⁻¹ K L⁻ᵀ with M = LLᵀ is used.
+fn symmetric_generalized_eigen(
+    k: &Mat<f64>,
+    m: &Mat<f64>,
+) -> Result<(Vec<f64>, Vec<Mat<f64>>), SolveError> {
+    use faer::linalg::triangular_solve::{
+        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+    };
+    let n = k.nrows();
+    // A = L⁻¹ B L⁻ᵀ for B symmetric and L lower triangular.
+    let congruence = |l: &Mat<f64>, b: &Mat<f64>| -> Mat<f64> {
+        let mut a = b.clone();
+        solve_lower_triangular_in_place(l.as_ref(), a.as_mut(), faer::Par::Seq);
+        let mut at = a.transpose().to_owned();
+        solve_lower_triangular_in_place(l.as_ref(), at.as_mut(), faer::Par::Seq);
+        (&at + at.transpose()) * 0.5
+    };
+    let eigen = |a: &Mat<f64>| {
+        a.self_adjoint_eigen(Side::Lower)
+            .map_err(|e| SolveError::Modal(format!("eigen-decomposition failed: {e:?}")))
+    };
+    let (inverse, l) = match k.llt(Side::Lower) {
+        Ok(llt) => (true, llt.L().to_owned()),
+        Err(_) => {
+            let llt = m.llt(Side::Lower).map_err(|_| {
+                SolveError::Modal(
+                    "the reduced mass matrix is not positive definite: every free motion needs mass (give beams rotary inertia and bodies a full inertia tensor)".into(),
+                )
+            })?;
+            (false, llt.L().to_owned())
+        }
+    };
+    let a = congruence(&l, if inverse { m } else { k });
+    let eig = eigen(&a)?;
+    let values = eig.S().column_vector();
+    let u = eig.U();
+    let lt = l.transpose().to_owned();
+    let mut pairs: Vec<(f64, Mat<f64>)> = (0..n)
+        .filter_map(|j| {
+            let v = values[j];
+            let lambda = if inverse {
+                if v <= 0.0 {
+                    return None;
+                }
+                1.0 / v
+            } else {
+                v
+            };
+            let mut y = u.col(j).to_owned().as_mat().to_owned();
+            solve_upper_triangular_in_place(lt.as_ref(), y.as_mut(), faer::Par::Seq);
+            let norm = (y.transpose() * m * &y)[(0, 0)].sqrt();
+            Some((lambda, y * (1.0 / norm)))
+        })
+        .collect();
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(pairs.into_iter().unzip())
 }

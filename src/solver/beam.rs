@@ -176,8 +176,16 @@ mod tests {
             let qb = rb * so3_exp(&Vector3::new(q[9], q[10], q[11]));
             let out = evaluate(
                 &e,
-                &NodeView { x: &pa, r: &qa, v: &v[0] },
-                &NodeView { x: &pb, r: &qb, v: &v[1] },
+                &NodeView {
+                    x: &pa,
+                    r: &qa,
+                    v: &v[0],
+                },
+                &NodeView {
+                    x: &pb,
+                    r: &qb,
+                    v: &v[1],
+                },
                 false,
             );
             let mut f = SMatrix::<f64, 12, 1>::zeros();
@@ -187,8 +195,16 @@ mod tests {
         };
         let exact = evaluate(
             &e,
-            &NodeView { x: &xa, r: &ra, v: &va },
-            &NodeView { x: &xb, r: &rb, v: &vb },
+            &NodeView {
+                x: &xa,
+                r: &ra,
+                v: &va,
+            },
+            &NodeView {
+                x: &xb,
+                r: &rb,
+                v: &vb,
+            },
             true,
         );
         let h = 1e-6;
@@ -205,8 +221,16 @@ mod tests {
             let qb = rb * so3_exp(&Vector3::new(q[9], q[10], q[11]));
             let out = evaluate(
                 &e0,
-                &NodeView { x: &pa, r: &qa, v: &va },
-                &NodeView { x: &pb, r: &qb, v: &vb },
+                &NodeView {
+                    x: &pa,
+                    r: &qa,
+                    v: &va,
+                },
+                &NodeView {
+                    x: &pb,
+                    r: &qb,
+                    v: &vb,
+                },
                 false,
             );
             let mut f = SMatrix::<f64, 12, 1>::zeros();
@@ -216,8 +240,16 @@ mod tests {
         };
         let exact0 = evaluate(
             &e0,
-            &NodeView { x: &xa, r: &ra, v: &va },
-            &NodeView { x: &xb, r: &rb, v: &vb },
+            &NodeView {
+                x: &xa,
+                r: &ra,
+                v: &va,
+            },
+            &NodeView {
+                x: &xb,
+                r: &rb,
+                v: &vb,
+            },
             true,
         );
         for i in 0..12 {
@@ -237,7 +269,10 @@ mod tests {
             vm[i / 6][i % 6] -= h;
             let fd = (eval(&[0.0; 12], &vp) - eval(&[0.0; 12], &vm)) / (2.0 * h);
             let err = (fd - exact.damping.column(i)).norm();
-            assert!(err < 1e-6 * exact.damping.abs().max(), "damping column {i}: {err}");
+            assert!(
+                err < 1e-6 * exact.damping.abs().max(),
+                "damping column {i}: {err}"
+            );
         }
     }
 
@@ -252,14 +287,51 @@ mod tests {
         let xb = Vector3::new(1.9, 0.3, -0.2);
         let rb = so3_exp(&Vector3::new(0.4, -0.1, 0.7));
         let z = Vector6::zeros();
-        let base = strains(&e, &NodeView { x: &xa, r: &ra, v: &z }, &NodeView { x: &xb, r: &rb, v: &z });
+        let base = strains(
+            &e,
+            &NodeView {
+                x: &xa,
+                r: &ra,
+                v: &z,
+            },
+            &NodeView {
+                x: &xb,
+                r: &rb,
+                v: &z,
+            },
+        );
         let g = so3_exp(&Vector3::new(2.0, -1.0, 0.5));
         let shift = Vector3::new(5.0, -3.0, 2.0);
         let (xa2, xb2) = (g * xa + shift, g * xb + shift);
         let (ra2, rb2) = (g * ra, g * rb);
-        let moved = strains(&e, &NodeView { x: &xa2, r: &ra2, v: &z }, &NodeView { x: &xb2, r: &rb2, v: &z });
+        let moved = strains(
+            &e,
+            &NodeView {
+                x: &xa2,
+                r: &ra2,
+                v: &z,
+            },
+            &NodeView {
+                x: &xb2,
+                r: &rb2,
+                v: &z,
+            },
+        );
         assert!((base - moved).norm() < 1e-12);
-        let out = evaluate(&e, &NodeView { x: &xa, r: &ra, v: &z }, &NodeView { x: &xb, r: &rb, v: &z }, false);
+        let out = evaluate(
+            &e,
+            &NodeView {
+                x: &xa,
+                r: &ra,
+                v: &z,
+            },
+            &NodeView {
+                x: &xb,
+                r: &rb,
+                v: &z,
+            },
+            false,
+        );
         let fa = Vector3::new(out.force[0][0], out.force[0][1], out.force[0][2]);
         let fb = Vector3::new(out.force[1][0], out.force[1][1], out.force[1][2]);
         assert!((fa + fb).norm() < 1e-9 * fa.norm());

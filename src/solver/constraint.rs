@@ -7,7 +7,7 @@
 //! Revolute springs and dampers are not constraints; they are evaluated here too because they share
 //! the joint's frames.
 
-use nalgebra::{Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix6, UnitQuaternion, Vector3, Vector6};
 
 use crate::solver::functions::Motion;
 use crate::solver::lie::skew;
@@ -55,11 +55,12 @@ pub struct HingeSpring {
     pub damping: f64,
 }
 
-/// Jacobian rows and tangent blocks of one equation or group, per endpoint.
-pub struct Linearization<const N: usize> {
-    pub value: SMatrix<f64, N, 1>,
-    /// ∂Φ/∂(x, θ) for endpoints a and b.
-    pub jac: [SMatrix<f64, N, 6>; 2],
+/// Values, Jacobian rows and tangent blocks of one group of 1 or 3 equations.
+pub struct Linearization {
+    pub rows: usize,
+    pub value: [f64; 3],
+    /// ∂Φ_r/∂(x, θ) for endpoints a and b, per row r.
+    pub jac: [[Vector6<f64>; 3]; 2],
     /// ∂(Bᵀλ)/∂(x, θ): blocks [aa, ab, ba, bb].
     pub k: [Matrix6<f64>; 4],
 }
@@ -100,10 +101,12 @@ impl Constraints {
         };
         let ra = offset(&pa);
         let rb = offset(&pb);
-        let fa: [Vector3<f64>; 3] =
-            std::array::from_fn(|c| frame_in(pa.as_ref().map(|p| &p.1), j.frame.column(c).into_owned()));
-        let fb: [Vector3<f64>; 3] =
-            std::array::from_fn(|c| frame_in(pb.as_ref().map(|p| &p.1), j.frame.column(c).into_owned()));
+        let fa: [Vector3<f64>; 3] = std::array::from_fn(|c| {
+            frame_in(pa.as_ref().map(|p| &p.1), j.frame.column(c).into_owned())
+        });
+        let fb: [Vector3<f64>; 3] = std::array::from_fn(|c| {
+            frame_in(pb.as_ref().map(|p| &p.1), j.frame.column(c).into_owned())
+        });
         let push = |primitive: Primitive, n: usize, this: &mut Self| {
             this.groups.push(Group {
                 a: j.a,
@@ -192,7 +195,7 @@ impl Constraints {
     pub fn for_each<'a, F, P>(&self, t: f64, lambda: &[f64], pose: P, mut visit: F)
     where
         P: Fn(Endpoint) -> Pose<'a>,
-        F: FnMut(Endpoint, Endpoint, usize, GroupLinearization),
+        F: FnMut(Endpoint, Endpoint, usize, &Linearization),
     {
         for g in &self.groups {
             let (a, b) = (pose(g.a), pose(g.b));
@@ -203,18 +206,16 @@ impl Constraints {
                         lambda[g.first_equation + 1],
                         lambda[g.first_equation + 2],
                     );
-                    GroupLinearization::Three(point(&a, &b, ra, rb, &l))
+                    point(&a, &b, ra, rb, &l)
                 }
-                Primitive::Dot { p, q } => {
-                    GroupLinearization::One(dot(&a, &b, p, q, lambda[g.first_equation]))
-                }
+                Primitive::Dot { p, q } => dot(&a, &b, p, q, lambda[g.first_equation]),
                 Primitive::Angle { p, e1, e2, motion } => {
                     let phi = motion.angle(t);
                     let q = phi.sin() * e1 + phi.cos() * e2;
-                    GroupLinearization::One(dot(&a, &b, p, &q, lambda[g.first_equation]))
+                    dot(&a, &b, p, &q, lambda[g.first_equation])
                 }
             };
-            visit(g.a, g.b, g.first_equation, lin);
+            visit(g.a, g.b, g.first_equation, &lin);
         }
     }
 
@@ -225,31 +226,35 @@ impl Constraints {
     {
         let zeros = vec![0.0; self.count];
         let mut out = vec![0.0; self.count];
-        self.for_each(t, &zeros, pose, |_, _, k, lin| match lin {
-            GroupLinearization::Three(l) => out[k..k + 3].copy_from_slice(l.value.as_slice()),
-            GroupLinearization::One(l) => out[k] = l.value[0],
+        self.for_each(t, &zeros, pose, |_, _, k, lin| {
+            out[k..k + lin.rows].copy_from_slice(&lin.value[..lin.rows]);
         });
         out
     }
 }
 
-pub enum GroupLinearization {
-    Three(Linearization<3>),
-    One(Linearization<1>),
-}
-
-fn point(a: &Pose, b: &Pose, ra: &Vector3<f64>, rb: &Vector3<f64>, lambda: &Vector3<f64>) -> Linearization<3> {
+fn point(
+    a: &Pose,
+    b: &Pose,
+    ra: &Vector3<f64>,
+    rb: &Vector3<f64>,
+    lambda: &Vector3<f64>,
+) -> Linearization {
     let wa = a.r * ra;
     let wb = b.r * rb;
     let value = b.x + wb - a.x - wa;
-    let mut ja = SMatrix::<f64, 3, 6>::zeros();
-    ja.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-Matrix3::identity()));
-    ja.fixed_view_mut::<3, 3>(0, 3)
-        .copy_from(&(a.r.to_rotation_matrix().matrix() * skew(ra)));
-    let mut jb = SMatrix::<f64, 3, 6>::zeros();
-    jb.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
-    jb.fixed_view_mut::<3, 3>(0, 3)
-        .copy_from(&(-b.r.to_rotation_matrix().matrix() * skew(rb)));
+    // Rows of ∂Φ/∂θ: −R_a r̃_a on a's side is +R_a r̃_a for Φ = … − R_a r_a; x columns are ∓I.
+    let ta = a.r.to_rotation_matrix().into_inner() * skew(ra);
+    let tb = -b.r.to_rotation_matrix().into_inner() * skew(rb);
+    let mut jac = [[Vector6::zeros(); 3]; 2];
+    for r in 0..3 {
+        jac[0][r][r] = -1.0;
+        jac[1][r][r] = 1.0;
+        for c in 0..3 {
+            jac[0][r][3 + c] = ta[(r, c)];
+            jac[1][r][3 + c] = tb[(r, c)];
+        }
+    }
     let mut kaa = Matrix6::zeros();
     kaa.fixed_view_mut::<3, 3>(3, 3)
         .copy_from(&(-skew(ra) * skew(&a.r.inverse_transform_vector(lambda))));
@@ -257,33 +262,36 @@ fn point(a: &Pose, b: &Pose, ra: &Vector3<f64>, rb: &Vector3<f64>, lambda: &Vect
     kbb.fixed_view_mut::<3, 3>(3, 3)
         .copy_from(&(skew(rb) * skew(&b.r.inverse_transform_vector(lambda))));
     Linearization {
-        value,
-        jac: [ja, jb],
+        rows: 3,
+        value: value.into(),
+        jac,
         k: [kaa, Matrix6::zeros(), Matrix6::zeros(), kbb],
     }
 }
 
-fn dot(a: &Pose, b: &Pose, p: &Vector3<f64>, q: &Vector3<f64>, lambda: f64) -> Linearization<1> {
+fn dot(a: &Pose, b: &Pose, p: &Vector3<f64>, q: &Vector3<f64>, lambda: f64) -> Linearization {
     let va = a.r * p;
     let vb = b.r * q;
-    let value = SMatrix::<f64, 1, 1>::new(va.dot(&vb));
     let a_b = a.r.inverse_transform_vector(&vb); // R_aᵀ b
     let b_a = b.r.inverse_transform_vector(&va); // R_bᵀ a
-    let mut ja = SMatrix::<f64, 1, 6>::zeros();
-    ja.fixed_view_mut::<1, 3>(0, 3).copy_from(&p.cross(&a_b).transpose());
-    let mut jb = SMatrix::<f64, 1, 6>::zeros();
-    jb.fixed_view_mut::<1, 3>(0, 3).copy_from(&q.cross(&b_a).transpose());
+    let mut jac = [[Vector6::zeros(); 3]; 2];
+    jac[0][0].fixed_rows_mut::<3>(3).copy_from(&p.cross(&a_b));
+    jac[1][0].fixed_rows_mut::<3>(3).copy_from(&q.cross(&b_a));
     let rab = (a.r.inverse() * b.r).to_rotation_matrix().into_inner();
     let (sp, sq) = (skew(p), skew(q));
     let mut k = [Matrix6::zeros(); 4];
-    k[0].fixed_view_mut::<3, 3>(3, 3).copy_from(&(lambda * sp * skew(&a_b)));
-    k[1].fixed_view_mut::<3, 3>(3, 3).copy_from(&(-lambda * sp * rab * sq));
+    k[0].fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(lambda * sp * skew(&a_b)));
+    k[1].fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(-lambda * sp * rab * sq));
     k[2].fixed_view_mut::<3, 3>(3, 3)
         .copy_from(&(-lambda * sq * rab.transpose() * sp));
-    k[3].fixed_view_mut::<3, 3>(3, 3).copy_from(&(lambda * sq * skew(&b_a)));
+    k[3].fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(lambda * sq * skew(&b_a)));
     Linearization {
-        value,
-        jac: [ja, jb],
+        rows: 1,
+        value: [va.dot(&vb), 0.0, 0.0],
+        jac,
         k,
     }
 }
@@ -312,7 +320,13 @@ impl HingeSpring {
 
     /// The tangent keeps the first-order part k ∂φᵀ∂φ; the curvature term kφ ∂²φ is dropped, which
     /// is exact at φ = 0 and costs only Newton iterations elsewhere.
-    pub fn linearize(&self, a: &Pose, b: &Pose, va: &Vector6<f64>, vb: &Vector6<f64>) -> SpringLinearization {
+    pub fn linearize(
+        &self,
+        a: &Pose,
+        b: &Pose,
+        va: &Vector6<f64>,
+        vb: &Vector6<f64>,
+    ) -> SpringLinearization {
         let (phi, na, nb) = self.angle(a, b);
         let wa = Vector3::new(va[3], va[4], va[5]);
         let wb = Vector3::new(vb[3], vb[4], vb[5]);
@@ -326,8 +340,12 @@ impl HingeSpring {
             force[i].fixed_rows_mut::<3>(3).copy_from(&(moment * gi));
             for (j, gj) in grads.iter().enumerate() {
                 let outer = gi * gj.transpose();
-                k[2 * i + j].fixed_view_mut::<3, 3>(3, 3).copy_from(&(self.stiffness * outer));
-                g[2 * i + j].fixed_view_mut::<3, 3>(3, 3).copy_from(&(self.damping * outer));
+                k[2 * i + j]
+                    .fixed_view_mut::<3, 3>(3, 3)
+                    .copy_from(&(self.stiffness * outer));
+                g[2 * i + j]
+                    .fixed_view_mut::<3, 3>(3, 3)
+                    .copy_from(&(self.damping * outer));
             }
         }
         SpringLinearization {

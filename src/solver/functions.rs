@@ -8,9 +8,13 @@ use crate::solver::error::ModelError;
 pub enum TimeFunction {
     Constant,
     /// Linear rise from 0 at t = 0 to 1 at t = duration, then 1.
-    Ramp { duration_s: f64 },
+    Ramp {
+        duration_s: f64,
+    },
     /// 0 before `at_s`, 1 from `at_s` on.
-    Step { at_s: f64 },
+    Step {
+        at_s: f64,
+    },
     /// offset + amplitude·sin(2πft + phase).
     Sinusoid {
         amplitude: f64,
@@ -61,10 +65,13 @@ pub struct Table {
 impl Table {
     pub fn new(points: &[[f64; 2]], what: &str) -> Result<Self, ModelError> {
         if points.is_empty() {
-            return Err(ModelError::invalid(what, "a table needs at least one point"));
+            return Err(ModelError::invalid(
+                what,
+                "a table needs at least one point",
+            ));
         }
         for w in points.windows(2) {
-            if !(w[1][0] > w[0][0]) {
+            if w[1][0].partial_cmp(&w[0][0]) != Some(std::cmp::Ordering::Greater) {
                 return Err(ModelError::invalid(
                     what,
                     format!(
@@ -74,8 +81,14 @@ impl Table {
                 ));
             }
         }
-        if points.iter().any(|p| !p[0].is_finite() || !p[1].is_finite()) {
-            return Err(ModelError::invalid(what, "table entries must be finite numbers"));
+        if points
+            .iter()
+            .any(|p| !p[0].is_finite() || !p[1].is_finite())
+        {
+            return Err(ModelError::invalid(
+                what,
+                "table entries must be finite numbers",
+            ));
         }
         Ok(Self {
             t: points.iter().map(|p| p[0]).collect(),

@@ -317,8 +317,7 @@ mod tests {
                 let (xe, re) = se3_exp(&e);
                 let xb = x + r * xe;
                 let rb = r * re;
-                let dp =
-                    se3_relative_log(&Vector3::zeros(), &UnitQuaternion::identity(), &xb, &rb);
+                let dp = se3_relative_log(&Vector3::zeros(), &UnitQuaternion::identity(), &xb, &rb);
                 e[i] = -h;
                 let (xe, re) = se3_exp(&e);
                 let dm = se3_relative_log(
@@ -346,7 +345,8 @@ mod tests {
                     let h = 1e-6;
                     let mut e = Vector6::zeros();
                     e[i] = h;
-                    let f = |dd: Vector6<f64>| Se3InverseTangent::new(&dd).plus().transpose() * sigma;
+                    let f =
+                        |dd: Vector6<f64>| Se3InverseTangent::new(&dd).plus().transpose() * sigma;
                     let fd = (f(sign * d + e) - f(sign * d - e)) / (2.0 * h);
                     assert!((fd - z.column(i)).norm() < 1e-7, "sign {sign} col {i}");
                 }
@@ -356,7 +356,10 @@ mod tests {
 
     #[test]
     fn so3_tangents_are_inverse() {
-        for psi in [Vector3::new(1e-5, 2e-5, -1e-5), Vector3::new(0.4, -1.2, 2.0)] {
+        for psi in [
+            Vector3::new(1e-5, 2e-5, -1e-5),
+            Vector3::new(0.4, -1.2, 2.0),
+        ] {
             let e = (so3_tangent(&psi) * so3_tangent_inv(&psi) - Matrix3::identity()).norm();
             assert!(e < 1e-13);
         }

@@ -66,7 +66,10 @@ impl Section {
         let tol = 1e-9 * m.abs().max().max(f64::MIN_POSITIVE);
         let asym = (m - m.transpose()).abs().max();
         if asym > tol {
-            return Err(ModelError::invalid(what, "the 6×6 mass matrix must be symmetric"));
+            return Err(ModelError::invalid(
+                what,
+                "the 6×6 mass matrix must be symmetric",
+            ));
         }
         let trans = m.fixed_view::<3, 3>(0, 0);
         if (trans - Matrix3::identity() * mass).abs().max() > tol {
@@ -76,7 +79,10 @@ impl Section {
             ));
         }
         if mass < 0.0 {
-            return Err(ModelError::invalid(what, "mass per length must be non-negative"));
+            return Err(ModelError::invalid(
+                what,
+                "mass per length must be non-negative",
+            ));
         }
         let coupling = m.fixed_view::<3, 3>(3, 0).into_owned();
         if (coupling + coupling.transpose()).abs().max() > tol {
@@ -315,7 +321,12 @@ impl ReferenceLine {
 }
 
 impl Model {
-    pub fn add_node(&mut self, label: String, position: Vector3<f64>, orientation: UnitQuaternion<f64>) -> usize {
+    pub fn add_node(
+        &mut self,
+        label: String,
+        position: Vector3<f64>,
+        orientation: UnitQuaternion<f64>,
+    ) -> usize {
         self.nodes.push(Node {
             label,
             position,
@@ -344,7 +355,10 @@ impl Model {
     pub fn add_beam(&mut self, spec: &BeamSpec) -> Result<usize, ModelError> {
         let what = format!("beam '{}'", spec.name);
         if spec.elements == 0 {
-            return Err(ModelError::invalid(format!("{what}.elements"), "must be at least 1"));
+            return Err(ModelError::invalid(
+                format!("{what}.elements"),
+                "must be at least 1",
+            ));
         }
         let keys = match &spec.line {
             ReferenceLine::Polyline(p) => {
@@ -384,7 +398,10 @@ impl Model {
                     ));
                 }
                 if *sweep_rad == 0.0 || !sweep_rad.is_finite() {
-                    return Err(ModelError::invalid(format!("{what}.arc.sweep_deg"), "must be non-zero"));
+                    return Err(ModelError::invalid(
+                        format!("{what}.arc.sweep_deg"),
+                        "must be non-zero",
+                    ));
                 }
                 2
             }
@@ -392,10 +409,15 @@ impl Model {
         if !spec.twist_rad.is_empty() && spec.twist_rad.len() != keys {
             return Err(ModelError::invalid(
                 format!("{what}.twist_deg"),
-                format!("needs one value per key point ({keys}), got {}", spec.twist_rad.len()),
+                format!(
+                    "needs one value per key point ({keys}), got {}",
+                    spec.twist_rad.len()
+                ),
             ));
         }
-        let per_length = spec.section.inertia_per_length(&format!("{what}.section"))?;
+        let per_length = spec
+            .section
+            .inertia_per_length(&format!("{what}.section"))?;
         let total = spec.line.length();
         let mut stations: Vec<f64> = (0..=spec.elements)
             .map(|i| total * i as f64 / spec.elements as f64)
@@ -433,7 +455,9 @@ impl Model {
             if proj.norm() < 1e-6 * axis2.norm().max(1e-300) {
                 return Err(ModelError::invalid(
                     format!("{what}.section_axis2"),
-                    format!("is parallel to the reference line at s={s}; choose a direction across it"),
+                    format!(
+                        "is parallel to the reference line at s={s}; choose a direction across it"
+                    ),
                 ));
             }
             let e2 = proj.normalize();
@@ -487,7 +511,10 @@ impl Model {
     }
 
     pub fn body(&self, name: &str) -> Option<usize> {
-        self.bodies.iter().find(|(n, _)| n == name).map(|&(_, id)| id)
+        self.bodies
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|&(_, id)| id)
     }
 
     /// Number of scalar constraint equations.

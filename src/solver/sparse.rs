@@ -83,12 +83,20 @@ impl Pattern {
 
     /// Row indices of column `col`.
     pub fn column(&self, col: usize) -> impl Iterator<Item = usize> + '_ {
-        self.row_idx[self.col_ptr[col]..self.col_ptr[col + 1]].iter().copied()
+        self.row_idx[self.col_ptr[col]..self.col_ptr[col + 1]]
+            .iter()
+            .copied()
     }
 
     /// Values of column `col` from a value array in this pattern's order.
-    pub fn column_values<'v>(&self, col: usize, values: &'v [f64]) -> impl Iterator<Item = f64> + 'v {
-        values[self.col_ptr[col]..self.col_ptr[col + 1]].iter().copied()
+    pub fn column_values<'v>(
+        &self,
+        col: usize,
+        values: &'v [f64],
+    ) -> impl Iterator<Item = f64> + 'v {
+        values[self.col_ptr[col]..self.col_ptr[col + 1]]
+            .iter()
+            .copied()
     }
 
     pub fn nnz(&self) -> usize {
@@ -102,7 +110,10 @@ impl Pattern {
     /// Slot of entry (row, col), by binary search in the column.
     pub fn slot(&self, row: usize, col: usize) -> Option<usize> {
         let (lo, hi) = (self.col_ptr[col], self.col_ptr[col + 1]);
-        self.row_idx[lo..hi].binary_search(&row).ok().map(|p| lo + p)
+        self.row_idx[lo..hi]
+            .binary_search(&row)
+            .ok()
+            .map(|p| lo + p)
     }
 
     /// Slots of constraint equation k's row in the six columns of node j.

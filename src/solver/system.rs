@@ -7,10 +7,10 @@
 //! statics) and the multiplier unknowns are μ = row_scale·λ, which balances the saddle-point system
 //! (Bottasso, Dopico & Trainelli 2008).
 
-use nalgebra::{Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 
 use crate::solver::beam::{self, NodeView};
-use crate::solver::constraint::{Constraints, GroupLinearization, Pose};
+use crate::solver::constraint::{Constraints, Pose};
 use crate::solver::lie::{skew, so3_exp};
 use crate::solver::model::{Endpoint, Model, NodeInertia};
 use crate::solver::sparse::{BlockSlots, Pattern};
@@ -72,7 +72,8 @@ impl State {
 }
 
 static ORIGIN: Vector3<f64> = Vector3::new(0.0, 0.0, 0.0);
-static IDENTITY: UnitQuaternion<f64> = UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(1.0, 0.0, 0.0, 0.0));
+static IDENTITY: UnitQuaternion<f64> =
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(1.0, 0.0, 0.0, 0.0));
 
 /// A derivative block of state-dependent applied loads.
 #[derive(Debug, Clone)]
@@ -146,13 +147,21 @@ impl System {
     pub fn new(model: Model, providers: Vec<Box<dyn LoadProvider>>) -> Self {
         let constraints = Constraints::new(&model);
         let n = model.nodes.len();
-        let mut pairs: Vec<(usize, usize)> = model.elements.iter().map(|e| (e.nodes[0], e.nodes[1])).collect();
+        let mut pairs: Vec<(usize, usize)> = model
+            .elements
+            .iter()
+            .map(|e| (e.nodes[0], e.nodes[1]))
+            .collect();
         pairs.extend(constraints.node_pairs());
         for p in &providers {
             pairs.extend(p.couplings());
         }
         let pattern = Pattern::new(n, &pairs, &constraints.equation_nodes());
-        let block = |i, j| pattern.block(i, j).expect("pattern contains every coupled block");
+        let block = |i, j| {
+            pattern
+                .block(i, j)
+                .expect("pattern contains every coupled block")
+        };
         let element_slots = model
             .elements
             .iter()
@@ -172,8 +181,12 @@ impl System {
                     .map(|&i| {
                         (
                             i,
-                            pattern.equation_row_slots(k, i).expect("equation row in pattern"),
-                            pattern.equation_column_slot(k, i).expect("equation column in pattern"),
+                            pattern
+                                .equation_row_slots(k, i)
+                                .expect("equation row in pattern"),
+                            pattern
+                                .equation_column_slot(k, i)
+                                .expect("equation column in pattern"),
                         )
                     })
                     .collect(),
@@ -243,7 +256,10 @@ impl System {
             );
             add_rows(&mut self.residual, i, &(s * lin.force));
             if matrix {
-                let m = s * (c.mass * lin.mass + c.damping * lin.gyro + c.stiffness * times_tangent(&lin.stiffness, tcol(i)));
+                let m = s
+                    * (c.mass * lin.mass
+                        + c.damping * lin.gyro
+                        + c.stiffness * times_tangent(&lin.stiffness, tcol(i)));
                 add_block(&mut self.values, &self.node_slots[i], &m);
             }
         }
@@ -267,10 +283,21 @@ impl System {
                 k.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-skew(&mb)));
                 (load.force * f, mb)
             };
-            let g = Vector6::new(force.x, force.y, force.z, moment_body.x, moment_body.y, moment_body.z);
+            let g = Vector6::new(
+                force.x,
+                force.y,
+                force.z,
+                moment_body.x,
+                moment_body.y,
+                moment_body.z,
+            );
             add_rows(&mut self.residual, i, &(-s * g));
             if matrix {
-                add_block(&mut self.values, &self.node_slots[i], &(s * c.stiffness * times_tangent(&k, tcol(i))));
+                add_block(
+                    &mut self.values,
+                    &self.node_slots[i],
+                    &(s * c.stiffness * times_tangent(&k, tcol(i))),
+                );
             }
         }
         for load in &self.model.distributed_loads {
@@ -282,11 +309,19 @@ impl System {
                     let r = &state.rotation[i];
                     let mb = r.inverse_transform_vector(&load.moment_per_length) * half;
                     let fg = load.force_per_length * half;
-                    add_rows(&mut self.residual, i, &(-s * Vector6::new(fg.x, fg.y, fg.z, mb.x, mb.y, mb.z)));
+                    add_rows(
+                        &mut self.residual,
+                        i,
+                        &(-s * Vector6::new(fg.x, fg.y, fg.z, mb.x, mb.y, mb.z)),
+                    );
                     if matrix {
                         let mut k = Matrix6::zeros();
                         k.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-skew(&mb)));
-                        add_block(&mut self.values, &self.node_slots[i], &(s * c.stiffness * times_tangent(&k, tcol(i))));
+                        add_block(
+                            &mut self.values,
+                            &self.node_slots[i],
+                            &(s * c.stiffness * times_tangent(&k, tcol(i))),
+                        );
                     }
                 }
             }
@@ -294,7 +329,10 @@ impl System {
         // State-dependent loads.
         if !self.providers.is_empty() {
             let n = self.model.nodes.len();
-            self.applied.force.iter_mut().for_each(|f| *f = Vector6::zeros());
+            self.applied
+                .force
+                .iter_mut()
+                .for_each(|f| *f = Vector6::zeros());
             self.applied.jacobian.clear();
             for p in self.providers.iter_mut() {
                 p.evaluate(c.time, state, &mut self.applied);
@@ -306,7 +344,10 @@ impl System {
             if matrix {
                 for jb in &self.applied.jacobian {
                     if let Some(slots) = self.pattern.block(jb.row, jb.col) {
-                        let m = -s * (c.mass * jb.da + c.damping * jb.dv + c.stiffness * times_tangent(&jb.dq, tcol(jb.col)));
+                        let m = -s
+                            * (c.mass * jb.da
+                                + c.damping * jb.dv
+                                + c.stiffness * times_tangent(&jb.dq, tcol(jb.col)));
                         add_block(&mut self.values, &slots, &m);
                     }
                 }
@@ -319,7 +360,12 @@ impl System {
                 Endpoint::Ground => zero,
                 Endpoint::Node(i) => state.velocity[i],
             };
-            let lin = spring.linearize(&state.pose(spring.a), &state.pose(spring.b), &vel(spring.a), &vel(spring.b));
+            let lin = spring.linearize(
+                &state.pose(spring.a),
+                &state.pose(spring.b),
+                &vel(spring.a),
+                &vel(spring.b),
+            );
             let ends = [spring.a, spring.b];
             for (ei, e) in ends.iter().enumerate() {
                 let Endpoint::Node(i) = *e else { continue };
@@ -329,7 +375,9 @@ impl System {
                 }
                 for (ej, f) in ends.iter().enumerate() {
                     let Endpoint::Node(j) = *f else { continue };
-                    let m = s * (c.stiffness * times_tangent(&lin.k[2 * ei + ej], tcol(j)) + c.damping * lin.g[2 * ei + ej]);
+                    let m = s
+                        * (c.stiffness * times_tangent(&lin.k[2 * ei + ej], tcol(j))
+                            + c.damping * lin.g[2 * ei + ej]);
                     if let Some(slots) = self.pattern.block(i, j) {
                         add_block(&mut self.values, &slots, &m);
                     }
@@ -342,73 +390,72 @@ impl System {
         let values = &mut self.values;
         let equation_slots = &self.equation_slots;
         let pattern = &self.pattern;
-        self.constraints.for_each(c.time, &state.multipliers, |e| state.pose(e), |ea, eb, k0, lin| {
-            let ends = [ea, eb];
-            let (n_eq, value, jac, kk): (usize, Vec<f64>, [Vec<SMatrix<f64, 1, 6>>; 2], [Matrix6<f64>; 4]) = match lin {
-                GroupLinearization::Three(l) => (
-                    3,
-                    l.value.as_slice().to_vec(),
-                    [
-                        (0..3).map(|r| l.jac[0].fixed_rows::<1>(r).into_owned()).collect(),
-                        (0..3).map(|r| l.jac[1].fixed_rows::<1>(r).into_owned()).collect(),
-                    ],
-                    l.k,
-                ),
-                GroupLinearization::One(l) => (1, vec![l.value[0]], [vec![l.jac[0]], vec![l.jac[1]]], l.k),
-            };
-            for r in 0..n_eq {
-                let k = k0 + r;
-                residual[base + k] = value[r];
-                let lambda = state.multipliers[k];
-                for (ei, e) in ends.iter().enumerate() {
-                    let Endpoint::Node(i) = *e else { continue };
-                    let row = jac[ei][r];
-                    for cc in 0..6 {
-                        residual[6 * i + cc] += s * row[cc] * lambda;
-                    }
-                    if matrix {
-                        let row_t = match c.rotation_tangent {
-                            Some(t) => {
-                                let rot = row.fixed_columns::<3>(3) * t[i];
-                                let mut out = row;
-                                out.fixed_columns_mut::<3>(3).copy_from(&rot);
-                                out
-                            }
-                            None => row,
-                        };
-                        let slots = equation_slots[k]
-                            .nodes
-                            .iter()
-                            .find(|(n, _, _)| *n == i)
-                            .expect("equation slots for every endpoint node");
+        let tangent = c.rotation_tangent;
+        self.constraints.for_each(
+            c.time,
+            &state.multipliers,
+            |e| state.pose(e),
+            |ea, eb, k0, lin| {
+                let ends = [ea, eb];
+                for r in 0..lin.rows {
+                    let k = k0 + r;
+                    residual[base + k] = lin.value[r];
+                    let lambda = state.multipliers[k];
+                    for (ei, e) in ends.iter().enumerate() {
+                        let Endpoint::Node(i) = *e else { continue };
+                        let row = &lin.jac[ei][r];
                         for cc in 0..6 {
-                            values[slots.1[cc]] += row_t[cc];
-                            values[slots.2 + cc] += row[cc];
+                            residual[6 * i + cc] += s * row[cc] * lambda;
+                        }
+                        if !matrix {
+                            continue;
+                        }
+                        let mut row_t = *row;
+                        if let Some(t) = tangent {
+                            let rot = t[i].transpose() * row.fixed_rows::<3>(3);
+                            row_t.fixed_rows_mut::<3>(3).copy_from(&rot);
+                        }
+                        let Some(&(_, row_slots, col_slot)) =
+                            equation_slots[k].nodes.iter().find(|(n, _, _)| *n == i)
+                        else {
+                            continue;
+                        };
+                        for cc in 0..6 {
+                            values[row_slots[cc]] += row_t[cc];
+                            values[col_slot + cc] += row[cc];
                         }
                     }
                 }
-            }
-            if matrix {
-                for (ei, e) in ends.iter().enumerate() {
-                    let Endpoint::Node(i) = *e else { continue };
-                    for (ej, f) in ends.iter().enumerate() {
-                        let Endpoint::Node(j) = *f else { continue };
-                        let m = s * c.stiffness * times_tangent(&kk[2 * ei + ej], c.rotation_tangent.map(|t| &t[j]));
-                        if let Some(slots) = pattern.block(i, j) {
-                            add_block(values, &slots, &m);
+                if matrix {
+                    for (ei, e) in ends.iter().enumerate() {
+                        let Endpoint::Node(i) = *e else { continue };
+                        for (ej, f) in ends.iter().enumerate() {
+                            let Endpoint::Node(j) = *f else { continue };
+                            let m = s
+                                * c.stiffness
+                                * times_tangent(&lin.k[2 * ei + ej], tangent.map(|t| &t[j]));
+                            if let Some(slots) = pattern.block(i, j) {
+                                add_block(values, &slots, &m);
+                            }
                         }
                     }
                 }
-            }
-        });
+            },
+        );
     }
 
     /// Describes the unknown or equation with index `dof`, for diagnostics.
     pub fn describe_dof(&self, dof: usize) -> String {
         let n = self.model.nodes.len();
         if dof < 6 * n {
-            let names = ["force x", "force y", "force z", "moment 1", "moment 2", "moment 3"];
-            format!("{} equation of {}", names[dof % 6], self.model.nodes[dof / 6].label)
+            let names = [
+                "force x", "force y", "force z", "moment 1", "moment 2", "moment 3",
+            ];
+            format!(
+                "{} equation of {}",
+                names[dof % 6],
+                self.model.nodes[dof / 6].label
+            )
         } else {
             let mut k = dof - 6 * n;
             for j in &self.model.joints {
@@ -486,9 +533,11 @@ pub fn mass_matrix(n: &NodeInertia, r: &UnitQuaternion<f64>) -> Matrix6<f64> {
     let rm = r.to_rotation_matrix().into_inner();
     let s = skew(&n.first_moment);
     let mut m = Matrix6::zeros();
-    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * n.mass));
+    m.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(Matrix3::identity() * n.mass));
     m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-rm * s));
-    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(s * rm.transpose()));
+    m.fixed_view_mut::<3, 3>(3, 0)
+        .copy_from(&(s * rm.transpose()));
     m.fixed_view_mut::<3, 3>(3, 3).copy_from(&n.inertia);
     m
 }
@@ -521,7 +570,9 @@ pub fn inertia(
     // Gravity.
     force.fixed_rows_mut::<3>(0).copy_from(&(-n.mass * gravity));
     force.fixed_rows_mut::<3>(3).copy_from(&(-ss * g_body));
-    stiffness.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-ss * skew(&g_body)));
+    stiffness
+        .fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(-ss * skew(&g_body)));
     let mass = mass_matrix(n, r);
     if dynamic {
         let xdd = Vector3::new(a[0], a[1], a[2]);
@@ -535,12 +586,15 @@ pub fn inertia(
         let f_rot = ss * xdd_body + n.inertia * wd + wt * jw;
         force += Vector6::new(f_lin.x, f_lin.y, f_lin.z, f_rot.x, f_rot.y, f_rot.z);
         let mut k = Matrix6::zeros();
-        k.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-rm * skew(&body)));
-        k.fixed_view_mut::<3, 3>(3, 3).copy_from(&(ss * skew(&xdd_body)));
+        k.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(-rm * skew(&body)));
+        k.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(ss * skew(&xdd_body)));
         stiffness += k;
         gyro.fixed_view_mut::<3, 3>(0, 3)
             .copy_from(&(rm * (-skew(&(wt * s)) - wt * ss)));
-        gyro.fixed_view_mut::<3, 3>(3, 3).copy_from(&(wt * n.inertia - skew(&jw)));
+        gyro.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(wt * n.inertia - skew(&jw)));
     }
     InertiaLinearization {
         force,
@@ -554,7 +608,9 @@ pub fn inertia(
 mod tests {
     use super::*;
     use crate::solver::functions::{Motion, MotionKind, TimeFunction};
-    use crate::solver::model::{BeamSpec, DistributedLoad, Joint, JointKind, PointLoad, ReferenceLine, Section};
+    use crate::solver::model::{
+        BeamSpec, DistributedLoad, Joint, JointKind, PointLoad, ReferenceLine, Section,
+    };
 
     /// A model that exercises every contribution: a curved, twisted, damped beam with mass offsets,
     /// a clamp, a rigid body on a sprung revolute, a prescribed revolute, a spherical joint, a rigid
@@ -569,10 +625,12 @@ mod tests {
         c[(4, 0)] = 3.0;
         let mut m = Matrix6::zeros();
         let s = skew(&Vector3::new(0.0, 0.02, -0.01));
-        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * 0.5));
+        m.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * 0.5));
         m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-0.5 * s));
         m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(0.5 * s));
-        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&Matrix3::from_diagonal(&Vector3::new(0.02, 0.01, 0.015)));
+        m.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&Matrix3::from_diagonal(&Vector3::new(0.02, 0.01, 0.015)));
         model
             .add_beam(&BeamSpec {
                 name: "b".into(),
@@ -600,14 +658,33 @@ mod tests {
             Vector3::new(1.5, 0.4, 0.2),
             UnitQuaternion::from_scaled_axis(Vector3::new(0.2, 0.1, -0.3)),
         );
-        let arm = model.add_body("arm", 0.3, Matrix3::from_diagonal(&Vector3::new(0.01, 0.02, 0.03)), Vector3::new(1.0, 1.0, 0.5), UnitQuaternion::identity());
+        let arm = model.add_body(
+            "arm",
+            0.3,
+            Matrix3::from_diagonal(&Vector3::new(0.01, 0.02, 0.03)),
+            Vector3::new(1.0, 1.0, 0.5),
+            UnitQuaternion::identity(),
+        );
         let tip = *model.beams[0].nodes.last().unwrap();
         let frame = Matrix3::from_columns(&[Vector3::x(), Vector3::y(), Vector3::z()]);
-        let tilted = UnitQuaternion::from_scaled_axis(Vector3::new(0.3, -0.2, 0.1)).to_rotation_matrix().into_inner();
-        model.joints.push(Joint { name: "clamp".into(), kind: JointKind::Clamp, a: Endpoint::Ground, b: Endpoint::Node(0), point: Vector3::zeros(), frame });
+        let tilted = UnitQuaternion::from_scaled_axis(Vector3::new(0.3, -0.2, 0.1))
+            .to_rotation_matrix()
+            .into_inner();
+        model.joints.push(Joint {
+            name: "clamp".into(),
+            kind: JointKind::Clamp,
+            a: Endpoint::Ground,
+            b: Endpoint::Node(0),
+            point: Vector3::zeros(),
+            frame,
+        });
         model.joints.push(Joint {
             name: "hinge".into(),
-            kind: JointKind::Revolute { stiffness: 5.0, damping: 0.3, prescribed: None },
+            kind: JointKind::Revolute {
+                stiffness: 5.0,
+                damping: 0.3,
+                prescribed: None,
+            },
             a: Endpoint::Node(tip),
             b: Endpoint::Node(hub),
             point: Vector3::new(1.2, 0.5, 0.1),
@@ -618,17 +695,51 @@ mod tests {
             kind: JointKind::Revolute {
                 stiffness: 0.0,
                 damping: 0.0,
-                prescribed: Some(Motion { kind: MotionKind::Sinusoid { amplitude_rad: 0.5, frequency_hz: 2.0, phase_rad: 0.3, offset_rad: 0.1 }, ramp_s: 0.0 }),
+                prescribed: Some(Motion {
+                    kind: MotionKind::Sinusoid {
+                        amplitude_rad: 0.5,
+                        frequency_hz: 2.0,
+                        phase_rad: 0.3,
+                        offset_rad: 0.1,
+                    },
+                    ramp_s: 0.0,
+                }),
             },
             a: Endpoint::Node(hub),
             b: Endpoint::Node(arm),
             point: Vector3::new(1.3, 0.8, 0.3),
             frame,
         });
-        model.joints.push(Joint { name: "ball".into(), kind: JointKind::Spherical, a: Endpoint::Ground, b: Endpoint::Node(arm), point: Vector3::new(1.0, 1.2, 0.5), frame });
-        model.joints.push(Joint { name: "weld".into(), kind: JointKind::Rigid, a: Endpoint::Node(1), b: Endpoint::Node(arm), point: Vector3::new(0.9, 0.9, 0.4), frame });
-        model.point_loads.push(PointLoad { node: tip, force: Vector3::new(1.0, 2.0, -0.5), moment: Vector3::new(0.3, -0.2, 0.4), follower: false, time: TimeFunction::Constant });
-        model.point_loads.push(PointLoad { node: hub, force: Vector3::new(-0.4, 0.2, 0.9), moment: Vector3::new(0.1, 0.5, -0.3), follower: true, time: TimeFunction::Constant });
+        model.joints.push(Joint {
+            name: "ball".into(),
+            kind: JointKind::Spherical,
+            a: Endpoint::Ground,
+            b: Endpoint::Node(arm),
+            point: Vector3::new(1.0, 1.2, 0.5),
+            frame,
+        });
+        model.joints.push(Joint {
+            name: "weld".into(),
+            kind: JointKind::Rigid,
+            a: Endpoint::Node(1),
+            b: Endpoint::Node(arm),
+            point: Vector3::new(0.9, 0.9, 0.4),
+            frame,
+        });
+        model.point_loads.push(PointLoad {
+            node: tip,
+            force: Vector3::new(1.0, 2.0, -0.5),
+            moment: Vector3::new(0.3, -0.2, 0.4),
+            follower: false,
+            time: TimeFunction::Constant,
+        });
+        model.point_loads.push(PointLoad {
+            node: hub,
+            force: Vector3::new(-0.4, 0.2, 0.9),
+            moment: Vector3::new(0.1, 0.5, -0.3),
+            follower: true,
+            time: TimeFunction::Constant,
+        });
         model.distributed_loads.push(DistributedLoad {
             elements: vec![0, 1, 2],
             force_per_length: Vector3::new(0.2, 0.1, 0.3),
@@ -642,9 +753,21 @@ mod tests {
         let mut st = State::reference(model);
         for i in 0..st.position.len() {
             let f = i as f64 + 1.0;
-            st.position[i] += Vector3::new(0.01 * f.sin(), 0.02 * f.cos(), -0.015 * (2.0 * f).sin());
-            st.rotation[i] *= so3_exp(&Vector3::new(0.1 * f.cos(), -0.2 * f.sin(), 0.15 * (3.0 * f).cos()));
-            st.velocity[i] = Vector6::new(0.3 * f.sin(), -0.2, 0.1 * f, 0.5 * f.cos(), -0.4, 0.2 * f.sin());
+            st.position[i] +=
+                Vector3::new(0.01 * f.sin(), 0.02 * f.cos(), -0.015 * (2.0 * f).sin());
+            st.rotation[i] *= so3_exp(&Vector3::new(
+                0.1 * f.cos(),
+                -0.2 * f.sin(),
+                0.15 * (3.0 * f).cos(),
+            ));
+            st.velocity[i] = Vector6::new(
+                0.3 * f.sin(),
+                -0.2,
+                0.1 * f,
+                0.5 * f.cos(),
+                -0.4,
+                0.2 * f.sin(),
+            );
             st.acceleration[i] = Vector6::new(-0.5, 0.7 * f.cos(), 0.2, 0.3, -0.6 * f.sin(), 0.9);
         }
         for (k, l) in st.multipliers.iter_mut().enumerate() {
@@ -653,11 +776,16 @@ mod tests {
         st
     }
 
+    #[allow(clippy::needless_range_loop)]
     fn dense(system: &System) -> Vec<Vec<f64>> {
         let n = system.size();
         let mut m = vec![vec![0.0; n]; n];
         for col in 0..n {
-            for (row, v) in system.pattern.column(col).zip(system.pattern.column_values(col, &system.values)) {
+            for (row, v) in system
+                .pattern
+                .column(col)
+                .zip(system.pattern.column_values(col, &system.values))
+            {
                 m[row][col] += v;
             }
         }
@@ -670,6 +798,7 @@ mod tests {
     /// and damped beams the configuration dependence of their damping forces, so both are off here
     /// for the configuration check; tolerance 1e-6 relative to the matrix scale.
     #[test]
+    #[allow(clippy::needless_range_loop)]
     fn iteration_matrix_is_the_residual_derivative() {
         let mut model = kitchen_sink();
         for j in model.joints.iter_mut() {
@@ -751,7 +880,12 @@ mod tests {
                 for row in 0..6 * n {
                     let fd = (rp[row] - rm[row]) / (2.0 * h);
                     let err = (fd - m[row][col]).abs();
-                    assert!(err < 1e-6 * scale.max(1.0), "{} derivative at row {row}, col {col}: fd {fd}, matrix {}", ["velocity", "acceleration"][which], m[row][col]);
+                    assert!(
+                        err < 1e-6 * scale.max(1.0),
+                        "{} derivative at row {row}, col {col}: fd {fd}, matrix {}",
+                        ["velocity", "acceleration"][which],
+                        m[row][col]
+                    );
                 }
             }
         }

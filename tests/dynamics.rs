@@ -1,0 +1,191 @@
+//! Dynamic verification: energy conservation, time-step convergence, and rigid-body cases with
+//! exact solutions.
+
+mod common;
+
+use std::f64::consts::PI;
+
+use common::{build, deck};
+use flapsweep::deck::Analysis;
+use flapsweep::solver::analysis::{solve_dynamic, DynamicSettings};
+use flapsweep::solver::system::{State, System};
+
+fn dynamic_settings(name: &str) -> (flapsweep::deck::ModelDeck, DynamicSettings) {
+    let md = build(&deck(name));
+    let settings = match &md.analysis {
+        Analysis::Dynamic { settings, .. } => *settings,
+        other => panic!("{name} is not a dynamic deck: {other:?}"),
+    };
+    (md, settings)
+}
+
+/// Undamped free vibration after a suddenly applied constant tip force, ρ∞ = 1: the total energy
+/// T + U − F·u_tip (the force is conservative) stays at its initial value 0. Generalized-α with
+/// ρ∞ = 1 conserves energy exactly for linear systems and to O(h²) here (large deflection, 0.6 L
+/// peak); tolerance 1e-4 of the peak strain energy over two periods, 2000 steps.
+#[test]
+fn undamped_vibration_conserves_energy() {
+    let (md, settings) = dynamic_settings("cantilever-step.toml");
+    let probe = md.probes["tip"];
+    let force = md.model.point_loads[0].force;
+    let x0 = md.model.nodes[probe].position;
+    let energy_model = System::new(md.model.clone(), Vec::new());
+    let mut system = System::new(md.model.clone(), Vec::new());
+    let mut state = State::reference(&system.model);
+    let mut energies = Vec::new();
+    let mut peak_strain = 0.0f64;
+    solve_dynamic(&mut system, &mut state, &settings, |_, s| {
+        let strain = energy_model.strain_energy(s);
+        peak_strain = peak_strain.max(strain);
+        let work = force.dot(&(s.position[probe] - x0));
+        energies.push(energy_model.kinetic_energy(s) + strain - work);
+    })
+    .expect("dynamic run");
+    let drift = energies.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    assert!(
+        peak_strain > 0.1,
+        "the beam must deflect substantially (peak strain energy {peak_strain})"
+    );
+    assert!(
+        drift < 1e-4 * peak_strain,
+        "energy drift {drift:e} vs peak strain energy {peak_strain}"
+    );
+}
+
+/// Second-order convergence in the time step: tip displacement at t = 0.5 for h, h/2, h/4 against a
+/// run with h/32 (ρ∞ = 0.8), h = 1 ms (ωh ≤ 0.16 for the first axial mode, so all resolved modes
+/// are in the asymptotic range); the observed order must lie in [1.8, 2.3].
+#[test]
+fn time_step_convergence_is_second_order() {
+    let (md, base) = dynamic_settings("cantilever-step.toml");
+    let probe = md.probes["tip"];
+    let tip_at = |dt: f64| -> nalgebra::Vector3<f64> {
+        let settings = DynamicSettings {
+            t_end: 0.5,
+            dt,
+            rho_inf: 0.8,
+            ..base
+        };
+        let mut system = System::new(md.model.clone(), Vec::new());
+        let mut state = State::reference(&system.model);
+        solve_dynamic(&mut system, &mut state, &settings, |_, _| {}).expect("dynamic run");
+        state.position[probe]
+    };
+    let reference = tip_at(1e-3 / 32.0);
+    let errors: Vec<f64> = [1e-3, 5e-4, 2.5e-4]
+        .iter()
+        .map(|&h| (tip_at(h) - reference).norm())
+        .collect();
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!(
+            (1.8..2.3).contains(&order),
+            "order {order} from errors {errors:?}"
+        );
+    }
+}
+
+/// Large-amplitude pendulum (a rigid body on a revolute joint under gravity) released from rest at
+/// θ₀ = 120°: exact period T = 4 √(J_O/(m g d)) K(sin θ₀/2) with K the complete elliptic integral of
+/// the first kind (computed by the arithmetic–geometric mean). The period is measured from the
+/// zero crossing of the angular velocity at T/2; tolerance 1e-5 relative with h = 1 ms.
+#[test]
+fn pendulum_period_matches_elliptic_integral() {
+    let (md, settings) = dynamic_settings("pendulum.toml");
+    let (mass, d, g, theta0): (f64, f64, f64, f64) = (1.0, 1.0, 9.81, 120f64.to_radians());
+    let inertia_about_hinge = 0.02 + mass * d * d;
+    let k = (theta0 / 2.0).sin();
+    let exact = 4.0 * (inertia_about_hinge / (mass * g * d)).sqrt() * elliptic_k(k);
+    let mut system = System::new(md.model.clone(), Vec::new());
+    let mut state = State::reference(&system.model);
+    let mut history: Vec<(f64, f64)> = Vec::new();
+    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
+        history.push((t, s.velocity[0][5]))
+    })
+    .expect("dynamic run");
+    // First crossing of ω from negative (swinging down) to positive: t = T/2.
+    let crossing = history
+        .windows(2)
+        .find(|w| w[0].0 > 0.1 && w[0].1 < 0.0 && w[1].1 >= 0.0)
+        .map(|w| w[0].0 + (w[1].0 - w[0].0) * (-w[0].1) / (w[1].1 - w[0].1))
+        .expect("a half period within the run");
+    let period = 2.0 * crossing;
+    assert!(
+        (period - exact).abs() < 1e-5 * exact,
+        "period {period} vs exact {exact}"
+    );
+    // The hinge holds: the mass centre stays at d from it.
+    assert!((state.position[0].norm() - d).abs() < 1e-10);
+}
+
+/// K(k) = π / (2 AGM(1, √(1 − k²))).
+fn elliptic_k(k: f64) -> f64 {
+    let (mut a, mut b) = (1.0f64, (1.0 - k * k).sqrt());
+    for _ in 0..40 {
+        let (an, bn) = (0.5 * (a + b), (a * b).sqrt());
+        a = an;
+        b = bn;
+    }
+    PI / (2.0 * a)
+}
+
+/// A rigid arm driven through a prescribed flapping angle φ(t) (75° amplitude, 10.6 Hz, smooth
+/// ramp): the arm follows φ(t) to round-off, the driving torque (the angle multiplier) equals
+/// J_O φ̈(t), and the hinge reaction equals m times the mass-centre acceleration
+/// d(φ̈ e_t − φ̇² e_r), all exact rigid-body results. Tolerance 2e-3 of the peak torque (gen-α
+/// acceleration accuracy at h = T/943).
+#[test]
+fn prescribed_flapping_torque_and_reaction() {
+    let (md, settings) = dynamic_settings("flapping-arm.toml");
+    let motion = match &md.model.joints[0].kind {
+        flapsweep::solver::model::JointKind::Revolute {
+            prescribed: Some(m),
+            ..
+        } => m.clone(),
+        other => panic!("{other:?}"),
+    };
+    let (mass, d) = (0.1, 0.05);
+    let j_o = 8e-5 + mass * d * d;
+    let mut system = System::new(md.model.clone(), Vec::new());
+    let mut state = State::reference(&system.model);
+    let mut worst_angle = 0.0f64;
+    let mut worst_torque = 0.0f64;
+    let mut worst_force = 0.0f64;
+    let mut peak_torque = 0.0f64;
+    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
+        let phi = motion.angle(t);
+        let (rate, accel) = motion.rate_and_acceleration(t);
+        let angle = 2.0
+            * s.rotation[0]
+                .quaternion()
+                .k
+                .atan2(s.rotation[0].quaternion().w);
+        worst_angle = worst_angle.max((angle - phi).abs());
+        if t < 2.0 * settings.dt {
+            return;
+        }
+        let torque = j_o * accel;
+        peak_torque = peak_torque.max(torque.abs());
+        worst_torque = worst_torque.max((s.multipliers[5] - torque).abs());
+        let (er, et) = (
+            nalgebra::Vector3::new(phi.cos(), phi.sin(), 0.0),
+            nalgebra::Vector3::new(-phi.sin(), phi.cos(), 0.0),
+        );
+        let reaction = mass * d * (accel * et - rate * rate * er);
+        let multipliers =
+            nalgebra::Vector3::new(s.multipliers[0], s.multipliers[1], s.multipliers[2]);
+        // Point constraint: x_b + R_b r_b − hinge = 0; its multiplier is the force on the arm's
+        // equations, i.e. minus the reaction the hinge applies.
+        worst_force = worst_force.max((-multipliers - reaction).norm());
+    })
+    .expect("dynamic run");
+    assert!(worst_angle < 1e-9, "angle error {worst_angle:e}");
+    assert!(
+        worst_torque < 2e-3 * peak_torque,
+        "torque error {worst_torque:e} vs peak {peak_torque}"
+    );
+    assert!(
+        worst_force < 2e-3 * mass * d * peak_torque / j_o,
+        "reaction error {worst_force:e}"
+    );
+}

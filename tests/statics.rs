@@ -1,0 +1,279 @@
+//! Static verification against closed forms and published benchmarks.
+
+mod common;
+
+use std::f64::consts::{PI, TAU};
+
+use common::{deck, last, run};
+
+/// A straight cantilever rolled into a full circle by an end moment M = 2π EI/L: every load step
+/// lies on the exact arc of radius EI/M (Euler's elastica, constant curvature). Requirement: tip
+/// within 1e-6·L with at most 10 elements. Measured: ~1e-14·L (constant curvature is exact on SE(3)).
+#[test]
+fn rollup_full_circle_is_exact() {
+    let d = deck("rollup.toml");
+    assert_eq!(d.beams[0].elements, 10);
+    let out = run(&d);
+    let length = 10.0;
+    let tip = &out.probes["tip"];
+    assert_eq!(out.steps.len(), 20);
+    for (k, f) in out.steps.iter().enumerate() {
+        let theta = TAU * f;
+        let radius = length / theta;
+        let exact = [radius * theta.sin(), radius * (1.0 - theta.cos()), 0.0];
+        let x = tip.position[k];
+        let err = ((x[0] - exact[0]).powi(2) + (x[1] - exact[1]).powi(2) + x[2].powi(2)).sqrt();
+        assert!(
+            err < 1e-6 * length,
+            "load factor {f}: tip {x:?}, exact {exact:?}, error {err:e}"
+        );
+        // The tip section turns by θ about z; the reported rotation vector is continuous past π.
+        let r = tip.rotation[k];
+        assert!(
+            (r[2] - theta).abs() < 1e-9 && r[0].abs() < 1e-9 && r[1].abs() < 1e-9,
+            "{f}: {r:?}"
+        );
+    }
+    // Closed circle: the tip is back at the clamp, and the mid-span node is at the top.
+    let end = last(&tip.position);
+    assert!(
+        end.iter().map(|v| v * v).sum::<f64>().sqrt() < 1e-6 * length,
+        "{end:?}"
+    );
+    let mid = last(&out.probes["mid"].position);
+    assert!(
+        (mid[1] - length / PI).abs() < 1e-6 * length && mid[0].abs() < 1e-6 * length,
+        "{mid:?}"
+    );
+}
+
+/// Beyond a full turn: M = 4π EI/L rolls the beam twice around a circle of radius L/(4π); with
+/// 10 elements each element turns 72°, still well below the π limit of an element-relative log.
+#[test]
+fn rollup_two_turns() {
+    let mut d = deck("rollup.toml");
+    d.loads[0].moment = Some([0.0, 0.0, 2.0 * 62.83185307179586]);
+    d.analysis.load_steps = Some(40);
+    let out = run(&d);
+    let tip = &out.probes["tip"];
+    for (k, f) in out.steps.iter().enumerate() {
+        let theta = 2.0 * TAU * f;
+        let radius = 10.0 / theta;
+        let x = tip.position[k];
+        let err = ((x[0] - radius * theta.sin()).powi(2)
+            + (x[1] - radius * (1.0 - theta.cos())).powi(2))
+        .sqrt();
+        assert!(err < 1e-8, "load factor {f}: error {err:e}");
+    }
+    assert!((last(&tip.rotation)[2] - 2.0 * TAU).abs() < 1e-9);
+}
+
+/// BeamDyn's isotropic roll-up regression case (OpenFAST r-test bd_isotropic_rollup): tip moment
+/// 4π N·m on the same beam gives θ = 72°, tip at R sin θ = 7.568267 m along the axis and
+/// R(1 − cos θ) = 5.498668 m across (R = EI/M = 7.9577 m); BeamDyn with order 15 is 1e-5 m off.
+#[test]
+fn rollup_beamdyn_case() {
+    let mut d = deck("rollup.toml");
+    d.loads[0].moment = Some([0.0, 0.0, 4.0 * PI]);
+    let out = run(&d);
+    let tip = last(&out.probes["tip"].position);
+    assert!((tip[0] - 7.56826729).abs() < 1e-6, "{tip:?}");
+    assert!((tip[1] - 5.49866805).abs() < 1e-6, "{tip:?}");
+}
+
+/// Large deflection of a cantilever under a dead tip force perpendicular to it, against the
+/// inextensible elastica θ'' + (PL²/EI) cos θ = 0, θ(0) = 0, θ'(1) = 0, integrated here by shooting
+/// with RK4 (10⁴ steps, independent of the finite elements); the PL²/EI = 1 values are also those of
+/// Mattiasson (1981), Table 1: tip deflection 0.30172 L, shortening 0.05643 L, rotation 0.46135 rad.
+/// The beam is nearly inextensible and unshearable (EA = GA = 1e7·EI/L²); tolerance 2e-4·L with
+/// 32 elements.
+#[test]
+fn cantilever_large_deflection_dead_load() {
+    let mut d = deck("cantilever-step.toml");
+    d.analysis = flapsweep::deck::Deck::parse("[analysis]\ntype = \"static\"\nload_steps = 10\n")
+        .unwrap()
+        .analysis;
+    d.beams[0].elements = 32;
+    let s = &mut d.beams[0].section;
+    s.EA = Some(1e7);
+    s.GA2 = Some(1e7);
+    s.GA3 = Some(1e7);
+    for k in [1.0, 3.0, 10.0] {
+        d.loads[0].force = Some([0.0, k, 0.0]);
+        d.loads[0].time = None;
+        let out = run(&d);
+        let tip = last(&out.probes["tip"].displacement);
+        let rot = last(&out.probes["tip"].rotation)[2];
+        let (v, u, theta) = elastica(k);
+        assert!(
+            (tip[1] - v).abs() < 2e-4,
+            "PL²/EI={k}: deflection {} vs {v}",
+            tip[1]
+        );
+        assert!(
+            (-tip[0] - u).abs() < 2e-4,
+            "PL²/EI={k}: shortening {} vs {u}",
+            -tip[0]
+        );
+        assert!(
+            (rot - theta).abs() < 5e-4,
+            "PL²/EI={k}: rotation {rot} vs {theta}"
+        );
+        if k == 1.0 {
+            assert!(
+                (v - 0.30172).abs() < 2e-5
+                    && (u - 0.05643).abs() < 2e-5
+                    && (theta - 0.46135).abs() < 2e-5
+            );
+        }
+    }
+}
+
+/// Elastica by shooting on the tip angle: returns (deflection, shortening, tip rotation) over L.
+fn elastica(load: f64) -> (f64, f64, f64) {
+    let integrate = |tip_angle: f64| -> (f64, f64, f64) {
+        // Integrate from the tip (s = 1, θ = tip_angle, θ' = 0) to the root; return θ(0), x, y.
+        let n = 10_000;
+        let h = 1.0 / n as f64;
+        let f = |th: f64, w: f64| [w, -load * th.cos(), th.cos(), th.sin()];
+        let mut y = [tip_angle, 0.0, 0.0, 0.0];
+        for _ in 0..n {
+            let step = |y: [f64; 4], k: [f64; 4], c: f64| {
+                [
+                    y[0] - c * k[0],
+                    y[1] - c * k[1],
+                    y[2] - c * k[2],
+                    y[3] - c * k[3],
+                ]
+            };
+            let k1 = f(y[0], y[1]);
+            let y2 = step(y, k1, 0.5 * h);
+            let k2 = f(y2[0], y2[1]);
+            let y3 = step(y, k2, 0.5 * h);
+            let k3 = f(y3[0], y3[1]);
+            let y4 = step(y, k3, h);
+            let k4 = f(y4[0], y4[1]);
+            for i in 0..4 {
+                y[i] -= h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        // y[2], y[3]: x and y of the root relative to the tip (negative).
+        (y[0], -y[2], -y[3])
+    };
+    let (mut lo, mut hi) = (0.0, std::f64::consts::FRAC_PI_2);
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if integrate(mid).0 > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let theta = 0.5 * (lo + hi);
+    let (_, x, y) = integrate(theta);
+    (y, 1.0 - x, theta)
+}
+
+/// The 45° bend (Bathe & Bolourchi 1979; R = 100, unit square section, E = 1e7) under an
+/// out-of-plane dead tip force of 600. Reference: the Reissner rod equations for this continuum
+/// problem (n = F, m' = −x' × F, x' = RΓ, R' = RK~ with linear material laws), integrated here by
+/// RK4 shooting on the root moment; independent of the finite elements. Converged tip displacement
+/// (−23.5606, ∓13.6047, 53.4755): the lateral sign depends on the side the bend curves to. Published
+/// 8-element values scatter around it: Bathe & Bolourchi (−23.5, 13.4, 53.4); Kynema's LSFE run
+/// (GJ = EI) reports (−23.65, 13.72, 53.58). Tolerances: 0.5 % with 8 elements, 2e-4 relative with 64,
+/// and second-order mesh convergence.
+#[test]
+fn curved_bend_out_of_plane_load() {
+    let reference = rod_45_degree_bend();
+    let mut errors = Vec::new();
+    for n in [8, 16, 32, 64] {
+        let mut d = deck("curved-45.toml");
+        d.beams[0].elements = n;
+        let u = last(&run(&d).probes["tip"].displacement);
+        let err = (0..3)
+            .map(|i| (u[i] - reference[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let size = reference.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if n == 8 {
+            for i in 0..3 {
+                assert!(
+                    (u[i] - reference[i]).abs() < 5e-3 * reference[i].abs(),
+                    "8 elements: {u:?} vs {reference:?}"
+                );
+            }
+        }
+        if n == 64 {
+            assert!(err < 2e-4 * size, "64 elements: {u:?} vs {reference:?}");
+        }
+        errors.push(err);
+    }
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!(
+            (1.8..2.3).contains(&order),
+            "mesh convergence order {order} from errors {errors:?}"
+        );
+    }
+}
+
+/// Tip displacement of the 45° bend from the rod equations (see `curved_bend_out_of_plane_load`).
+fn rod_45_degree_bend() -> [f64; 3] {
+    use nalgebra::{Matrix3, Vector3};
+    let radius = 100.0;
+    let length = radius * PI / 4.0;
+    let (ea, ga, gj, ei) = (1e7, 4.166667e6, 8.333e5, 833333.333);
+    let force = Vector3::new(0.0, 0.0, 600.0);
+    let skew = |v: Vector3<f64>| Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0);
+    // Reference frame at the root: e1 = +x (tangent), e2 = +z, e3 = e1 × e2 = −y. With R' = R K~ the
+    // tangent changes by e1' = K3 e2 − K2 e3; it turns towards +y = −e3, so K0 = (0, 1/R, 0).
+    let r0 = Matrix3::from_columns(&[Vector3::x(), Vector3::z(), -Vector3::y()]);
+    let k0 = Vector3::new(0.0, 1.0 / radius, 0.0);
+    let shoot = |m0: Vector3<f64>| -> (Vector3<f64>, Vector3<f64>) {
+        let n = 2000;
+        let h = length / n as f64;
+        let rhs = |r: &Matrix3<f64>, m: &Vector3<f64>| {
+            let nb = r.transpose() * force;
+            let gamma = Vector3::new(1.0 + nb.x / ea, nb.y / ga, nb.z / ga);
+            let mb = r.transpose() * m;
+            let kappa = k0 + Vector3::new(mb.x / gj, mb.y / ei, mb.z / ei);
+            let xp = r * gamma;
+            (xp, r * skew(kappa), -xp.cross(&force))
+        };
+        let (mut x, mut r, mut m) = (Vector3::zeros(), r0, m0);
+        for _ in 0..n {
+            let (a1, b1, c1) = rhs(&r, &m);
+            let (a2, b2, c2) = rhs(&(r + 0.5 * h * b1), &(m + 0.5 * h * c1));
+            let (a3, b3, c3) = rhs(&(r + 0.5 * h * b2), &(m + 0.5 * h * c2));
+            let (a4, b4, c4) = rhs(&(r + h * b3), &(m + h * c3));
+            x += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+            r += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
+            m += h / 6.0 * (c1 + 2.0 * c2 + 2.0 * c3 + c4);
+            // Project back onto the rotations (polar decomposition via SVD).
+            let svd = r.svd(true, true);
+            r = svd.u.expect("u") * svd.v_t.expect("v_t");
+        }
+        (x, m)
+    };
+    let mut m0 = Vector3::zeros();
+    for _ in 0..30 {
+        let (_, end) = shoot(m0);
+        if end.norm() < 1e-9 {
+            break;
+        }
+        let mut jac = Matrix3::zeros();
+        for j in 0..3 {
+            let mut d = Vector3::zeros();
+            d[j] = 1.0;
+            jac.set_column(j, &(shoot(m0 + d).1 - end));
+        }
+        m0 -= jac.lu().solve(&end).expect("regular shooting Jacobian");
+    }
+    let (x, _) = shoot(m0);
+    let tip0 = Vector3::new(
+        radius * (PI / 4.0).sin(),
+        radius * (1.0 - (PI / 4.0).cos()),
+        0.0,
+    );
+    (x - tip0).into()
+}
