@@ -344,6 +344,180 @@ pub fn initial_accelerations(
     Ok(())
 }
 
+/// The Lie-group generalized-α time stepper (Brüls, Cardona & Arnold 2012) on R³ × SO(3) per node.
+///
+/// Per step, with the auxiliary acceleration a and step increment hΔq (rotations composed on the
+/// right, q_{n+1} = q_n ∘ exp(hΔq)): predict with unchanged accelerations, then Newton on the
+/// correction δx of hΔq with v += γ′δx, v̇ += β′δx, the iteration matrix
+/// βh²(β′M + γ′G + K T(hΔq)) with Bᵀ and B T(hΔq) in the saddle-point blocks, and μ = βh²λ.
+pub struct Integrator {
+    settings: DynamicSettings,
+    params: GenAlpha,
+    beta_prime: f64,
+    gamma_prime: f64,
+    row_scale: f64,
+    length: f64,
+    lu: SparseLu,
+    aux: Vec<Vector6<f64>>,
+    tangents: Vec<Matrix3<f64>>,
+    increments: Vec<Vector6<f64>>,
+    rhs: Vec<f64>,
+    start_position: Vec<Vector3<f64>>,
+    start_rotation: Vec<nalgebra::UnitQuaternion<f64>>,
+    start_velocity: Vec<Vector6<f64>>,
+    start_acceleration: Vec<Vector6<f64>>,
+    step: usize,
+}
+
+impl Integrator {
+    /// Prepares the stepper from `state` at t = 0, computing consistent initial accelerations.
+    pub fn new(
+        system: &mut System,
+        state: &mut State,
+        settings: &DynamicSettings,
+    ) -> Result<Self, SolveError> {
+        let h = settings.dt;
+        let params = GenAlpha::new(settings.rho_inf);
+        let n = system.node_count();
+        initial_accelerations(system, state, 0.0)?;
+        Ok(Self {
+            settings: *settings,
+            params,
+            beta_prime: (1.0 - params.alpha_m) / (h * h * params.beta * (1.0 - params.alpha_f)),
+            gamma_prime: params.gamma / (h * params.beta),
+            row_scale: params.beta * h * h,
+            length: reference_length(system),
+            lu: SparseLu::new(&system.pattern),
+            // The auxiliary acceleration starts equal to the true one.
+            aux: state.acceleration.clone(),
+            tangents: vec![Matrix3::identity(); n],
+            increments: vec![Vector6::zeros(); n],
+            rhs: vec![0.0; system.size()],
+            start_position: state.position.clone(),
+            start_rotation: state.rotation.clone(),
+            start_velocity: state.velocity.clone(),
+            start_acceleration: state.acceleration.clone(),
+            step: 0,
+        })
+    }
+
+    /// Time reached after the steps taken so far.
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.settings.dt
+    }
+
+    fn set_configuration(&mut self, state: &mut State) {
+        for i in 0..state.position.len() {
+            let d = &self.increments[i];
+            state.position[i] = self.start_position[i] + Vector3::new(d[0], d[1], d[2]);
+            let rot = Vector3::new(d[3], d[4], d[5]);
+            state.rotation[i] = self.start_rotation[i] * so3_exp(&rot);
+            self.tangents[i] = so3_tangent(&rot);
+        }
+    }
+
+    /// Advances `state` by one step; returns the Newton iterations used.
+    pub fn step(&mut self, system: &mut System, state: &mut State) -> Result<usize, SolveError> {
+        let h = self.settings.dt;
+        let p = self.params;
+        let n = state.position.len();
+        self.step += 1;
+        let t = self.time();
+        self.start_position.clone_from(&state.position);
+        self.start_rotation.clone_from(&state.rotation);
+        self.start_velocity.clone_from(&state.velocity);
+        self.start_acceleration.clone_from(&state.acceleration);
+        // Predictor: unchanged acceleration.
+        for i in 0..n {
+            let (v0, vd0, aux) = (
+                self.start_velocity[i],
+                self.start_acceleration[i],
+                self.aux[i],
+            );
+            let a_new = (vd0 - p.alpha_m * aux) / (1.0 - p.alpha_m);
+            self.increments[i] = h * v0 + h * h * ((0.5 - p.beta) * aux + p.beta * a_new);
+            state.velocity[i] = v0 + h * ((1.0 - p.gamma) * aux + p.gamma * a_new);
+        }
+        let mut residuals = Vec::new();
+        let mut increment_norms = Vec::new();
+        // After a full Newton correction, the next residual is first tried against the factorisation
+        // just used: that solve predicts the next Newton correction to first order. If it is below the
+        // tolerance it is applied and the step ends (saving an assembly of the matrix and a
+        // factorisation); otherwise the matrix is rebuilt at the same state and Newton continues.
+        let mut check_with_previous = false;
+        let mut iteration = 0;
+        while iteration < self.settings.newton.max_iterations {
+            self.set_configuration(state);
+            let coeffs = Coefficients {
+                row_scale: self.row_scale,
+                mass: self.beta_prime,
+                damping: self.gamma_prime,
+                stiffness: 1.0,
+                rotation_tangent: Some(&self.tangents),
+                time: t,
+                load_factor: 1.0,
+                inertia: true,
+            };
+            let full = !check_with_previous;
+            system.assemble(state, &coeffs, full);
+            if full {
+                iteration += 1;
+                residuals.push(inf_norm(&system.residual));
+                self.lu
+                    .factor(&system.values)
+                    .map_err(|_| SolveError::Singular {
+                        stage: format!("time {t}"),
+                    })?;
+            }
+            for (r, v) in self.rhs.iter_mut().zip(&system.residual) {
+                *r = -v;
+            }
+            self.lu.solve(&mut self.rhs);
+            let inc = increment_norm(&self.rhs, n, self.length);
+            if !inc.is_finite() {
+                return Err(SolveError::NonFinite {
+                    stage: format!("time {t}"),
+                });
+            }
+            if !full && inc > self.settings.newton.tolerance {
+                // Not converged: redo this iteration with the matrix at the current state.
+                check_with_previous = false;
+                continue;
+            }
+            for i in 0..n {
+                let d = Vector6::from_column_slice(&self.rhs[6 * i..6 * i + 6]);
+                self.increments[i] += d;
+                state.velocity[i] += self.gamma_prime * d;
+                state.acceleration[i] += self.beta_prime * d;
+            }
+            for (l, d) in state.multipliers.iter_mut().zip(&self.rhs[6 * n..]) {
+                *l += d / self.row_scale;
+            }
+            increment_norms.push(inc);
+            if inc <= self.settings.newton.tolerance {
+                self.set_configuration(state);
+                for i in 0..n {
+                    self.aux[i] = (p.alpha_f * self.start_acceleration[i]
+                        + (1.0 - p.alpha_f) * state.acceleration[i]
+                        - p.alpha_m * self.aux[i])
+                        / (1.0 - p.alpha_m);
+                }
+                return Ok(iteration);
+            }
+            check_with_previous = true;
+        }
+        Err(SolveError::NotConverged {
+            stage: format!("time {t} (step {})", self.step),
+            report: NewtonReport {
+                iterations: self.settings.newton.max_iterations,
+                residual_norms: residuals,
+                increment_norms,
+                worst_dof: worst_dof(system),
+            },
+        })
+    }
+}
+
 /// Dynamic analysis from `state` at t = 0 to `t_end` with fixed steps. `observe(t, state)` is called
 /// at t = 0 and after every step.
 pub fn solve_dynamic(
@@ -352,112 +526,14 @@ pub fn solve_dynamic(
     settings: &DynamicSettings,
     mut observe: impl FnMut(f64, &State),
 ) -> Result<Diagnostics, SolveError> {
-    let h = settings.dt;
-    let p = GenAlpha::new(settings.rho_inf);
-    let beta_p = (1.0 - p.alpha_m) / (h * h * p.beta * (1.0 - p.alpha_f));
-    let gamma_p = p.gamma / (h * p.beta);
-    let s = p.beta * h * h;
-    let n = system.node_count();
-    let nc = state.multipliers.len();
-    let length = reference_length(system);
-    let mut lu = SparseLu::new(&system.pattern);
+    let mut integrator = Integrator::new(system, state, settings)?;
     let mut diag = Diagnostics::default();
-
-    initial_accelerations(system, state, 0.0)?;
-    // The auxiliary acceleration starts equal to the true one.
-    let mut aux: Vec<Vector6<f64>> = state.acceleration.clone();
     observe(0.0, state);
-    let steps = (settings.t_end / h - 1e-9).ceil().max(0.0) as usize;
-    let mut tangents = vec![Matrix3::identity(); n];
-    let mut rhs = vec![0.0; n * 6 + nc];
-    let mut hdq = vec![Vector6::zeros(); n];
-    let (mut q0_x, mut q0_r) = (state.position.clone(), state.rotation.clone());
-    for step in 1..=steps {
-        let t = step as f64 * h;
-        q0_x.clone_from(&state.position);
-        q0_r.clone_from(&state.rotation);
-        let v0 = state.velocity.clone();
-        let vd0 = state.acceleration.clone();
-        // Predictor: unchanged acceleration.
-        for i in 0..n {
-            let a_new = (vd0[i] - p.alpha_m * aux[i]) / (1.0 - p.alpha_m);
-            hdq[i] = h * v0[i] + h * h * ((0.5 - p.beta) * aux[i] + p.beta * a_new);
-            state.velocity[i] = v0[i] + h * ((1.0 - p.gamma) * aux[i] + p.gamma * a_new);
-        }
-        let mut converged = false;
-        let mut residuals = Vec::new();
-        let mut increments = Vec::new();
-        for _ in 0..settings.newton.max_iterations {
-            for i in 0..n {
-                let d = &hdq[i];
-                state.position[i] = q0_x[i] + Vector3::new(d[0], d[1], d[2]);
-                let rot = Vector3::new(d[3], d[4], d[5]);
-                state.rotation[i] = q0_r[i] * so3_exp(&rot);
-                tangents[i] = so3_tangent(&rot);
-            }
-            let coeffs = Coefficients {
-                row_scale: s,
-                mass: beta_p,
-                damping: gamma_p,
-                stiffness: 1.0,
-                rotation_tangent: Some(&tangents),
-                time: t,
-                load_factor: 1.0,
-                inertia: true,
-            };
-            system.assemble(state, &coeffs, true);
-            residuals.push(inf_norm(&system.residual));
-            diag.newton_iterations += 1;
-            lu.factor(&system.values)
-                .map_err(|_| SolveError::Singular {
-                    stage: format!("time {t}"),
-                })?;
-            for (r, v) in rhs.iter_mut().zip(&system.residual) {
-                *r = -v;
-            }
-            lu.solve(&mut rhs);
-            for i in 0..n {
-                let d = Vector6::from_column_slice(&rhs[6 * i..6 * i + 6]);
-                hdq[i] += d;
-                state.velocity[i] += gamma_p * d;
-                state.acceleration[i] += beta_p * d;
-            }
-            for (l, d) in state.multipliers.iter_mut().zip(&rhs[6 * n..]) {
-                *l += d / s;
-            }
-            let inc = increment_norm(&rhs, n, length);
-            increments.push(inc);
-            if !inc.is_finite() {
-                return Err(SolveError::NonFinite {
-                    stage: format!("time {t}"),
-                });
-            }
-            if inc <= settings.newton.tolerance {
-                converged = true;
-                break;
-            }
-        }
-        if !converged {
-            return Err(SolveError::NotConverged {
-                stage: format!("time {t} (step {step})"),
-                report: NewtonReport {
-                    iterations: settings.newton.max_iterations,
-                    residual_norms: residuals,
-                    increment_norms: increments,
-                    worst_dof: worst_dof(system),
-                },
-            });
-        }
-        for i in 0..n {
-            let d = &hdq[i];
-            state.position[i] = q0_x[i] + Vector3::new(d[0], d[1], d[2]);
-            state.rotation[i] = q0_r[i] * so3_exp(&Vector3::new(d[3], d[4], d[5]));
-            aux[i] = (p.alpha_f * vd0[i] + (1.0 - p.alpha_f) * state.acceleration[i]
-                - p.alpha_m * aux[i])
-                / (1.0 - p.alpha_m);
-        }
+    let steps = (settings.t_end / settings.dt - 1e-9).ceil().max(0.0) as usize;
+    for _ in 0..steps {
+        diag.newton_iterations += integrator.step(system, state)?;
         diag.steps += 1;
-        observe(t, state);
+        observe(integrator.time(), state);
     }
     Ok(diag)
 }

@@ -4,7 +4,10 @@
 use std::collections::{BTreeSet, HashMap};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
+use faer::sparse::linalg::lu::{
+    factorize_symbolic_lu, LuRef, LuSymbolicParams, NumericLu, SymbolicLu,
+};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par};
 
@@ -155,7 +158,11 @@ impl SparseLu {
         );
         // The pattern is valid by construction (sorted, in-range rows), so the analysis cannot fail
         // except by exhausting memory, which is not recoverable here either.
-        let symbolic = factorize_symbolic_lu(structure.as_ref(), Default::default())
+        let params = LuSymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_lu(structure.as_ref(), params)
             .expect("symbolic LU of a well-formed pattern");
         let par = Par::Seq;
         let req = symbolic
