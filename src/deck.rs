@@ -15,14 +15,34 @@ use crate::solver::model::{
     BeamSpec, DistributedLoad, Endpoint, Joint, JointKind, Model, PointLoad, ReferenceLine, Section,
 };
 
+/// The parser's message (with line and column) is part of the Display text, so the variants carry
+/// no separate `source` that error reporters would print a second time.
 #[derive(Debug, Error)]
 pub enum DeckError {
     #[error("cannot parse the deck as TOML: {0}")]
-    Toml(#[from] toml::de::Error),
+    Toml(toml::de::Error),
     #[error("cannot parse the deck as JSON: {0}")]
-    Json(#[from] serde_json::Error),
+    Json(serde_json::Error),
     #[error("invalid deck: {0}")]
-    Invalid(#[from] ModelError),
+    Invalid(ModelError),
+}
+
+impl From<toml::de::Error> for DeckError {
+    fn from(e: toml::de::Error) -> Self {
+        DeckError::Toml(e)
+    }
+}
+
+impl From<serde_json::Error> for DeckError {
+    fn from(e: serde_json::Error) -> Self {
+        DeckError::Json(e)
+    }
+}
+
+impl From<ModelError> for DeckError {
+    fn from(e: ModelError) -> Self {
+        DeckError::Invalid(e)
+    }
 }
 
 fn invalid(what: impl Into<String>, problem: impl Into<String>) -> DeckError {

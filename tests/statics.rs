@@ -277,3 +277,22 @@ fn rod_45_degree_bend() -> [f64; 3] {
     );
     (x - tip0).into()
 }
+
+/// Automatic cut-back: the full circle in a single load step fails from the straight state and is
+/// recovered by halving the increment; the result is the same exact circle.
+#[test]
+fn static_cut_back_recovers_from_one_load_step() {
+    let mut d = deck("rollup.toml");
+    d.analysis.load_steps = Some(1);
+    let out = run(&d);
+    assert!(
+        out.diagnostics.cutbacks > 0,
+        "expected cut-backs: {:?}",
+        out.diagnostics
+    );
+    let tip = last(&out.probes["tip"].position);
+    assert!(
+        tip.iter().map(|v| v * v).sum::<f64>().sqrt() < 1e-6 * 10.0,
+        "{tip:?}"
+    );
+}

@@ -225,6 +225,9 @@ fn static_newton(
             *r = -v;
         }
         lu.solve(&mut rhs);
+        if rhs.iter().any(|v| !v.is_finite()) {
+            return Err(SolveError::Singular { stage });
+        }
         state.increment_configuration(&rhs[..6 * n]);
         for (l, d) in state.multipliers.iter_mut().zip(&rhs[6 * n..]) {
             *l += d / s;
@@ -265,6 +268,7 @@ pub fn solve_static(
     let mut current = 0.0;
     for k in 1..=steps {
         let target = k as f64 / steps as f64;
+        let start_of_step = current;
         let mut increment = target - current;
         let min_increment = increment / 2f64.powi(settings.max_cutbacks as i32);
         while current < target {
@@ -274,7 +278,10 @@ pub fn solve_static(
                 Ok(it) => {
                     diag.newton_iterations += it;
                     current = trial;
+                    // After a cut-back, let the increment grow again towards the planned one.
+                    increment = (2.0 * increment).min(target - start_of_step);
                 }
+                Err(err @ SolveError::Singular { .. }) => return Err(err),
                 Err(err) => {
                     *state = saved;
                     diag.cutbacks += 1;
@@ -283,7 +290,7 @@ pub fn solve_static(
                         return Err(SolveError::CutBackExhausted {
                             load_factor: current,
                             min_increment,
-                            source: Box::new(err),
+                            last_failure: Box::new(err),
                         });
                     }
                 }

@@ -40,16 +40,16 @@ pub enum SolveError {
         report.iterations, report.residual_norms, report.increment_norms, report.worst_dof
     )]
     NotConverged { stage: String, report: NewtonReport },
-    #[error("the iteration matrix is singular at {stage} (is the model under-constrained?)")]
+    #[error("the iteration matrix is singular at {stage}: is the model under-constrained (a free body or beam, or a joint that leaves a motion unresisted)?")]
     Singular { stage: String },
     #[error("the state became non-finite at {stage}")]
     NonFinite { stage: String },
-    #[error("static load stepping failed: the load-factor increment fell below {min_increment:e} at load factor {load_factor}: {source}")]
+    #[error("static load stepping failed: the load-factor increment fell below {min_increment:e} at load factor {load_factor}: {last_failure}")]
     CutBackExhausted {
         load_factor: f64,
         min_increment: f64,
-        #[source]
-        source: Box<SolveError>,
+        /// The failure of the last attempt (part of the message, so not a `source`).
+        last_failure: Box<SolveError>,
     },
     #[error("modal analysis failed: {0}")]
     Modal(String),
