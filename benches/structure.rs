@@ -8,6 +8,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
 use flapsweep::deck::{Analysis, Deck};
 use flapsweep::solver::analysis::{solve_static, DynamicSettings, Integrator, StaticSettings};
+use flapsweep::solver::beam;
 use flapsweep::solver::sparse::SparseLu;
 use flapsweep::solver::system::{Coefficients, State, System};
 
@@ -61,6 +62,34 @@ fn step_parts(c: &mut Criterion) {
     };
     c.bench_function("assemble_residual_and_matrix/54", |b| {
         b.iter(|| system.assemble(black_box(&state), &coeffs, true))
+    });
+    c.bench_function("assemble_residual_only/54", |b| {
+        b.iter(|| system.assemble(black_box(&state), &coeffs, false))
+    });
+    let element = system.model.elements[3].clone();
+    let z = nalgebra::Vector6::zeros();
+    let (xa, xb) = (
+        state.position[3],
+        state.position[4] + nalgebra::Vector3::new(0.0, 0.01, 0.0),
+    );
+    let (ra, rb) = (state.rotation[3], state.rotation[4]);
+    c.bench_function("beam_element_forces_and_tangent", |b| {
+        b.iter(|| {
+            black_box(beam::evaluate(
+                &element,
+                &beam::NodeView {
+                    x: &xa,
+                    r: &ra,
+                    v: &z,
+                },
+                &beam::NodeView {
+                    x: &xb,
+                    r: &rb,
+                    v: &z,
+                },
+                true,
+            ))
+        })
     });
     system.assemble(&state, &coeffs, true);
     let mut lu = SparseLu::new(&system.pattern);

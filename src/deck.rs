@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -547,7 +547,8 @@ fn static_settings(a: &AnalysisDeck) -> Result<StaticSettings, DeckError> {
     })
 }
 
-fn reject(a: &AnalysisDeck, kind: &str, keys: &[(&str, bool)]) -> Result<(), DeckError> {
+/// Rejects keys given for an analysis type they do not apply to.
+fn reject(kind: &str, keys: &[(&str, bool)]) -> Result<(), DeckError> {
     for (key, present) in keys {
         if *present {
             return Err(invalid(
@@ -556,7 +557,6 @@ fn reject(a: &AnalysisDeck, kind: &str, keys: &[(&str, bool)]) -> Result<(), Dec
             ));
         }
     }
-    let _ = a;
     Ok(())
 }
 
@@ -564,7 +564,6 @@ fn analysis(a: &AnalysisDeck) -> Result<Analysis, DeckError> {
     match a.kind.as_str() {
         "static" => {
             reject(
-                a,
                 "static",
                 &[
                     ("t_end", a.t_end.is_some()),
@@ -579,7 +578,6 @@ fn analysis(a: &AnalysisDeck) -> Result<Analysis, DeckError> {
         }
         "dynamic" => {
             reject(
-                a,
                 "dynamic",
                 &[
                     ("load_steps", a.load_steps.is_some()),
@@ -630,7 +628,6 @@ fn analysis(a: &AnalysisDeck) -> Result<Analysis, DeckError> {
         }
         "modal" => {
             reject(
-                a,
                 "modal",
                 &[
                     ("t_end", a.t_end.is_some()),
@@ -647,7 +644,6 @@ fn analysis(a: &AnalysisDeck) -> Result<Analysis, DeckError> {
             let about_static = match a.about.as_deref() {
                 None | Some("reference") => {
                     reject(
-                        a,
                         "modal analysis about the reference",
                         &[
                             ("load_steps", a.load_steps.is_some()),
@@ -1086,7 +1082,6 @@ impl Deck {
                 "defines no beam and no body: nothing to analyse",
             ));
         }
-        let _ = Rotation3::<f64>::identity();
         Ok(ModelDeck {
             title: self.title.clone(),
             model,

@@ -2,8 +2,9 @@
 //!
 //! [`solver`] is the pure numerical core (multibody dynamics); [`deck`] reads and validates model
 //! decks and turns them into solver models; [`run`] drives an analysis of a deck and collects its
-//! results for output.
+//! results for output; [`plot`] draws them as SVG.
 
 pub mod deck;
+pub mod plot;
 pub mod run;
 pub mod solver;

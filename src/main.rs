@@ -29,6 +29,9 @@ enum Command {
         /// Write the JSON results here instead of standard output.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also draw the probe histories (or the modal spectrum) as an SVG picture here.
+        #[arg(long)]
+        plot: Option<PathBuf>,
         /// Do not print progress on standard error.
         #[arg(long)]
         quiet: bool,
@@ -45,11 +48,21 @@ fn main() {
 fn run() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Solve { deck, out, quiet } => solve(&deck, out.as_deref(), quiet),
+        Command::Solve {
+            deck,
+            out,
+            plot,
+            quiet,
+        } => solve(&deck, out.as_deref(), plot.as_deref(), quiet),
     }
 }
 
-fn solve(path: &std::path::Path, out: Option<&std::path::Path>, quiet: bool) -> Result<()> {
+fn solve(
+    path: &std::path::Path,
+    out: Option<&std::path::Path>,
+    plot: Option<&std::path::Path>,
+    quiet: bool,
+) -> Result<()> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read deck {}", path.display()))?;
     let deck = Deck::parse(&text)
@@ -71,6 +84,11 @@ fn solve(path: &std::path::Path, out: Option<&std::path::Path>, quiet: bool) -> 
     };
     let output = run_deck(&deck, Vec::new(), &mut progress)
         .with_context(|| format!("solving {}", path.display()))?;
+    if let Some(p) = plot {
+        let svg = flapsweep::plot::render(&output)
+            .map_err(|e| anyhow::anyhow!("drawing the plot: {e}"))?;
+        std::fs::write(p, svg).with_context(|| format!("cannot write {}", p.display()))?;
+    }
     let json = serde_json::to_string_pretty(&output).context("serialising results")?;
     match out {
         Some(p) => std::fs::write(p, json + "\n")
