@@ -61,6 +61,8 @@ pub struct Deck {
     pub beams: Vec<BeamDeck>,
     #[serde(default, rename = "body")]
     pub bodies: Vec<BodyDeck>,
+    #[serde(default, rename = "point_mass")]
+    pub point_masses: Vec<PointMassDeck>,
     #[serde(default, rename = "joint")]
     pub joints: Vec<JointDeck>,
     #[serde(default, rename = "load")]
@@ -159,8 +161,23 @@ pub struct BodyDeck {
     pub name: String,
     pub mass: f64,
     pub inertia: InertiaDeck,
+    /// Mass centre, global.
     pub position: [f64; 3],
+    /// The body's reference point (its node), global; default: the mass centre.
+    pub reference: Option<[f64; 3]>,
     pub orientation: Option<OrientationDeck>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointMassDeck {
+    pub at: String,
+    pub mass: f64,
+    /// Mass-centre offset from the connection point, global axes of the reference configuration.
+    #[serde(default)]
+    pub offset: [f64; 3],
+    /// About its own centre, global axes; default: none (a point mass).
+    pub inertia: Option<InertiaDeck>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -692,6 +709,41 @@ fn frame_with_axis(axis: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::from_columns(&[e1, e2, *axis])
 }
 
+/// A symmetric inertia tensor, positive definite, or positive semi-definite when `allow_zero`.
+fn inertia_tensor(
+    what: &str,
+    i: &InertiaDeck,
+    allow_zero: bool,
+) -> Result<Matrix3<f64>, DeckError> {
+    let m = match i {
+        InertiaDeck::Principal(p) => Matrix3::from_diagonal(&v3(*p)),
+        InertiaDeck::Full(m) => Matrix3::from_fn(|r, c| m[r][c]),
+    };
+    let symmetric = (m - m.transpose()).abs().max() <= 1e-12 * m.abs().max();
+    let eig = m.symmetric_eigenvalues();
+    let ok = m.iter().all(|v| v.is_finite())
+        && symmetric
+        && eig.iter().all(|&e| {
+            if allow_zero {
+                e >= -1e-12 * m.abs().max()
+            } else {
+                e > 0.0
+            }
+        });
+    if ok {
+        Ok(m)
+    } else {
+        Err(invalid(
+            what,
+            if allow_zero {
+                "must be symmetric positive semi-definite"
+            } else {
+                "must be symmetric positive definite"
+            },
+        ))
+    }
+}
+
 impl Deck {
     /// Validates the deck and builds the model.
     pub fn build(&self) -> Result<ModelDeck, DeckError> {
@@ -755,6 +807,12 @@ impl Deck {
             refs.push((
                 format!("probe[{i}].at"),
                 parse_point(&format!("probe[{i}].at"), &p.at)?,
+            ));
+        }
+        for (i, p) in self.point_masses.iter().enumerate() {
+            refs.push((
+                format!("point_mass[{i}].at"),
+                parse_point(&format!("point_mass[{i}].at"), &p.at)?,
             ));
         }
         for (what, r) in &refs {
@@ -876,13 +934,12 @@ impl Deck {
                     o.angle_deg.to_radians(),
                 ),
             };
-            model.add_body(
-                &b.name,
-                mass,
-                inertia,
-                finite3(&format!("{what}.position"), &b.position)?,
-                orientation,
-            );
+            let centre = finite3(&format!("{what}.position"), &b.position)?;
+            let reference = match &b.reference {
+                Some(r) => finite3(&format!("{what}.reference"), r)?,
+                None => centre,
+            };
+            model.add_body(&b.name, mass, inertia, centre, reference, orientation);
         }
         let resolve = |model: &Model, what: &str, r: &PointRef| -> Result<Endpoint, DeckError> {
             Ok(match r {
@@ -907,14 +964,18 @@ impl Deck {
                 }
             })
         };
-        let mut ref_iter = refs.iter();
-        let mut next_ref = || ref_iter.next().map(|(w, r)| (w.clone(), r.clone()));
+        // Resolves the connection point parsed under `key` (e.g. "joint[0].a") to an endpoint.
+        let endpoint = |model: &Model, key: String| -> Result<Endpoint, DeckError> {
+            let (what, r) = refs
+                .iter()
+                .find(|(w, _)| *w == key)
+                .ok_or_else(|| invalid(&key, "connection point missing from the parsed list"))?;
+            resolve(model, what, r)
+        };
         for (i, j) in self.joints.iter().enumerate() {
             let what = format!("joint[{i}]");
-            let (wa, ra) = next_ref().ok_or_else(|| invalid(&what, "internal: reference list"))?;
-            let (wb, rb) = next_ref().ok_or_else(|| invalid(&what, "internal: reference list"))?;
-            let a = resolve(&model, &wa, &ra)?;
-            let b = resolve(&model, &wb, &rb)?;
+            let a = endpoint(&model, format!("{what}.a"))?;
+            let b = endpoint(&model, format!("{what}.b"))?;
             if a == b {
                 return Err(invalid(&what, "a and b are the same point"));
             }
@@ -1007,8 +1068,7 @@ impl Deck {
         }
         for (i, l) in self.loads.iter().enumerate() {
             let what = format!("load[{i}]");
-            let (w, r) = next_ref().ok_or_else(|| invalid(&what, "internal: reference list"))?;
-            let node = match resolve(&model, &w, &r)? {
+            let node = match endpoint(&model, format!("{what}.at"))? {
                 Endpoint::Node(n) => n,
                 Endpoint::Ground => {
                     return Err(invalid(
@@ -1031,8 +1091,7 @@ impl Deck {
         let mut probes = BTreeMap::new();
         for (i, p) in self.probes.iter().enumerate() {
             let what = format!("probe[{i}]");
-            let (w, r) = next_ref().ok_or_else(|| invalid(&what, "internal: reference list"))?;
-            let node = match resolve(&model, &w, &r)? {
+            let node = match endpoint(&model, format!("{what}.at"))? {
                 Endpoint::Node(n) => n,
                 Endpoint::Ground => {
                     return Err(invalid(
@@ -1047,6 +1106,29 @@ impl Deck {
                     format!("'{}' is used twice", p.name),
                 ));
             }
+        }
+        for (i, pm) in self.point_masses.iter().enumerate() {
+            let what = format!("point_mass[{i}]");
+            let node = match endpoint(&model, format!("{what}.at"))? {
+                Endpoint::Node(n) => n,
+                Endpoint::Ground => {
+                    return Err(invalid(
+                        format!("{what}.at"),
+                        "a mass on the ground has no effect; attach it to a part",
+                    ))
+                }
+            };
+            let mass = positive(&format!("{what}.mass"), pm.mass)?;
+            let inertia = match &pm.inertia {
+                Some(i) => inertia_tensor(&format!("{what}.inertia"), i, true)?,
+                None => Matrix3::zeros(),
+            };
+            model.add_point_mass(
+                node,
+                mass,
+                finite3(&format!("{what}.offset"), &pm.offset)?,
+                inertia,
+            );
         }
         for (i, d) in self.distributed_loads.iter().enumerate() {
             let what = format!("distributed_load[{i}]");

@@ -189,3 +189,160 @@ fn prescribed_flapping_torque_and_reaction() {
         "reaction error {worst_force:e}"
     );
 }
+
+/// A rigid body on a revolute joint with a torsional spring k, hit by a constant moment M from
+/// t = 0: θ(t) = (M/k)(1 − cos ωt) with ω = √(k/J_O) exactly (linear: rotation about a fixed axis).
+/// Tolerance 5e-4 of θ_static over three periods: with ρ∞ = 1 the phase error is about (ωh)²/12 per
+/// radian, ωh = 0.01.
+#[test]
+fn sprung_revolute_oscillates_at_sqrt_k_over_j() {
+    let (md, settings) = dynamic_settings("torsion-spring.toml");
+    let (k, j_o, moment): (f64, f64, f64) = (3.0, 0.03, 0.3);
+    let omega: f64 = (k / j_o).sqrt();
+    let theta_static = moment / k;
+    let mut system = System::new(md.model.clone(), Vec::new());
+    let mut state = State::reference(&system.model);
+    let mut worst = 0.0f64;
+    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
+        let q = s.rotation[0].quaternion();
+        let theta = 2.0 * q.k.atan2(q.w);
+        let exact = theta_static * (1.0 - (omega * t).cos());
+        worst = worst.max((theta - exact).abs());
+    })
+    .expect("dynamic run");
+    assert!(
+        worst < 5e-4 * theta_static,
+        "worst angle error {worst:e} (θ_static {theta_static})"
+    );
+}
+
+/// The same pendulum with the body's node at the hinge instead of its mass centre (so the mass
+/// centre offset, first moment and parallel-axis terms carry the dynamics): same exact period.
+#[test]
+fn pendulum_with_offset_mass_centre() {
+    let mut d = deck("pendulum.toml");
+    d.bodies[0].reference = Some([0.0, 0.0, 0.0]);
+    let md = build(&d);
+    let Analysis::Dynamic { settings, .. } = md.analysis else {
+        panic!("dynamic deck")
+    };
+    let inertia_about_hinge = 0.02 + 1.0;
+    let exact =
+        4.0 * (inertia_about_hinge / 9.81f64).sqrt() * elliptic_k((60f64).to_radians().sin());
+    let mut system = System::new(md.model.clone(), Vec::new());
+    let mut state = State::reference(&system.model);
+    let mut history: Vec<(f64, f64)> = Vec::new();
+    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
+        history.push((t, s.velocity[0][5]))
+    })
+    .expect("dynamic run");
+    let crossing = history
+        .windows(2)
+        .find(|w| w[0].0 > 0.1 && w[0].1 < 0.0 && w[1].1 >= 0.0)
+        .map(|w| w[0].0 + (w[1].0 - w[0].0) * (-w[0].1) / (w[1].1 - w[0].1))
+        .expect("a half period within the run");
+    assert!(
+        (2.0 * crossing - exact).abs() < 1e-5 * exact,
+        "period {} vs {exact}",
+        2.0 * crossing
+    );
+    // The node stays at the hinge.
+    assert!(state.position[0].norm() < 1e-10);
+}
+
+/// Stiffness-proportional damping μ makes each mode decay with damping ratio ζ = μω/2 (Rayleigh
+/// damping C = μK). A small tip force is released at t = 0.5 s and the logarithmic decrement of the
+/// tip's free vibration (peaks after t = 2 s, where the first mode dominates) is compared with
+/// 2πζ/√(1 − ζ²), ω taken from the measured period. Tolerance 2 % of ζ.
+#[test]
+fn stiffness_proportional_damping_ratio() {
+    let mut d = deck("cantilever-step.toml");
+    let mu = 0.02;
+    d.beams[0].section.damping = Some(flapsweep::deck::Damping::Uniform(mu));
+    d.loads[0].force = Some([0.0, 1e-3, 0.0]);
+    d.loads[0].time = Some(
+        flapsweep::deck::Deck::parse(
+            "[analysis]\ntype = \"static\"\n[[load]]\nat = \"x\"\nforce = [0, 0, 0]\ntime = { kind = \"table\", points = [[0.0, 1.0], [0.5, 1.0], [0.501, 0.0]] }\n",
+        )
+        .unwrap()
+        .loads[0]
+            .time
+            .clone()
+            .unwrap(),
+    );
+    d.analysis.t_end = Some(12.0);
+    let md = build(&d);
+    let Analysis::Dynamic { settings, .. } = md.analysis else {
+        panic!("dynamic deck")
+    };
+    let probe = md.probes["tip"];
+    let mut system = System::new(md.model.clone(), Vec::new());
+    let mut state = State::reference(&system.model);
+    let mut y: Vec<(f64, f64)> = Vec::new();
+    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
+        y.push((t, s.position[probe].y))
+    })
+    .expect("dynamic run");
+    // Peaks by parabolic interpolation of local maxima.
+    let peaks: Vec<(f64, f64)> = y
+        .windows(3)
+        .filter(|w| w[0].0 > 2.0 && w[1].1 > w[0].1 && w[1].1 >= w[2].1 && w[1].1 > 0.0)
+        .map(|w| {
+            let (a, b, c) = (w[0].1, w[1].1, w[2].1);
+            let h = w[1].0 - w[0].0;
+            let off = 0.5 * (a - c) / (a - 2.0 * b + c);
+            (w[1].0 + off * h, b - 0.25 * (a - c) * off)
+        })
+        .collect();
+    assert!(peaks.len() >= 4, "{peaks:?}");
+    let (first, last) = (peaks[0], peaks[peaks.len() - 1]);
+    let cycles = (peaks.len() - 1) as f64;
+    let period = (last.0 - first.0) / cycles;
+    let omega_d = std::f64::consts::TAU / period;
+    let decrement = (first.1 / last.1).ln() / cycles;
+    let zeta_measured = decrement / (std::f64::consts::TAU.powi(2) + decrement * decrement).sqrt();
+    // ω_d = ω√(1 − ζ²) and ζ = μω/2 give ζ from ω_d.
+    let zeta_exact = {
+        let mut z = 0.5 * mu * omega_d;
+        for _ in 0..20 {
+            z = 0.5 * mu * omega_d / (1.0 - z * z).sqrt();
+        }
+        z
+    };
+    assert!(
+        (zeta_measured - zeta_exact).abs() < 0.02 * zeta_exact,
+        "ζ {zeta_measured} vs {zeta_exact} (ω_d {omega_d})"
+    );
+}
+
+/// A beam spun up smoothly to Ω = 10 rad/s about a perpendicular axis through its root (prescribed
+/// rate with ramp, hub and beam welded by a rigid joint): once steady, the tip moves on a circle at
+/// Ω, and the centrifugal load stretches the beam by u(L) = ρΩ²L³/(3EA) (linear axial theory,
+/// strain 3e-3). Structural damping removes the spin-up transient. Tolerance 2 % of the stretch.
+#[test]
+fn rotating_beam_centrifugal_stretch() {
+    let (md, settings) = dynamic_settings("rotating-beam.toml");
+    let (tip, hub) = (md.probes["tip"], md.probes["hub"]);
+    let mut system = System::new(md.model.clone(), Vec::new());
+    let mut state = State::reference(&system.model);
+    let mut stretch = Vec::new();
+    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
+        if t > 3.0 {
+            stretch.push(s.position[tip].norm() - 1.0);
+        }
+    })
+    .expect("dynamic run");
+    let omega = 10.0;
+    let exact = omega * omega / (3.0 * 1e4);
+    let mean = stretch.iter().sum::<f64>() / stretch.len() as f64;
+    assert!(
+        (mean - exact).abs() < 0.02 * exact,
+        "stretch {mean} vs {exact}"
+    );
+    // The hub turns at Ω: its angular velocity about z.
+    assert!(
+        (state.velocity[hub][5] - omega).abs() < 1e-6,
+        "{}",
+        state.velocity[hub][5]
+    );
+}

@@ -221,61 +221,115 @@ fn curved_bend_out_of_plane_load() {
 fn rod_45_degree_bend() -> [f64; 3] {
     use nalgebra::{Matrix3, Vector3};
     let radius = 100.0;
-    let length = radius * PI / 4.0;
-    let (ea, ga, gj, ei) = (1e7, 4.166667e6, 8.333e5, 833333.333);
-    let force = Vector3::new(0.0, 0.0, 600.0);
-    let skew = |v: Vector3<f64>| Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0);
     // Reference frame at the root: e1 = +x (tangent), e2 = +z, e3 = e1 × e2 = −y. With R' = R K~ the
     // tangent changes by e1' = K3 e2 − K2 e3; it turns towards +y = −e3, so K0 = (0, 1/R, 0).
     let r0 = Matrix3::from_columns(&[Vector3::x(), Vector3::z(), -Vector3::y()]);
-    let k0 = Vector3::new(0.0, 1.0 / radius, 0.0);
-    let shoot = |m0: Vector3<f64>| -> (Vector3<f64>, Vector3<f64>) {
-        let n = 2000;
-        let h = length / n as f64;
-        let rhs = |r: &Matrix3<f64>, m: &Vector3<f64>| {
-            let nb = r.transpose() * force;
-            let gamma = Vector3::new(1.0 + nb.x / ea, nb.y / ga, nb.z / ga);
-            let mb = r.transpose() * m;
-            let kappa = k0 + Vector3::new(mb.x / gj, mb.y / ei, mb.z / ei);
-            let xp = r * gamma;
-            (xp, r * skew(kappa), -xp.cross(&force))
-        };
-        let (mut x, mut r, mut m) = (Vector3::zeros(), r0, m0);
-        for _ in 0..n {
-            let (a1, b1, c1) = rhs(&r, &m);
-            let (a2, b2, c2) = rhs(&(r + 0.5 * h * b1), &(m + 0.5 * h * c1));
-            let (a3, b3, c3) = rhs(&(r + 0.5 * h * b2), &(m + 0.5 * h * c2));
-            let (a4, b4, c4) = rhs(&(r + h * b3), &(m + h * c3));
-            x += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
-            r += h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4);
-            m += h / 6.0 * (c1 + 2.0 * c2 + 2.0 * c3 + c4);
-            // Project back onto the rotations (polar decomposition via SVD).
-            let svd = r.svd(true, true);
-            r = svd.u.expect("u") * svd.v_t.expect("v_t");
-        }
-        (x, m)
+    let rod = common::Rod {
+        length: radius * PI / 4.0,
+        root_frame: r0,
+        reference_curvature: Vector3::new(0.0, 1.0 / radius, 0.0),
+        stiffness: [1e7, 4.166667e6, 4.166667e6, 8.333e5, 833333.333, 833333.333],
     };
-    let mut m0 = Vector3::zeros();
-    for _ in 0..30 {
-        let (_, end) = shoot(m0);
-        if end.norm() < 1e-9 {
-            break;
-        }
-        let mut jac = Matrix3::zeros();
-        for j in 0..3 {
-            let mut d = Vector3::zeros();
-            d[j] = 1.0;
-            jac.set_column(j, &(shoot(m0 + d).1 - end));
-        }
-        m0 -= jac.lu().solve(&end).expect("regular shooting Jacobian");
-    }
-    let (x, _) = shoot(m0);
     let tip0 = Vector3::new(
         radius * (PI / 4.0).sin(),
         radius * (1.0 - (PI / 4.0).cos()),
         0.0,
     );
-    (x - tip0).into()
+    (rod.tip_position(Vector3::new(0.0, 0.0, 600.0)) - tip0).into()
+}
+
+/// A pretwisted cantilever (90° of uniform twist over its length, EI2 = 25 EI3) under a tip force
+/// across it, large enough to bend it by a third of its length. Reference: the Reissner rod equations
+/// with the twisted reference frame (K0 = (τ, 0, 0)) integrated by RK4 shooting. Tolerance 1e-3 of
+/// the tip displacement with 32 elements, and second-order mesh convergence.
+#[test]
+fn twisted_cantilever_large_deflection() {
+    use nalgebra::{Matrix3, Vector3};
+    let d = deck("twisted-cantilever.toml");
+    let section = &d.beams[0].section;
+    let rod = common::Rod {
+        length: 12.0,
+        root_frame: Matrix3::identity(),
+        reference_curvature: Vector3::new(PI / 2.0 / 12.0, 0.0, 0.0),
+        stiffness: [
+            section.EA.unwrap(),
+            section.GA2.unwrap(),
+            section.GA3.unwrap(),
+            section.GJ.unwrap(),
+            section.EI2.unwrap(),
+            section.EI3.unwrap(),
+        ],
+    };
+    let force = d.loads[0].force.expect("tip force");
+    let reference =
+        rod.tip_position(Vector3::new(force[0], force[1], force[2])) - Vector3::new(12.0, 0.0, 0.0);
+    assert!(
+        reference.norm() > 3.0,
+        "the case must be nonlinear: {reference:?}"
+    );
+    let mut errors = Vec::new();
+    for n in [8, 16, 32] {
+        let mut d = deck("twisted-cantilever.toml");
+        d.beams[0].elements = n;
+        let u = last(&run(&d).probes["tip"].displacement);
+        let err = (Vector3::new(u[0], u[1], u[2]) - reference).norm();
+        errors.push(err);
+        if n == 32 {
+            assert!(err < 1e-3 * reference.norm(), "{u:?} vs {reference:?}");
+        }
+    }
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!((1.8..2.3).contains(&order), "order {order} from {errors:?}");
+    }
+}
+
+/// Linear checks of lumped loads and masses: a uniform load q gives qL⁴/(8EI) + qL²/(2GA) at the tip
+/// and a tip point mass under gravity mgL³/(3EI) + mgL/GA (Timoshenko cantilever); 1e-3 relative with
+/// 64 elements (lumping a uniform load on linear elements is exact for the nodal work, so the error
+/// is the O(h²) discretisation).
+#[test]
+fn distributed_load_and_point_mass_under_gravity() {
+    let mut d = deck("cantilever-step.toml");
+    d.analysis = flapsweep::deck::Deck::parse("[analysis]\ntype = \"static\"\n")
+        .unwrap()
+        .analysis;
+    d.beams[0].elements = 64;
+    d.loads.clear();
+    let extra = flapsweep::deck::Deck::parse(
+        "[analysis]\ntype = \"static\"\n[[distributed_load]]\nbeam = \"beam\"\nforce_per_length = [0.0, 1e-4, 0.0]\n",
+    )
+    .unwrap();
+    d.distributed_loads = extra.distributed_loads;
+    let (ei, ga) = (1.0, 4e3);
+    let u = last(&run(&d).probes["tip"].displacement)[1];
+    let exact = 1e-4 / (8.0 * ei) + 1e-4 / (2.0 * ga);
+    assert!(
+        (u - exact).abs() < 1e-3 * exact,
+        "distributed: {u} vs {exact}"
+    );
+
+    let mut d = deck("cantilever-step.toml");
+    d.analysis = flapsweep::deck::Deck::parse("[analysis]\ntype = \"static\"\n")
+        .unwrap()
+        .analysis;
+    d.beams[0].elements = 64;
+    d.beams[0].section.mass_per_length = Some(0.0);
+    d.beams[0].section.inertia = Some([0.0; 3]);
+    d.loads.clear();
+    d.gravity = [0.0, -9.81, 0.0];
+    let extra = flapsweep::deck::Deck::parse(
+        "[analysis]\ntype = \"static\"\n[[point_mass]]\nat = \"beam:tip\"\nmass = 1e-5\n",
+    )
+    .unwrap();
+    d.point_masses = extra.point_masses;
+    let u = last(&run(&d).probes["tip"].displacement)[1];
+    let w = -9.81e-5;
+    let exact = w / (3.0 * ei) + w / ga;
+    assert!(
+        (u - exact).abs() < 1e-3 * exact.abs(),
+        "point mass: {u} vs {exact}"
+    );
 }
 
 /// Automatic cut-back: the full circle in a single load step fails from the straight state and is

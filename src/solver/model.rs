@@ -336,19 +336,43 @@ impl Model {
         self.nodes.len() - 1
     }
 
-    /// Adds a rigid body as a node at its mass centre.
+    /// Adds a rigid body as a node at `reference` (its mass centre lies at `centre`; both global);
+    /// `inertia_cg` is about the mass centre in body axes.
     pub fn add_body(
         &mut self,
         name: &str,
         mass: f64,
         inertia_cg: Matrix3<f64>,
-        position: Vector3<f64>,
+        centre: Vector3<f64>,
+        reference: Vector3<f64>,
         orientation: UnitQuaternion<f64>,
     ) -> usize {
-        let id = self.add_node(format!("body {name}"), position, orientation);
-        self.nodes[id].inertia = NodeInertia::from_centre(mass, Vector3::zeros(), inertia_cg);
+        let id = self.add_node(format!("body {name}"), reference, orientation);
+        let offset = orientation.inverse_transform_vector(&(centre - reference));
+        self.nodes[id].inertia = NodeInertia::from_centre(mass, offset, inertia_cg);
         self.bodies.push((name.to_string(), id));
         id
+    }
+
+    /// Adds a concentrated mass to a node: mass centre at `offset` from the node and inertia
+    /// `inertia_cg` about it, both in global axes of the reference configuration.
+    pub fn add_point_mass(
+        &mut self,
+        node: usize,
+        mass: f64,
+        offset: Vector3<f64>,
+        inertia_cg: Matrix3<f64>,
+    ) {
+        let r0 = self.nodes[node]
+            .orientation
+            .to_rotation_matrix()
+            .into_inner();
+        let lump = NodeInertia::from_centre(
+            mass,
+            r0.transpose() * offset,
+            r0.transpose() * inertia_cg * r0,
+        );
+        self.nodes[node].inertia.add(&lump);
     }
 
     /// Meshes a beam: uniform elements in arc length, split further at required stations.

@@ -656,6 +656,7 @@ mod tests {
             0.7,
             Matrix3::new(0.03, 0.001, 0.0, 0.001, 0.02, 0.002, 0.0, 0.002, 0.025),
             Vector3::new(1.5, 0.4, 0.2),
+            Vector3::new(1.45, 0.42, 0.18),
             UnitQuaternion::from_scaled_axis(Vector3::new(0.2, 0.1, -0.3)),
         );
         let arm = model.add_body(
@@ -663,7 +664,14 @@ mod tests {
             0.3,
             Matrix3::from_diagonal(&Vector3::new(0.01, 0.02, 0.03)),
             Vector3::new(1.0, 1.0, 0.5),
+            Vector3::new(1.0, 1.0, 0.5),
             UnitQuaternion::identity(),
+        );
+        model.add_point_mass(
+            1,
+            0.2,
+            Vector3::new(0.05, -0.03, 0.02),
+            Matrix3::from_diagonal(&Vector3::new(1e-3, 2e-3, 3e-3)),
         );
         let tip = *model.beams[0].nodes.last().unwrap();
         let frame = Matrix3::from_columns(&[Vector3::x(), Vector3::y(), Vector3::z()]);
