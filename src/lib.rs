@@ -1,10 +1,13 @@
 //! flapsweep: design-space exploration for flexible flapping-wing micro aerial vehicles.
 //!
-//! [`solver`] is the pure numerical core (multibody dynamics); [`deck`] reads and validates model
+//! [`solver`] is the pure numerical core (multibody dynamics) and [`aero`] the unsteady
+//! aerodynamics; [`deck`] reads and validates model
 //! decks and turns them into solver models; [`run`] drives an analysis of a deck and collects its
 //! results for output; [`plot`] draws them as SVG.
 
+pub mod aero;
 pub mod deck;
 pub mod plot;
 pub mod run;
+pub mod section_deck;
 pub mod solver;

@@ -36,6 +36,21 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a rigid 2D section through prescribed pitch and plunge (unsteady aerodynamics) and write
+    /// its load histories as JSON.
+    Section {
+        /// The section deck (TOML, or JSON).
+        deck: PathBuf,
+        /// Write the JSON results here instead of standard output.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also plot lift and moment against time as SVG here.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Do not print progress on standard error.
+        #[arg(long)]
+        quiet: bool,
+    },
 }
 
 fn main() {
@@ -54,6 +69,12 @@ fn run() -> Result<()> {
             plot,
             quiet,
         } => solve(&deck, out.as_deref(), plot.as_deref(), quiet),
+        Command::Section {
+            deck,
+            out,
+            plot,
+            quiet,
+        } => section(&deck, out.as_deref(), plot.as_deref(), quiet),
     }
 }
 
@@ -106,6 +127,47 @@ fn solve(
             output.diagnostics.newton_iterations,
             output.diagnostics.wall_time_s
         );
+    }
+    Ok(())
+}
+
+fn section(
+    path: &std::path::Path,
+    out: Option<&std::path::Path>,
+    plot: Option<&std::path::Path>,
+    quiet: bool,
+) -> Result<()> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read deck {}", path.display()))?;
+    let deck = flapsweep::section_deck::SectionDeck::parse(&text)
+        .with_context(|| format!("in deck {}", path.display()))?;
+    let (case, model) = deck
+        .build()
+        .with_context(|| format!("in deck {}", path.display()))?;
+    let mut last = -1i64;
+    let mut progress = |f: f64| {
+        let p = (f * 100.0).floor() as i64;
+        if !quiet && p != last && p % 10 == 0 {
+            last = p;
+            eprint!("\rsection {p:>3}%");
+            if p >= 100 {
+                eprintln!();
+            }
+        }
+    };
+    let history = flapsweep::aero::simulate::run(&case, model.as_ref(), &mut progress)
+        .map_err(|e| anyhow::anyhow!(e))
+        .with_context(|| format!("running {}", path.display()))?;
+    if let Some(p) = plot {
+        let svg = flapsweep::plot::render_section(&deck.title, &history)
+            .map_err(|e| anyhow::anyhow!("drawing the plot: {e}"))?;
+        std::fs::write(p, svg).with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    let json = serde_json::to_string(&history).context("serialising results")?;
+    match out {
+        Some(p) => std::fs::write(p, json + "\n")
+            .with_context(|| format!("cannot write {}", p.display()))?,
+        None => writeln!(std::io::stdout().lock(), "{json}").context("writing results")?,
     }
     Ok(())
 }

@@ -3,6 +3,7 @@
 
 use plotters::prelude::*;
 
+use crate::aero::simulate::SectionHistory;
 use crate::run::RunOutput;
 
 const COLOURS: [RGBColor; 6] = [
@@ -123,6 +124,57 @@ pub fn render(output: &RunOutput) -> Result<String, String> {
                 .draw()
                 .map_err(|e| e.to_string())?;
         }
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}
+
+/// An SVG picture of a section run: lift and moment per unit span against time.
+pub fn render_section(title: &str, h: &SectionHistory) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (x0, x1) = bounds(h.t.iter().copied());
+        let (y0, y1) = bounds(h.lift.iter().chain(&h.moment).copied().chain([0.0]));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                if title.is_empty() { "section" } else { title },
+                ("sans-serif", 20),
+            )
+            .margin(16)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("time")
+            .y_desc("per unit span")
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (i, (name, series)) in [("lift", &h.lift), ("moment about pivot", &h.moment)]
+            .into_iter()
+            .enumerate()
+        {
+            let c = COLOURS[i];
+            chart
+                .draw_series(LineSeries::new(
+                    h.t.iter().copied().zip(series.iter().copied()),
+                    c.stroke_width(2),
+                ))
+                .map_err(|e| e.to_string())?
+                .label(name)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)

@@ -1,0 +1,246 @@
+//! The 2D section model: given the section's motion relative to the air and its inflow states,
+//! the aerodynamic force at the quarter chord and the moment about it, with their derivatives.
+//!
+//! Circulatory part (the hybrid of physics.md §6): the 3/4-chord normal velocity w₃/₄ is corrected
+//! by the Peters induced inflow λ0; the coefficient model is evaluated at α = atan2(w₃/₄ − λ0, u0)
+//! with V² = u0² + (w₃/₄ − λ0)², lift normal and drag along that effective flow, acting at c/4.
+//! Non-circulatory part (apparent mass, Peters 2008): πρb² ẇ0 normal to the chord at midchord and
+//! the moment −½πρb²u0w1 − ⅛πρb³ẇ1 about midchord, with w0 the midchord normal velocity and
+//! w1 = bθ̇. The pitch-rate circulation (Sane–Dickinson's rotational lift) is already in w₃/₄ and
+//! the added mass in ẇ0, so neither is added again.
+//!
+//! Axes: t along the chord from leading to trailing edge, n the upper normal. Velocities are those
+//! of the air relative to the section: u0 > 0 when the leading edge leads, w > 0 when the air comes
+//! from below (raising α). Angles and moments are nose-up positive.
+
+use std::f64::consts::PI;
+
+use crate::aero::coefficients::CoefficientModel;
+use crate::aero::peters::PetersInflow;
+
+/// The section's relative motion (per unit span).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SectionMotion {
+    /// Chordwise air speed.
+    pub u0: f64,
+    /// Normal air velocity at the quarter chord.
+    pub w_qc: f64,
+    /// Nose-up pitch rate θ̇.
+    pub rate: f64,
+    /// d/dt of the midchord normal velocity.
+    pub w0_dot: f64,
+    /// Nose-up pitch acceleration θ̈.
+    pub rate_dot: f64,
+}
+
+/// Index of each motion input in the derivative arrays.
+pub const U0: usize = 0;
+pub const W_QC: usize = 1;
+pub const RATE: usize = 2;
+pub const W0_DOT: usize = 3;
+pub const RATE_DOT: usize = 4;
+
+/// Loads of a section and their derivatives with respect to the motion inputs (U0 … RATE_DOT) and
+/// the inflow states μ.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SectionLoads {
+    /// Force at the quarter chord: chordwise (towards the trailing edge) and normal (up).
+    pub force_t: f64,
+    pub force_n: f64,
+    /// Moment about the quarter chord, nose-up.
+    pub moment: f64,
+    pub lambda0: f64,
+    /// Effective angle of attack (radians).
+    pub alpha: f64,
+    /// ∂(force_t, force_n, moment)/∂(u0, w_qc, rate, w0_dot, rate_dot).
+    pub d_motion: [[f64; 5]; 3],
+    /// ∂(force_t, force_n, moment)/∂μ.
+    pub d_states: [Vec<f64>; 3],
+}
+
+/// Physical data of a section.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SectionData {
+    pub semichord: f64,
+    pub air_density: f64,
+}
+
+/// The section's loads for motion `m` and transformed inflow states `mu`.
+pub fn loads(
+    data: &SectionData,
+    inflow: &PetersInflow,
+    model: &dyn CoefficientModel,
+    m: &SectionMotion,
+    mu: &[f64],
+) -> SectionLoads {
+    let b = data.semichord;
+    let rho = data.air_density;
+    let w34 = m.w_qc + b * m.rate;
+    let lambda0 = inflow.lambda0(mu, w34);
+    let we = w34 - lambda0;
+    let v2 = m.u0 * m.u0 + we * we;
+    let v = v2.sqrt();
+    let alpha = we.atan2(m.u0);
+    let c = model.coefficients(alpha);
+    // Circulatory force ρbV (C_L (−we, u0) + C_D (u0, we)) and moment 2ρb²V²C_M.
+    let ft = rho * b * v * (-c.lift * we + c.drag * m.u0);
+    let fn_ = rho * b * v * (c.lift * m.u0 + c.drag * we);
+    let mc = 2.0 * rho * b * b * v2 * c.moment;
+    // Derivatives with respect to u0 and we.
+    let (vu, vw) = if v > 0.0 {
+        (m.u0 / v, we / v)
+    } else {
+        (0.0, 0.0)
+    };
+    let (au, aw) = if v2 > 0.0 {
+        (-we / v2, m.u0 / v2)
+    } else {
+        (0.0, 0.0)
+    };
+    let dft_du = rho
+        * b
+        * (vu * (-c.lift * we + c.drag * m.u0)
+            + v * (-c.dlift * au * we + c.ddrag * au * m.u0 + c.drag));
+    let dft_dw = rho
+        * b
+        * (vw * (-c.lift * we + c.drag * m.u0)
+            + v * (-c.dlift * aw * we - c.lift + c.ddrag * aw * m.u0));
+    let dfn_du = rho
+        * b
+        * (vu * (c.lift * m.u0 + c.drag * we)
+            + v * (c.dlift * au * m.u0 + c.lift + c.ddrag * au * we));
+    let dfn_dw = rho
+        * b
+        * (vw * (c.lift * m.u0 + c.drag * we)
+            + v * (c.dlift * aw * m.u0 + c.ddrag * aw * we + c.drag));
+    let dmc_du = 2.0 * rho * b * b * (2.0 * m.u0 * c.moment + v2 * c.dmoment * au);
+    let dmc_dw = 2.0 * rho * b * b * (2.0 * we * c.moment + v2 * c.dmoment * aw);
+    // we = (1 − D) w34 − ½bᵀμ, w34 = w_qc + b·rate.
+    let dwe_dw34 = 1.0 - inflow.direct;
+    // Non-circulatory terms, moved to the quarter chord.
+    let l_nc = PI * rho * b * b * m.w0_dot;
+    let w1 = b * m.rate;
+    let m_nc_mid =
+        -0.5 * PI * rho * b * b * m.u0 * w1 - 0.125 * PI * rho * b * b * b * (b * m.rate_dot);
+    let force_n = fn_ + l_nc;
+    let moment = mc - 0.5 * b * l_nc + m_nc_mid;
+
+    let mut d = [[0.0; 5]; 3];
+    let circ = [(dft_du, dft_dw), (dfn_du, dfn_dw), (dmc_du, dmc_dw)];
+    for (row, (du, dw)) in circ.iter().enumerate() {
+        d[row][U0] = *du;
+        d[row][W_QC] = dw * dwe_dw34;
+        d[row][RATE] = dw * dwe_dw34 * b;
+    }
+    d[1][W0_DOT] = PI * rho * b * b;
+    d[2][W0_DOT] = -0.5 * b * PI * rho * b * b;
+    d[2][U0] += -0.5 * PI * rho * b * b * w1;
+    d[2][RATE] += -0.5 * PI * rho * b * b * b * m.u0;
+    d[2][RATE_DOT] = -0.125 * PI * rho * b.powi(4);
+    let d_states = std::array::from_fn(|row| {
+        let dw = circ[row].1;
+        inflow.b.iter().map(|bn| -0.5 * bn * dw).collect()
+    });
+    SectionLoads {
+        force_t: ft,
+        force_n,
+        moment,
+        lambda0,
+        alpha,
+        d_motion: d,
+        d_states,
+    }
+}
+
+/// Wake convection speed in the inflow equations: the local relative speed √(u0² + w₃/₄²), floored
+/// so that the states stay damped when the section stops at stroke reversal. Returns the speed and
+/// its derivatives with respect to u0 and w₃/₄.
+pub fn wake_speed(u0: f64, w34: f64, floor: f64) -> (f64, f64, f64) {
+    let v = (u0 * u0 + w34 * w34).sqrt();
+    if v > floor && v > 0.0 {
+        (v, u0 / v, w34 / v)
+    } else {
+        (floor, 0.0, 0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aero::coefficients::{Dickinson, ThinAirfoil};
+
+    /// The derivatives reported by `loads` match central differences of the loads.
+    #[test]
+    fn load_derivatives_match_finite_differences() {
+        let inflow = PetersInflow::new(6).unwrap();
+        let data = SectionData {
+            semichord: 0.015,
+            air_density: 1.225,
+        };
+        let mu: Vec<f64> = (0..6).map(|i| 0.1 * (i as f64 + 1.0).sin()).collect();
+        let models: [&dyn CoefficientModel; 2] = [&ThinAirfoil, &Dickinson];
+        for model in models {
+            for m in [
+                SectionMotion {
+                    u0: 3.0,
+                    w_qc: 1.2,
+                    rate: 20.0,
+                    w0_dot: 40.0,
+                    rate_dot: 500.0,
+                },
+                SectionMotion {
+                    u0: -0.7,
+                    w_qc: 2.5,
+                    rate: -35.0,
+                    w0_dot: -10.0,
+                    rate_dot: 100.0,
+                },
+            ] {
+                let base = loads(&data, &inflow, model, &m, &mu);
+                let value = |l: &SectionLoads| [l.force_t, l.force_n, l.moment];
+                for k in 0..5 {
+                    let h = 1e-6 * (1.0 + [m.u0, m.w_qc, m.rate, m.w0_dot, m.rate_dot][k].abs());
+                    let shift = |s: f64| {
+                        let mut p = m;
+                        match k {
+                            U0 => p.u0 += s,
+                            W_QC => p.w_qc += s,
+                            RATE => p.rate += s,
+                            W0_DOT => p.w0_dot += s,
+                            _ => p.rate_dot += s,
+                        }
+                        value(&loads(&data, &inflow, model, &p, &mu))
+                    };
+                    let (p, q) = (shift(h), shift(-h));
+                    for row in 0..3 {
+                        let fd = (p[row] - q[row]) / (2.0 * h);
+                        let scale = 1e-6 * (1.0 + fd.abs());
+                        assert!(
+                            (fd - base.d_motion[row][k]).abs() < scale,
+                            "{model:?} row {row} input {k}: {fd} vs {}",
+                            base.d_motion[row][k]
+                        );
+                    }
+                }
+                for j in 0..6 {
+                    let h = 1e-7;
+                    let mut mp = mu.clone();
+                    mp[j] += h;
+                    let mut mm = mu.clone();
+                    mm[j] -= h;
+                    let (p, q) = (
+                        value(&loads(&data, &inflow, model, &m, &mp)),
+                        value(&loads(&data, &inflow, model, &m, &mm)),
+                    );
+                    for row in 0..3 {
+                        let fd = (p[row] - q[row]) / (2.0 * h);
+                        assert!(
+                            (fd - base.d_states[row][j]).abs() < 1e-5 * (1.0 + fd.abs()),
+                            "state {j} row {row}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}

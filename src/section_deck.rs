@@ -1,0 +1,293 @@
+//! The `flapsweep section` input: a rigid 2D section, its run settings and its prescribed pitch and
+//! plunge (docs/aero.md), validated with errors that name the key, and translated into an
+//! [`aero::simulate::SectionCase`](crate::aero::simulate::SectionCase).
+
+use serde::{Deserialize, Serialize};
+
+use crate::aero::coefficients::{CoefficientModel, Dickinson, TableModel, ThinAirfoil};
+use crate::aero::peters::MAX_STATES;
+use crate::aero::section::SectionData;
+use crate::aero::simulate::{SectionCase, Signal};
+use crate::deck::DeckError;
+use crate::solver::error::ModelError;
+use crate::solver::functions::Table;
+
+fn invalid(what: impl Into<String>, problem: impl Into<String>) -> DeckError {
+    DeckError::Invalid(ModelError::invalid(what, problem))
+}
+
+/// A coefficient model by name, or a table.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum CoefficientsDeck {
+    Named(String),
+    Table { table: Vec<[f64; 4]> },
+}
+
+impl CoefficientsDeck {
+    pub fn build(&self, what: &str) -> Result<Box<dyn CoefficientModel>, DeckError> {
+        match self {
+            CoefficientsDeck::Named(name) => match name.as_str() {
+                "thin_airfoil" => Ok(Box::new(ThinAirfoil)),
+                "dickinson" => Ok(Box::new(Dickinson)),
+                other => Err(invalid(
+                    what,
+                    format!("'{other}': expected \"thin_airfoil\", \"dickinson\" or {{ table = [[alpha_deg, cl, cd, cm], ...] }}"),
+                )),
+            },
+            CoefficientsDeck::Table { table } => Ok(Box::new(TableModel::new(table).map_err(|e| invalid(format!("{what}.table"), e))?)),
+        }
+    }
+}
+
+impl Default for CoefficientsDeck {
+    fn default() -> Self {
+        CoefficientsDeck::Named("thin_airfoil".into())
+    }
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SectionBlock {
+    pub semichord: f64,
+    pub freestream: f64,
+    pub air_density: f64,
+    #[serde(default)]
+    pub pivot: f64,
+    #[serde(default)]
+    pub coefficients: CoefficientsDeck,
+    #[serde(default = "default_states")]
+    pub inflow_states: usize,
+    pub wake_speed_floor: Option<f64>,
+}
+
+fn default_states() -> usize {
+    6
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunBlock {
+    pub t_end: f64,
+    pub dt: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PitchDeck {
+    Sinusoid {
+        amplitude_deg: f64,
+        frequency_hz: f64,
+        #[serde(default)]
+        phase_deg: f64,
+        #[serde(default)]
+        offset_deg: f64,
+    },
+    Step {
+        amplitude_deg: f64,
+        #[serde(default)]
+        at: f64,
+        #[serde(default)]
+        rise_s: f64,
+    },
+    Ramp {
+        rate_deg_s: f64,
+        #[serde(default)]
+        start: f64,
+    },
+    Table {
+        points_deg: Vec<[f64; 2]>,
+    },
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum PlungeDeck {
+    Sinusoid {
+        amplitude: f64,
+        frequency_hz: f64,
+        #[serde(default)]
+        phase_deg: f64,
+        #[serde(default)]
+        offset: f64,
+    },
+    Step {
+        amplitude: f64,
+        #[serde(default)]
+        at: f64,
+        #[serde(default)]
+        rise_s: f64,
+    },
+    Ramp {
+        rate: f64,
+        #[serde(default)]
+        start: f64,
+    },
+    Table {
+        points: Vec<[f64; 2]>,
+    },
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionBlock {
+    pub pitch: Option<PitchDeck>,
+    pub plunge: Option<PlungeDeck>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SectionDeck {
+    #[serde(default)]
+    pub title: String,
+    pub section: SectionBlock,
+    pub run: RunBlock,
+    #[serde(default)]
+    pub motion: MotionBlock,
+}
+
+fn finite(what: &str, v: f64) -> Result<f64, DeckError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(invalid(what, format!("must be a finite number, got {v}")))
+    }
+}
+
+fn positive(what: &str, v: f64) -> Result<f64, DeckError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(invalid(what, format!("must be a positive number, got {v}")))
+    }
+}
+
+fn non_negative(what: &str, v: f64) -> Result<f64, DeckError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(invalid(
+            what,
+            format!("must be a non-negative number, got {v}"),
+        ))
+    }
+}
+
+fn pitch(what: &str, p: &Option<PitchDeck>) -> Result<Signal, DeckError> {
+    Ok(match p {
+        None => Signal::Zero,
+        Some(PitchDeck::Sinusoid {
+            amplitude_deg,
+            frequency_hz,
+            phase_deg,
+            offset_deg,
+        }) => Signal::Sinusoid {
+            amplitude: finite(&format!("{what}.amplitude_deg"), *amplitude_deg)?.to_radians(),
+            frequency_hz: non_negative(&format!("{what}.frequency_hz"), *frequency_hz)?,
+            phase_rad: finite(&format!("{what}.phase_deg"), *phase_deg)?.to_radians(),
+            offset: finite(&format!("{what}.offset_deg"), *offset_deg)?.to_radians(),
+        },
+        Some(PitchDeck::Step {
+            amplitude_deg,
+            at,
+            rise_s,
+        }) => Signal::Step {
+            amplitude: finite(&format!("{what}.amplitude_deg"), *amplitude_deg)?.to_radians(),
+            at_s: finite(&format!("{what}.at"), *at)?,
+            rise_s: non_negative(&format!("{what}.rise_s"), *rise_s)?,
+        },
+        Some(PitchDeck::Ramp { rate_deg_s, start }) => Signal::Ramp {
+            rate: finite(&format!("{what}.rate_deg_s"), *rate_deg_s)?.to_radians(),
+            start_s: finite(&format!("{what}.start"), *start)?,
+        },
+        Some(PitchDeck::Table { points_deg }) => {
+            let rad: Vec<[f64; 2]> = points_deg
+                .iter()
+                .map(|p| [p[0], p[1].to_radians()])
+                .collect();
+            Signal::Table(Table::new(&rad, &format!("{what}.points_deg"))?)
+        }
+    })
+}
+
+fn plunge(what: &str, p: &Option<PlungeDeck>) -> Result<Signal, DeckError> {
+    Ok(match p {
+        None => Signal::Zero,
+        Some(PlungeDeck::Sinusoid {
+            amplitude,
+            frequency_hz,
+            phase_deg,
+            offset,
+        }) => Signal::Sinusoid {
+            amplitude: finite(&format!("{what}.amplitude"), *amplitude)?,
+            frequency_hz: non_negative(&format!("{what}.frequency_hz"), *frequency_hz)?,
+            phase_rad: finite(&format!("{what}.phase_deg"), *phase_deg)?.to_radians(),
+            offset: finite(&format!("{what}.offset"), *offset)?,
+        },
+        Some(PlungeDeck::Step {
+            amplitude,
+            at,
+            rise_s,
+        }) => Signal::Step {
+            amplitude: finite(&format!("{what}.amplitude"), *amplitude)?,
+            at_s: finite(&format!("{what}.at"), *at)?,
+            rise_s: non_negative(&format!("{what}.rise_s"), *rise_s)?,
+        },
+        Some(PlungeDeck::Ramp { rate, start }) => Signal::Ramp {
+            rate: finite(&format!("{what}.rate"), *rate)?,
+            start_s: finite(&format!("{what}.start"), *start)?,
+        },
+        Some(PlungeDeck::Table { points }) => {
+            Signal::Table(Table::new(points, &format!("{what}.points"))?)
+        }
+    })
+}
+
+impl SectionDeck {
+    pub fn parse(text: &str) -> Result<Self, DeckError> {
+        if text.trim_start().starts_with('{') {
+            serde_json::from_str(text).map_err(DeckError::from)
+        } else {
+            toml::from_str(text).map_err(DeckError::from)
+        }
+    }
+
+    /// Validates the deck: the case and its coefficient model.
+    pub fn build(&self) -> Result<(SectionCase, Box<dyn CoefficientModel>), DeckError> {
+        let s = &self.section;
+        let states = s.inflow_states;
+        if !(1..=MAX_STATES).contains(&states) {
+            return Err(invalid(
+                "section.inflow_states",
+                format!("must be 1 to {MAX_STATES}, got {states}"),
+            ));
+        }
+        let freestream = non_negative("section.freestream", s.freestream)?;
+        let t_end = positive("run.t_end", self.run.t_end)?;
+        let dt = positive("run.dt", self.run.dt)?;
+        if dt > t_end {
+            return Err(invalid(
+                "run.dt",
+                format!("({dt}) exceeds run.t_end ({t_end})"),
+            ));
+        }
+        let case = SectionCase {
+            data: SectionData {
+                semichord: positive("section.semichord", s.semichord)?,
+                air_density: positive("section.air_density", s.air_density)?,
+            },
+            freestream,
+            pivot: finite("section.pivot", s.pivot)?,
+            inflow_states: states,
+            t_end,
+            dt,
+            pitch: pitch("motion.pitch", &self.motion.pitch)?,
+            plunge: plunge("motion.plunge", &self.motion.plunge)?,
+            wake_speed_floor: match s.wake_speed_floor {
+                Some(v) => non_negative("section.wake_speed_floor", v)?,
+                None => 0.05 * freestream,
+            },
+        };
+        Ok((case, s.coefficients.build("section.coefficients")?))
+    }
+}
