@@ -59,6 +59,7 @@ fn step_parts(c: &mut Criterion) {
         time: 0.1,
         load_factor: 1.0,
         inertia: true,
+        first_order_rate: 0.0,
     };
     c.bench_function("assemble_residual_and_matrix/54", |b| {
         b.iter(|| system.assemble(black_box(&state), &coeffs, true))

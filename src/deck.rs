@@ -71,6 +71,79 @@ pub struct Deck {
     pub distributed_loads: Vec<DistributedLoadDeck>,
     #[serde(default, rename = "probe")]
     pub probes: Vec<ProbeDeck>,
+    /// The air seen by lifting surfaces.
+    pub air: Option<AirDeck>,
+    #[serde(default, rename = "aero")]
+    pub surfaces: Vec<AeroDeck>,
+    #[serde(default, rename = "aero_probe")]
+    pub aero_probes: Vec<AeroProbeDeck>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AirDeck {
+    #[serde(default = "default_air_density")]
+    pub density: f64,
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    #[serde(default)]
+    pub gust_velocity: [f64; 3],
+    pub gust_time: Option<TimeDeck>,
+}
+
+fn default_air_density() -> f64 {
+    1.225
+}
+
+/// A table along the span (s/L, value) or a constant.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum SpanTable {
+    Constant(f64),
+    Table(Vec<[f64; 2]>),
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AeroDeck {
+    pub name: String,
+    pub beam: String,
+    #[serde(default = "default_stations")]
+    pub stations: usize,
+    pub chord: SpanTable,
+    pub twist_deg: Option<SpanTable>,
+    /// Position of the beam's reference line along the chord, fraction from the leading edge.
+    #[serde(default)]
+    pub reference_line_chord_fraction: f64,
+    #[serde(default)]
+    pub coefficients: crate::section_deck::CoefficientsDeck,
+    #[serde(default = "default_inflow_states")]
+    pub inflow_states: usize,
+    pub wake_speed_floor: Option<f64>,
+    /// +1: the aerofoil's upper normal is section axis 3; −1: the opposite (chord = axis 2).
+    #[serde(default = "default_normal_sign")]
+    pub normal_sign: i32,
+}
+
+fn default_normal_sign() -> i32 {
+    1
+}
+
+fn default_stations() -> usize {
+    125
+}
+
+fn default_inflow_states() -> usize {
+    6
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AeroProbeDeck {
+    pub name: String,
+    pub aero: String,
+    /// Fraction of the span (s/L); the nearest station is recorded.
+    pub s: f64,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -285,13 +358,38 @@ pub enum Analysis {
     },
 }
 
-/// A validated deck: the model, its analysis and its probes (name → node).
+/// A validated lifting surface, ready to become a load provider.
+#[derive(Debug, Clone)]
+pub struct SurfaceDeck {
+    pub spec: crate::aero::surface::SurfaceSpec,
+    pub coefficients: crate::section_deck::CoefficientsDeck,
+}
+
+/// A validated deck: the model, its analysis, its probes (name → node), its lifting surfaces and
+/// their probes (name → surface index, station index).
 #[derive(Debug, Clone)]
 pub struct ModelDeck {
     pub title: String,
     pub model: Model,
     pub analysis: Analysis,
     pub probes: BTreeMap<String, usize>,
+    pub air: crate::aero::surface::Air,
+    pub surfaces: Vec<SurfaceDeck>,
+    pub aero_probes: BTreeMap<String, (usize, usize)>,
+}
+
+fn span_function(what: &str, t: &SpanTable) -> Result<Table, DeckError> {
+    match t {
+        SpanTable::Constant(v) => {
+            Table::new(&[[0.0, *v], [1.0, *v]], what).map_err(DeckError::from)
+        }
+        SpanTable::Table(points) => {
+            if points.iter().any(|p| !(0.0..=1.0).contains(&p[0])) {
+                return Err(invalid(what, "span positions are fractions s/L in [0, 1]"));
+            }
+            Table::new(points, what).map_err(DeckError::from)
+        }
+    }
 }
 
 impl Deck {
@@ -1164,11 +1262,141 @@ impl Deck {
                 "defines no beam and no body: nothing to analyse",
             ));
         }
+        let air = match &self.air {
+            None => crate::aero::surface::Air {
+                density: default_air_density(),
+                velocity: Vector3::zeros(),
+                gust_velocity: Vector3::zeros(),
+                gust_time: TimeFunction::Constant,
+            },
+            Some(a) => crate::aero::surface::Air {
+                density: positive("air.density", a.density)?,
+                velocity: finite3("air.velocity", &a.velocity)?,
+                gust_velocity: finite3("air.gust_velocity", &a.gust_velocity)?,
+                gust_time: time_function("air.gust_time", &a.gust_time)?,
+            },
+        };
+        let mut surfaces = Vec::new();
+        for (i, a) in self.surfaces.iter().enumerate() {
+            let what = format!("aero[{i}] '{}'", a.name);
+            if self.surfaces[..i].iter().any(|o| o.name == a.name) {
+                return Err(invalid(
+                    format!("aero[{i}].name"),
+                    format!("'{}' is used twice", a.name),
+                ));
+            }
+            if model.beam(&a.beam).is_none() {
+                return Err(invalid(
+                    format!("{what}.beam"),
+                    format!("no beam named '{}'", a.beam),
+                ));
+            }
+            if a.stations == 0 {
+                return Err(invalid(format!("{what}.stations"), "must be at least 1"));
+            }
+            if !(1..=crate::aero::peters::MAX_STATES).contains(&a.inflow_states) {
+                return Err(invalid(
+                    format!("{what}.inflow_states"),
+                    format!(
+                        "must be 1 to {}, got {}",
+                        crate::aero::peters::MAX_STATES,
+                        a.inflow_states
+                    ),
+                ));
+            }
+            let chord = span_function(&format!("{what}.chord"), &a.chord)?;
+            let twist = match &a.twist_deg {
+                Some(t) => span_function(&format!("{what}.twist_deg"), t)?,
+                None => Table::new(&[[0.0, 0.0]], "twist")?,
+            };
+            let fraction = a.reference_line_chord_fraction;
+            if !(0.0..=1.0).contains(&fraction) {
+                return Err(invalid(
+                    format!("{what}.reference_line_chord_fraction"),
+                    format!("must lie in [0, 1], got {fraction}"),
+                ));
+            }
+            // Validate the coefficient model now; it is rebuilt for each run.
+            a.coefficients.build(&format!("{what}.coefficients"))?;
+            let stations = crate::aero::surface::strips(
+                &model,
+                &crate::aero::surface::StripLayout {
+                    beam: &a.beam,
+                    count: a.stations,
+                    chord: &|s| chord.value(s),
+                    twist: &|s| twist.value(s).to_radians(),
+                    reference_chord_fraction: fraction,
+                    normal_sign: match a.normal_sign {
+                        1 => 1.0,
+                        -1 => -1.0,
+                        other => {
+                            return Err(invalid(
+                                format!("{what}.normal_sign"),
+                                format!("must be 1 or -1, got {other}"),
+                            ))
+                        }
+                    },
+                },
+            )
+            .map_err(|e| invalid(&what, e))?;
+            let floor = match a.wake_speed_floor {
+                Some(v) => non_negative(&format!("{what}.wake_speed_floor"), v)?,
+                None => 0.05 * air.velocity.norm(),
+            };
+            surfaces.push(SurfaceDeck {
+                spec: crate::aero::surface::SurfaceSpec {
+                    name: a.name.clone(),
+                    stations,
+                    inflow_states: a.inflow_states,
+                    wake_speed_floor: floor,
+                },
+                coefficients: a.coefficients.clone(),
+            });
+        }
+        let mut aero_probes = BTreeMap::new();
+        for (i, p) in self.aero_probes.iter().enumerate() {
+            let what = format!("aero_probe[{i}]");
+            let k = surfaces
+                .iter()
+                .position(|s| s.spec.name == p.aero)
+                .ok_or_else(|| {
+                    invalid(
+                        format!("{what}.aero"),
+                        format!("no aero surface named '{}'", p.aero),
+                    )
+                })?;
+            if !(0.0..=1.0).contains(&p.s) {
+                return Err(invalid(
+                    format!("{what}.s"),
+                    format!("is a span fraction in [0, 1], got {}", p.s),
+                ));
+            }
+            let stations = &surfaces[k].spec.stations;
+            let length = stations.iter().map(|s| s.width).sum::<f64>();
+            let nearest = (0..stations.len())
+                .min_by(|&x, &y| {
+                    (stations[x].s / length - p.s)
+                        .abs()
+                        .total_cmp(&(stations[y].s / length - p.s).abs())
+                })
+                .unwrap_or(0);
+            if aero_probes.insert(p.name.clone(), (k, nearest)).is_some()
+                || probes.contains_key(&p.name)
+            {
+                return Err(invalid(
+                    format!("{what}.name"),
+                    format!("'{}' is used twice", p.name),
+                ));
+            }
+        }
         Ok(ModelDeck {
             title: self.title.clone(),
             model,
             analysis,
             probes,
+            air,
+            surfaces,
+            aero_probes,
         })
     }
 }

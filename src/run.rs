@@ -7,6 +7,7 @@ use std::time::Instant;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
+use crate::aero::surface::{LiftingSurface, StationOutput};
 use crate::deck::{Analysis, ModelDeck};
 use crate::solver::analysis::{solve_dynamic, solve_modal, solve_static, Diagnostics};
 use crate::solver::error::SolveError;
@@ -45,6 +46,19 @@ pub struct RunDiagnostics {
     pub constraint_equations: usize,
 }
 
+/// Section quantities at one air station, per recorded step.
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+pub struct AeroProbeHistory {
+    /// Arc length of the station along its beam.
+    pub s: f64,
+    pub alpha_deg: Vec<f64>,
+    pub lambda0: Vec<f64>,
+    /// Force per unit span at the air station (quarter chord), global.
+    pub force: Vec<[f64; 3]>,
+    /// Moment per unit span about the air station, global.
+    pub moment: Vec<[f64; 3]>,
+}
+
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct RunOutput {
     pub title: String,
@@ -52,16 +66,22 @@ pub struct RunOutput {
     /// Load factor (static) or time (dynamic) of each recorded step.
     pub steps: Vec<f64>,
     pub probes: BTreeMap<String, ProbeHistory>,
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub aero_probes: BTreeMap<String, AeroProbeHistory>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub modes: Option<ModesOutput>,
     pub diagnostics: RunDiagnostics,
 }
+
+type SharedStations = std::sync::Arc<std::sync::Mutex<Vec<StationOutput>>>;
 
 struct Recorder<'a> {
     probes: &'a BTreeMap<String, usize>,
     reference: Vec<(Vector3<f64>, UnitQuaternion<f64>)>,
     steps: Vec<f64>,
     histories: BTreeMap<String, ProbeHistory>,
+    aero: Vec<(String, SharedStations, usize)>,
+    aero_histories: BTreeMap<String, AeroProbeHistory>,
 }
 
 /// The rotation vector equivalent to `v` (same rotation) closest to `previous`.
@@ -108,6 +128,8 @@ impl<'a> Recorder<'a> {
                 .keys()
                 .map(|k| (k.clone(), ProbeHistory::default()))
                 .collect(),
+            aero: Vec::new(),
+            aero_histories: BTreeMap::new(),
         }
     }
 
@@ -123,6 +145,20 @@ impl<'a> Recorder<'a> {
             h.displacement.push((x - x0).into());
             h.rotation.push(rot.into());
         }
+        for (name, shared, station) in &self.aero {
+            let h = self
+                .aero_histories
+                .get_mut(name)
+                .expect("history per aero probe");
+            let out = match shared.lock() {
+                Ok(g) => g[*station],
+                Err(p) => p.into_inner()[*station],
+            };
+            h.alpha_deg.push(out.alpha.to_degrees());
+            h.lambda0.push(out.lambda0);
+            h.force.push(out.force.into());
+            h.moment.push(out.moment.into());
+        }
     }
 }
 
@@ -134,9 +170,37 @@ pub fn run_deck(
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunOutput, SolveError> {
     let start = Instant::now();
+    let mut providers = providers;
+    let mut shared = Vec::new();
+    for s in &deck.surfaces {
+        let model = s.coefficients.build(&s.spec.name).map_err(|e| {
+            SolveError::Model(crate::solver::error::ModelError::invalid(
+                &s.spec.name,
+                e.to_string(),
+            ))
+        })?;
+        let surface =
+            LiftingSurface::new(s.spec.clone(), deck.air.clone(), model).map_err(|e| {
+                SolveError::Model(crate::solver::error::ModelError::invalid(&s.spec.name, e))
+            })?;
+        shared.push(surface.shared_outputs());
+        providers.push(Box::new(surface));
+    }
     let mut system = System::new(deck.model.clone(), providers);
     let mut state = State::reference(&system.model);
     let mut recorder = Recorder::new(&deck.probes, &state);
+    for (name, &(k, station)) in &deck.aero_probes {
+        recorder
+            .aero
+            .push((name.clone(), shared[k].clone(), station));
+        recorder.aero_histories.insert(
+            name.clone(),
+            AeroProbeHistory {
+                s: deck.surfaces[k].spec.stations[station].s,
+                ..Default::default()
+            },
+        );
+    }
     let mut modes = None;
     let (name, diag): (&str, Diagnostics) = match &deck.analysis {
         Analysis::Static(settings) => {
@@ -205,6 +269,7 @@ pub fn run_deck(
         analysis: name.to_string(),
         steps: recorder.steps,
         probes: recorder.histories,
+        aero_probes: recorder.aero_histories,
         modes,
         diagnostics: RunDiagnostics {
             steps: diag.steps,

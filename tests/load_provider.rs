@@ -22,7 +22,7 @@ impl LoadProvider for TipSpring {
         vec![(self.node, self.node)]
     }
 
-    fn evaluate(&mut self, _time: f64, state: &State, out: &mut AppliedLoads) {
+    fn evaluate(&mut self, _time: f64, state: &State, _rate: f64, out: &mut AppliedLoads) {
         self.evaluations
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let x = state.position[self.node] - self.reference;

@@ -6,3 +6,4 @@ pub mod coefficients;
 pub mod peters;
 pub mod section;
 pub mod simulate;
+pub mod surface;

@@ -4,7 +4,9 @@
 //! inflow is λ0 = ½ bᵀλ. The solver integrates the equivalent form without the forcing derivative:
 //! with μ = λ − A⁻¹c w,
 //!
-//!     A μ̇ + (u/b)(μ + A⁻¹c w) = 0,   λ0 = ½ bᵀμ + ½ (bᵀA⁻¹c) w,
+//! ```text
+//! A μ̇ + (u/b)(μ + A⁻¹c w) = 0,   λ0 = ½ bᵀμ + ½ (bᵀA⁻¹c) w,
+//! ```
 //!
 //! which is exact for any u(t) and lets the forcing enter without being differentiated.
 

@@ -56,6 +56,8 @@ pub struct SectionLoads {
     pub d_motion: [[f64; 5]; 3],
     /// ∂(force_t, force_n, moment)/∂μ.
     pub d_states: [Vec<f64>; 3],
+    /// ∂(force_t, force_n, moment)/∂λ0 (μ enters only through λ0 = ½bᵀμ + D w₃/₄).
+    pub d_lambda0: [f64; 3],
 }
 
 /// Physical data of a section.
@@ -149,6 +151,7 @@ pub fn loads(
         alpha,
         d_motion: d,
         d_states,
+        d_lambda0: [-circ[0].1, -circ[1].1, -circ[2].1],
     }
 }
 

@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use crate::solver::error::{NewtonReport, SolveError};
 use crate::solver::lie::{so3_exp, so3_tangent};
 use crate::solver::sparse::SparseLu;
-use crate::solver::system::{Coefficients, State, System};
+use crate::solver::system::{Coefficients, State, StepParameters, System};
 
 /// Newton controls shared by the analyses.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -214,6 +214,7 @@ fn static_newton(
             time: settings.time,
             load_factor: factor,
             inertia: false,
+            first_order_rate: 0.0,
         };
         system.assemble(state, &coeffs, true);
         residuals.push(inf_norm(&system.residual));
@@ -229,6 +230,7 @@ fn static_newton(
             return Err(SolveError::Singular { stage });
         }
         state.increment_configuration(&rhs[..6 * n]);
+        system.correct_providers(state, &rhs[..6 * n], 0.0, 0.0);
         for (l, d) in state.multipliers.iter_mut().zip(&rhs[6 * n..]) {
             *l += d / s;
         }
@@ -266,6 +268,7 @@ pub fn solve_static(
     let length = reference_length(system);
     let mut diag = Diagnostics::default();
     let mut current = 0.0;
+    system.initialize_providers(settings.time, state);
     for k in 1..=steps {
         let target = k as f64 / steps as f64;
         let start_of_step = current;
@@ -323,7 +326,9 @@ pub fn initial_accelerations(
         time: t,
         load_factor: 1.0,
         inertia: true,
+        first_order_rate: 0.0,
     };
+    system.initialize_providers(t, state);
     system.assemble(state, &coeffs, true);
     let mut lu = SparseLu::new(&system.pattern);
     lu.factor(&system.values)
@@ -434,6 +439,13 @@ impl Integrator {
         self.start_rotation.clone_from(&state.rotation);
         self.start_velocity.clone_from(&state.velocity);
         self.start_acceleration.clone_from(&state.acceleration);
+        let step_parameters = StepParameters {
+            dt: h,
+            alpha_m: p.alpha_m,
+            alpha_f: p.alpha_f,
+            gamma: p.gamma,
+        };
+        system.begin_step(&step_parameters);
         // Predictor: unchanged acceleration.
         for i in 0..n {
             let (v0, vd0, aux) = (
@@ -464,6 +476,7 @@ impl Integrator {
                 time: t,
                 load_factor: 1.0,
                 inertia: true,
+                first_order_rate: step_parameters.rate_coefficient(),
             };
             let full = !check_with_previous;
             system.assemble(state, &coeffs, full);
@@ -497,12 +510,14 @@ impl Integrator {
                 state.velocity[i] += self.gamma_prime * d;
                 state.acceleration[i] += self.beta_prime * d;
             }
+            system.correct_providers(state, &self.rhs[..6 * n], self.gamma_prime, self.beta_prime);
             for (l, d) in state.multipliers.iter_mut().zip(&self.rhs[6 * n..]) {
                 *l += d / self.row_scale;
             }
             increment_norms.push(inc);
             if inc <= self.settings.newton.tolerance {
                 self.set_configuration(state);
+                system.end_step(&step_parameters);
                 for i in 0..n {
                     self.aux[i] = (p.alpha_f * self.start_acceleration[i]
                         + (1.0 - p.alpha_f) * state.acceleration[i]
@@ -588,6 +603,7 @@ pub fn solve_modal(
         time,
         load_factor: if loaded { 1.0 } else { 0.0 },
         inertia: false,
+        first_order_rate: 0.0,
     };
     let mut st = state.clone();
     st.velocity.iter_mut().for_each(|v| *v = Vector6::zeros());

@@ -96,13 +96,46 @@ pub struct AppliedLoads {
     pub jacobian: Vec<LoadJacobian>,
 }
 
+/// Generalized-α parameters of the step being taken, for providers with first-order internal
+/// states (integrated with the velocity-level part of the same scheme).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepParameters {
+    pub dt: f64,
+    pub alpha_m: f64,
+    pub alpha_f: f64,
+    pub gamma: f64,
+}
+
+impl StepParameters {
+    /// ∂ż/∂z of a first-order state within a step.
+    pub fn rate_coefficient(&self) -> f64 {
+        (1.0 - self.alpha_m) / ((1.0 - self.alpha_f) * self.dt * self.gamma)
+    }
+}
+
 /// State-dependent loads (the aerodynamics): called at every Newton iteration with the current
 /// state; the derivatives make the coupling implicit.
+///
+/// A provider may own first-order internal states z (the inflow states). It then eliminates them
+/// exactly from each Newton iteration: `evaluate` reports loads and derivatives already condensed
+/// over z (Schur complement), and `correct` receives the nodal corrections δ of that iteration and
+/// updates z by the same linearisation, so z is a Newton unknown like any other. In statics
+/// (`rate_coefficient` = 0) the states are kept at their steady value.
 pub trait LoadProvider: Send {
     /// Node blocks (row node, column node) whose derivatives `evaluate` may report.
     fn couplings(&self) -> Vec<(usize, usize)>;
     /// Fills `out.force` (already sized and zeroed) and pushes derivatives into `out.jacobian`.
-    fn evaluate(&mut self, time: f64, state: &State, out: &mut AppliedLoads);
+    /// `rate_coefficient` is ∂ż/∂z of the current step (0 in statics).
+    fn evaluate(&mut self, time: f64, state: &State, rate_coefficient: f64, out: &mut AppliedLoads);
+    /// Nodal corrections of the last solve: configuration δx (rotations δθ), velocity γ′δx and
+    /// acceleration β′δx are implied by `gamma_prime` and `beta_prime` (both 0 in statics).
+    fn correct(&mut self, _state: &State, _delta: &[f64], _gamma_prime: f64, _beta_prime: f64) {}
+    /// A time step begins (predict internal states).
+    fn begin_step(&mut self, _step: &StepParameters) {}
+    /// The step converged (commit internal states).
+    fn end_step(&mut self, _step: &StepParameters) {}
+    /// Internal states at t = 0 for the initial state.
+    fn initialize(&mut self, _time: f64, _state: &State) {}
 }
 
 /// How the iteration matrix combines its parts: row_scale·(mass·M + damping·G + K·T) for the node
@@ -119,6 +152,8 @@ pub struct Coefficients<'a> {
     pub load_factor: f64,
     /// Whether inertial forces are included (false in statics).
     pub inertia: bool,
+    /// ∂ż/∂z for providers' first-order states (0 in statics: steady states).
+    pub first_order_rate: f64,
 }
 
 /// Precomputed slot indices of one constraint equation.
@@ -335,7 +370,7 @@ impl System {
                 .for_each(|f| *f = Vector6::zeros());
             self.applied.jacobian.clear();
             for p in self.providers.iter_mut() {
-                p.evaluate(c.time, state, &mut self.applied);
+                p.evaluate(c.time, state, c.first_order_rate, &mut self.applied);
             }
             for i in 0..n {
                 let f = self.applied.force[i];
@@ -442,6 +477,37 @@ impl System {
                 }
             },
         );
+    }
+
+    /// Passes the nodal part of a Newton correction to the providers' internal states.
+    pub fn correct_providers(
+        &mut self,
+        state: &State,
+        delta: &[f64],
+        gamma_prime: f64,
+        beta_prime: f64,
+    ) {
+        for p in self.providers.iter_mut() {
+            p.correct(state, delta, gamma_prime, beta_prime);
+        }
+    }
+
+    pub fn begin_step(&mut self, step: &StepParameters) {
+        for p in self.providers.iter_mut() {
+            p.begin_step(step);
+        }
+    }
+
+    pub fn end_step(&mut self, step: &StepParameters) {
+        for p in self.providers.iter_mut() {
+            p.end_step(step);
+        }
+    }
+
+    pub fn initialize_providers(&mut self, time: f64, state: &State) {
+        for p in self.providers.iter_mut() {
+            p.initialize(time, state);
+        }
     }
 
     /// Describes the unknown or equation with index `dof`, for diagnostics.
@@ -835,6 +901,7 @@ mod tests {
             time: 0.37,
             load_factor: 1.0,
             inertia: true,
+            first_order_rate: 0.0,
         };
         system.assemble(&state, &coeffs(0.0, 0.0, 1.0), true);
         let k = dense(&system);

@@ -1,0 +1,575 @@
+//! A lifting surface on a beam: blade-element strips with the 2D section model at air stations on
+//! the quarter-chord line, each with its own Peters inflow states, loading the beam's nodes.
+//!
+//! Station kinematics come from the two nodes of the element the station lies in (weights 1 − ξ
+//! and ξ): position, velocity and acceleration of the reference line interpolate linearly, the
+//! section frame by the relative rotation R_A exp(ξ log(R_Aᵀ R_B)), angular velocities and
+//! accelerations linearly in global components. The air station sits at the quarter chord, at a
+//! chordwise offset from the reference line. Its force and moment (per unit span, times the strip
+//! width) move to the nodes with the same weights, the force's lever arm about the reference line
+//! included, so total force and moment are preserved.
+//!
+//! The inflow states are Newton unknowns: each station's state equation
+//! A μ̇ + (u/b)(μ + A⁻¹c w₃/₄) = 0 is linearised with μ̇ = μ̇* + r δμ (r the step's rate coefficient,
+//! 0 in statics) and eliminated exactly from the iteration; `correct` recovers δμ after the solve.
+
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
+
+use crate::aero::coefficients::CoefficientModel;
+use crate::aero::peters::PetersInflow;
+use crate::aero::section::{self, SectionData, SectionMotion};
+use crate::solver::functions::TimeFunction;
+use crate::solver::lie::{skew, so3_exp, so3_log};
+use crate::solver::model::Model;
+use crate::solver::system::{AppliedLoads, LoadJacobian, LoadProvider, State, StepParameters};
+
+/// The air: uniform velocity plus a gust velocity scaled by a time function.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Air {
+    pub density: f64,
+    pub velocity: Vector3<f64>,
+    pub gust_velocity: Vector3<f64>,
+    pub gust_time: TimeFunction,
+}
+
+impl Air {
+    fn velocity_at(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let h = 1e-6 * (1.0 + t.abs());
+        let g = self.gust_time.value(t);
+        let rate = (self.gust_time.value(t + h) - self.gust_time.value(t - h)) / (2.0 * h);
+        (
+            self.velocity + self.gust_velocity * g,
+            self.gust_velocity * rate,
+        )
+    }
+}
+
+/// One blade-element strip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Station {
+    pub nodes: [usize; 2],
+    /// Position within the element, 0 at node A and 1 at node B.
+    pub xi: f64,
+    /// Arc length along the beam (for output).
+    pub s: f64,
+    /// Strip width (span).
+    pub width: f64,
+    pub semichord: f64,
+    /// Chord direction (leading to trailing edge) and upper normal in the section frame.
+    pub chord_axis: Vector3<f64>,
+    pub normal_axis: Vector3<f64>,
+    /// Air station (quarter chord) relative to the reference line, section frame.
+    pub offset: Vector3<f64>,
+}
+
+/// What defines a surface.
+#[derive(Debug, Clone)]
+pub struct SurfaceSpec {
+    pub name: String,
+    pub stations: Vec<Station>,
+    pub inflow_states: usize,
+    /// Floor of the wake convection speed.
+    pub wake_speed_floor: f64,
+}
+
+/// Per-station linearisation kept from `evaluate` for `correct`.
+#[derive(Debug, Clone)]
+struct Linearization {
+    /// LU of J = rA + (u/b)I.
+    jacobian: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
+    residual: DVector<f64>,
+    /// ∂R_z/∂g = v1 ⊗ du/dg + v2 ⊗ dw/dg (scaled by 1/b), g = (v_s, ω_s, a_s, α_s, φ_s).
+    v1: DVector<f64>,
+    v2: DVector<f64>,
+    du_dg: SMatrix<f64, 1, 15>,
+    dw_dg: SMatrix<f64, 1, 15>,
+    rate: f64,
+}
+
+/// Section outputs recorded for probes.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StationOutput {
+    pub alpha: f64,
+    pub lambda0: f64,
+    /// Force per unit span at the air station and moment per unit span about it, global.
+    pub force: Vector3<f64>,
+    pub moment: Vector3<f64>,
+}
+
+pub struct LiftingSurface {
+    pub spec: SurfaceSpec,
+    air: Air,
+    inflow: PetersInflow,
+    model: Box<dyn CoefficientModel>,
+    /// Transformed inflow states μ, their rates and the auxiliary rates, per station (N each).
+    mu: Vec<DVector<f64>>,
+    mu_dot: Vec<DVector<f64>>,
+    aux: Vec<DVector<f64>>,
+    start_mu: Vec<DVector<f64>>,
+    start_mu_dot: Vec<DVector<f64>>,
+    lin: Vec<Option<Linearization>>,
+    /// Station outputs of the latest evaluation, shared with whoever records probes.
+    outputs: std::sync::Arc<std::sync::Mutex<Vec<StationOutput>>>,
+}
+
+/// Kinematics of a station in global components.
+struct Kinematics {
+    rot: Matrix3<f64>,
+    rho: Vector3<f64>,
+    v_p: Vector3<f64>,
+    a_p: Vector3<f64>,
+    omega: Vector3<f64>,
+    alpha: Vector3<f64>,
+}
+
+fn kinematics(st: &Station, state: &State) -> Kinematics {
+    let [a, b] = st.nodes;
+    let (wa, wb) = (1.0 - st.xi, st.xi);
+    let ra = state.rotation[a];
+    let rel = so3_log(&(ra.inverse() * state.rotation[b]));
+    let rs: UnitQuaternion<f64> = ra * so3_exp(&(rel * st.xi));
+    let rot = rs.to_rotation_matrix().into_inner();
+    let rho = rot * st.offset;
+    let lin = |v: &Vector6<f64>| Vector3::new(v[0], v[1], v[2]);
+    let ang = |i: usize, v: &Vector6<f64>| state.rotation[i] * Vector3::new(v[3], v[4], v[5]);
+    let (va, vb) = (&state.velocity[a], &state.velocity[b]);
+    let (aa, ab) = (&state.acceleration[a], &state.acceleration[b]);
+    let omega = wa * ang(a, va) + wb * ang(b, vb);
+    let alpha = wa * ang(a, aa) + wb * ang(b, ab);
+    let v_s = wa * lin(va) + wb * lin(vb);
+    let a_s = wa * lin(aa) + wb * lin(ab);
+    Kinematics {
+        rot,
+        rho,
+        v_p: v_s + omega.cross(&rho),
+        a_p: a_s + alpha.cross(&rho) + omega.cross(&omega.cross(&rho)),
+        omega,
+        alpha,
+    }
+}
+
+impl LiftingSurface {
+    pub fn new(
+        spec: SurfaceSpec,
+        air: Air,
+        model: Box<dyn CoefficientModel>,
+    ) -> Result<Self, String> {
+        let inflow = PetersInflow::new(spec.inflow_states).map_err(|e| e.to_string())?;
+        let n = inflow.len();
+        let count = spec.stations.len();
+        let zeros = vec![DVector::zeros(n); count];
+        Ok(Self {
+            spec,
+            air,
+            inflow,
+            model,
+            mu: zeros.clone(),
+            mu_dot: zeros.clone(),
+            aux: zeros.clone(),
+            start_mu: zeros.clone(),
+            start_mu_dot: zeros,
+            lin: vec![None; count],
+            outputs: std::sync::Arc::new(std::sync::Mutex::new(vec![
+                StationOutput::default();
+                count
+            ])),
+        })
+    }
+
+    /// A handle on the station outputs of the latest evaluation.
+    pub fn shared_outputs(&self) -> std::sync::Arc<std::sync::Mutex<Vec<StationOutput>>> {
+        self.outputs.clone()
+    }
+
+    /// Section motion of station `k` and the derivatives of its inputs (u0, w_qc, rate, w0_dot,
+    /// rate_dot) with respect to g = (v_s, ω_s, a_s, α_s, φ_s), plus the aero axes.
+    fn section_inputs(
+        &self,
+        st: &Station,
+        kin: &Kinematics,
+        time: f64,
+    ) -> (SectionMotion, [SMatrix<f64, 1, 15>; 5], [Vector3<f64>; 3]) {
+        let (air, air_dot) = self.air.velocity_at(time);
+        let e_t = kin.rot * st.chord_axis;
+        let e_n = kin.rot * st.normal_axis;
+        // Span axis of the aerofoil: nose-up rotation is about −e_s = e_n × e_t.
+        let e_s = e_t.cross(&e_n);
+        let vr = air - kin.v_p;
+        let b = st.semichord;
+        let m = SectionMotion {
+            u0: vr.dot(&e_t),
+            w_qc: vr.dot(&e_n),
+            rate: -kin.omega.dot(&e_s),
+            w0_dot: (air_dot - kin.a_p).dot(&e_n) + vr.dot(&kin.omega.cross(&e_n))
+                - 0.5 * b * kin.alpha.dot(&e_s),
+            rate_dot: -kin.alpha.dot(&e_s),
+        };
+        // Derivatives of v_P and a_P with respect to g blocks (V, W, A, AL, PHI).
+        let rho_t = skew(&kin.rho);
+        let om_t = skew(&kin.omega);
+        let dvp_dw = -rho_t;
+        let dvp_dphi = -om_t * rho_t;
+        let dap_dw = -skew(&kin.omega.cross(&kin.rho)) - om_t * rho_t;
+        let dap_dal = -rho_t;
+        let dap_dphi = -skew(&kin.alpha) * rho_t - om_t * om_t * rho_t;
+        let put = |row: &mut SMatrix<f64, 1, 15>, block: usize, v: Vector3<f64>| {
+            for c in 0..3 {
+                row[(0, 3 * block + c)] += v[c];
+            }
+        };
+        let tr = |m: &Matrix3<f64>, v: &Vector3<f64>| m.transpose() * v;
+        let mut d = [SMatrix::<f64, 1, 15>::zeros(); 5];
+        // u0 = Vr·e_t with Vr = air − v_P.
+        for (k, e) in [(0usize, e_t), (1, e_n)] {
+            put(&mut d[k], 0, -e);
+            put(&mut d[k], 1, -tr(&dvp_dw, &e));
+            put(&mut d[k], 4, -tr(&dvp_dphi, &e) + e.cross(&vr));
+        }
+        put(&mut d[2], 1, -e_s);
+        put(&mut d[2], 4, -e_s.cross(&kin.omega));
+        put(&mut d[4], 3, -e_s);
+        put(&mut d[4], 4, -e_s.cross(&kin.alpha));
+        // w0_dot = −a_P·e_n + Vr·(ω × e_n) + ȧir·e_n − ½b α·e_s (frame rotation of the second term left out).
+        let cross_n = kin.omega.cross(&e_n);
+        put(&mut d[3], 0, -cross_n);
+        put(
+            &mut d[3],
+            1,
+            -tr(&dvp_dw, &cross_n) - tr(&dap_dw, &e_n) + e_n.cross(&vr),
+        );
+        put(&mut d[3], 2, -e_n);
+        put(&mut d[3], 3, -tr(&dap_dal, &e_n) - 0.5 * b * e_s);
+        put(
+            &mut d[3],
+            4,
+            -tr(&dap_dphi, &e_n) - e_n.cross(&(air_dot - kin.a_p)) - tr(&dvp_dphi, &cross_n),
+        );
+        (m, d, [e_s, e_t, e_n])
+    }
+
+    fn steady_states(&self, w34: f64) -> DVector<f64> {
+        -&self.inflow.a_inv_c * w34
+    }
+}
+
+/// Maps a derivative with respect to g = (v_s, ω_s, a_s, α_s, φ_s) to nodal (dq, dv, da) columns
+/// of node `i` with weight `w`.
+fn to_node(
+    dg: &SMatrix<f64, 6, 15>,
+    w: f64,
+    r: &Matrix3<f64>,
+    omega_body: &Vector3<f64>,
+) -> (Matrix6<f64>, Matrix6<f64>, Matrix6<f64>) {
+    let block = |k: usize| dg.fixed_view::<6, 3>(0, 3 * k).into_owned();
+    let mut dq = Matrix6::zeros();
+    let mut dv = Matrix6::zeros();
+    let mut da = Matrix6::zeros();
+    dv.fixed_view_mut::<6, 3>(0, 0).copy_from(&(block(0) * w));
+    dv.fixed_view_mut::<6, 3>(0, 3)
+        .copy_from(&(block(1) * (w * r)));
+    da.fixed_view_mut::<6, 3>(0, 0).copy_from(&(block(2) * w));
+    da.fixed_view_mut::<6, 3>(0, 3)
+        .copy_from(&(block(3) * (w * r)));
+    // φ_s = Σ w R δθ; ω_s = Σ w R Ω also turns with R: δ(RΩ) = −R Ω~ δθ.
+    dq.fixed_view_mut::<6, 3>(0, 3)
+        .copy_from(&(block(4) * (w * r) - block(1) * (w * r * skew(omega_body))));
+    (dq, dv, da)
+}
+
+impl LoadProvider for LiftingSurface {
+    fn couplings(&self) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        for st in &self.spec.stations {
+            for &i in &st.nodes {
+                for &j in &st.nodes {
+                    out.push((i, j));
+                }
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    fn initialize(&mut self, time: f64, state: &State) {
+        for k in 0..self.spec.stations.len() {
+            let st = &self.spec.stations[k];
+            let kin = kinematics(st, state);
+            let (m, _, _) = self.section_inputs(st, &kin, time);
+            let w34 = m.w_qc + st.semichord * m.rate;
+            self.mu[k] = self.steady_states(w34);
+            self.mu_dot[k].fill(0.0);
+            self.aux[k].fill(0.0);
+        }
+    }
+
+    fn begin_step(&mut self, p: &StepParameters) {
+        for k in 0..self.mu.len() {
+            self.start_mu[k].clone_from(&self.mu[k]);
+            self.start_mu_dot[k].clone_from(&self.mu_dot[k]);
+            let b_new = (&self.mu_dot[k] - &self.aux[k] * p.alpha_m) / (1.0 - p.alpha_m);
+            self.mu[k] =
+                &self.start_mu[k] + (&self.aux[k] * (1.0 - p.gamma) + &b_new * p.gamma) * p.dt;
+        }
+    }
+
+    fn end_step(&mut self, p: &StepParameters) {
+        for k in 0..self.mu.len() {
+            self.aux[k] = (&self.start_mu_dot[k] * p.alpha_f + &self.mu_dot[k] * (1.0 - p.alpha_f)
+                - &self.aux[k] * p.alpha_m)
+                / (1.0 - p.alpha_m);
+        }
+    }
+
+    fn evaluate(&mut self, time: f64, state: &State, rate: f64, out: &mut AppliedLoads) {
+        let data_density = self.air.density;
+        let shared = self.outputs.clone();
+        let mut outputs = match shared.lock() {
+            Ok(guard) => guard,
+            Err(poisoned) => poisoned.into_inner(),
+        };
+        for k in 0..self.spec.stations.len() {
+            let st = self.spec.stations[k].clone();
+            let kin = kinematics(&st, state);
+            let (m, dinp, [e_s, e_t, e_n]) = self.section_inputs(&st, &kin, time);
+            let b = st.semichord;
+            let w34 = m.w_qc + b * m.rate;
+            if rate == 0.0 {
+                // Statics: steady inflow for the current motion.
+                self.mu[k] = self.steady_states(w34);
+            }
+            let data = SectionData {
+                semichord: b,
+                air_density: data_density,
+            };
+            let l = section::loads(
+                &data,
+                &self.inflow,
+                self.model.as_ref(),
+                &m,
+                self.mu[k].as_slice(),
+            );
+            // Inflow equation residual and its condensation.
+            let (u_w, du_du0, du_dw34) = section::wake_speed(m.u0, w34, self.spec.wake_speed_floor);
+            let v2 = self.inflow.a_inv_c.clone();
+            let v1 = &self.mu[k] + &v2 * w34;
+            let residual = &self.inflow.a * &self.mu_dot[k] + &v1 * (u_w / b);
+            let n = self.inflow.len();
+            let jac = &self.inflow.a * rate + DMatrix::identity(n, n) * (u_w / b);
+            let half_b = &self.inflow.b * 0.5;
+            // y solves Jᵀy = ½b, so that ½bᵀ J⁻¹ v = y·v.
+            let y = jac.transpose().lu().solve(&half_b);
+            let lu = jac.lu();
+            let dw34_dg = dinp[1] + dinp[2] * b;
+            let du_dg = dinp[0] * du_du0 + dw34_dg * du_dw34;
+            // δλ0 = −y·R − (1/b)[(y·v1) du/dg + u (y·v2) dw/dg] δg.
+            let (dl0_const, dl0_dg) = match &y {
+                Some(y) => (
+                    -y.dot(&residual),
+                    -(du_dg * y.dot(&v1) + dw34_dg * (u_w * y.dot(&v2))) / b,
+                ),
+                None => (0.0, SMatrix::<f64, 1, 15>::zeros()),
+            };
+            // Section outputs and their g-derivatives (per unit span), condensed over μ.
+            let value = [l.force_t, l.force_n, l.moment];
+            let mut dout = [SMatrix::<f64, 1, 15>::zeros(); 3];
+            let mut eff = [0.0; 3];
+            for row in 0..3 {
+                for (inp, d) in dinp.iter().enumerate() {
+                    dout[row] += d * l.d_motion[row][inp];
+                }
+                dout[row] += dl0_dg * l.d_lambda0[row];
+                eff[row] = value[row] + l.d_lambda0[row] * dl0_const;
+            }
+            let width = st.width;
+            let force = (e_t * eff[0] + e_n * eff[1]) * width;
+            let moment = -e_s * eff[2] * width;
+            outputs[k] = StationOutput {
+                alpha: l.alpha,
+                lambda0: l.lambda0,
+                force: (e_t * value[0] + e_n * value[1]),
+                moment: -e_s * value[2],
+            };
+            // ∂(F, M)/∂g: the scalar outputs along their axes, plus the axes turning with φ.
+            let mut dfm = SMatrix::<f64, 6, 15>::zeros();
+            for c in 0..15 {
+                let f = (e_t * dout[0][(0, c)] + e_n * dout[1][(0, c)]) * width;
+                let mm = -e_s * dout[2][(0, c)] * width;
+                for r in 0..3 {
+                    dfm[(r, c)] = f[r];
+                    dfm[(3 + r, c)] = mm[r];
+                }
+            }
+            let phi_f = -skew(&force);
+            let phi_m = -skew(&moment);
+            for r in 0..3 {
+                for c in 0..3 {
+                    dfm[(r, 12 + c)] += phi_f[(r, c)];
+                    dfm[(3 + r, 12 + c)] += phi_m[(r, c)];
+                }
+            }
+            // Moment about the reference line: M + ρ × F, with ∂ρ/∂φ = −ρ~.
+            let rho_t = skew(&kin.rho);
+            let total_moment = moment + kin.rho.cross(&force);
+            let mut dline = dfm;
+            for c in 0..15 {
+                let df = Vector3::new(dfm[(0, c)], dfm[(1, c)], dfm[(2, c)]);
+                let add = rho_t * df;
+                for r in 0..3 {
+                    dline[(3 + r, c)] += add[r];
+                }
+            }
+            let f_rho = skew(&force) * rho_t;
+            for r in 0..3 {
+                for c in 0..3 {
+                    dline[(3 + r, 12 + c)] += f_rho[(r, c)];
+                }
+            }
+            let weights = [1.0 - st.xi, st.xi];
+            for (ia, &i) in st.nodes.iter().enumerate() {
+                let ri = state.rotation[i].to_rotation_matrix().into_inner();
+                let wi = weights[ia];
+                let body_moment = ri.transpose() * total_moment * wi;
+                out.force[i] += Vector6::new(
+                    force.x * wi,
+                    force.y * wi,
+                    force.z * wi,
+                    body_moment.x,
+                    body_moment.y,
+                    body_moment.z,
+                );
+                // Rows of node i: global force w_i F, body moment w_i Rᵢᵀ(M + ρ×F).
+                let mut rows = dline * wi;
+                let rt = ri.transpose();
+                for c in 0..15 {
+                    let mv = Vector3::new(rows[(3, c)], rows[(4, c)], rows[(5, c)]);
+                    let b = rt * mv;
+                    for r in 0..3 {
+                        rows[(3 + r, c)] = b[r];
+                    }
+                }
+                for (ja, &j) in st.nodes.iter().enumerate() {
+                    let rj = state.rotation[j].to_rotation_matrix().into_inner();
+                    let om = Vector3::new(
+                        state.velocity[j][3],
+                        state.velocity[j][4],
+                        state.velocity[j][5],
+                    );
+                    let (mut dq, dv, da) = to_node(&rows, weights[ja], &rj, &om);
+                    if i == j {
+                        // Rᵢᵀ turning with node i: +(Rᵢᵀ M)~.
+                        let mut extra = Matrix6::zeros();
+                        extra
+                            .fixed_view_mut::<3, 3>(3, 3)
+                            .copy_from(&skew(&body_moment));
+                        dq += extra;
+                    }
+                    out.jacobian.push(LoadJacobian {
+                        row: i,
+                        col: j,
+                        dq,
+                        dv,
+                        da,
+                    });
+                }
+            }
+            self.lin[k] = Some(Linearization {
+                jacobian: Some(lu),
+                residual,
+                v1: v1 / b,
+                v2: v2 * (u_w / b),
+                du_dg,
+                dw_dg: dw34_dg,
+                rate,
+            });
+        }
+    }
+
+    fn correct(&mut self, state: &State, delta: &[f64], gamma_prime: f64, beta_prime: f64) {
+        for k in 0..self.spec.stations.len() {
+            let Some(lin) = &self.lin[k] else { continue };
+            if lin.rate == 0.0 {
+                continue;
+            }
+            let st = &self.spec.stations[k];
+            // δg from the nodal corrections: δv = γ′δ, δa = β′δ, δφ = R δθ.
+            let mut dg = SMatrix::<f64, 15, 1>::zeros();
+            for (ia, &i) in st.nodes.iter().enumerate() {
+                let w = if ia == 0 { 1.0 - st.xi } else { st.xi };
+                let d = &delta[6 * i..6 * i + 6];
+                let dx = Vector3::new(d[0], d[1], d[2]);
+                let dth = state.rotation[i] * Vector3::new(d[3], d[4], d[5]);
+                for c in 0..3 {
+                    dg[c] += w * gamma_prime * dx[c];
+                    dg[3 + c] += w * gamma_prime * dth[c];
+                    dg[6 + c] += w * beta_prime * dx[c];
+                    dg[9 + c] += w * beta_prime * dth[c];
+                    dg[12 + c] += w * dth[c];
+                }
+            }
+            let du = (lin.du_dg * dg)[0];
+            let dw = (lin.dw_dg * dg)[0];
+            let rhs = -(&lin.residual + &lin.v1 * du + &lin.v2 * dw);
+            if let Some(dmu) = lin.jacobian.as_ref().and_then(|j| j.solve(&rhs)) {
+                self.mu[k] += &dmu;
+                self.mu_dot[k] += &dmu * lin.rate;
+            }
+        }
+    }
+}
+
+/// Strips of equal width along a beam, stations at their centres.
+pub struct StripLayout<'a> {
+    pub beam: &'a str,
+    pub count: usize,
+    /// Chord as a function of the arc length fraction s/L.
+    pub chord: &'a dyn Fn(f64) -> f64,
+    /// Nose-up twist (radians) of the aerofoil relative to the section frame, as a function of s/L.
+    pub twist: &'a dyn Fn(f64) -> f64,
+    /// Where the beam's reference line lies along the chord, as a fraction from the leading edge.
+    pub reference_chord_fraction: f64,
+    /// +1: the upper normal is section axis 3; −1: its opposite (the chord is always axis 2).
+    pub normal_sign: f64,
+}
+
+/// Builds the stations of a strip layout on a meshed beam.
+pub fn strips(model: &Model, layout: &StripLayout) -> Result<Vec<Station>, String> {
+    let mesh = model
+        .beam(layout.beam)
+        .ok_or_else(|| format!("no beam named '{}'", layout.beam))?;
+    let total = *mesh.arc_length.last().ok_or("empty beam")?;
+    let mut out = Vec::with_capacity(layout.count);
+    for i in 0..layout.count {
+        let s = total * (i as f64 + 0.5) / layout.count as f64;
+        let e = mesh
+            .arc_length
+            .partition_point(|&a| a <= s)
+            .clamp(1, mesh.arc_length.len() - 1)
+            - 1;
+        let (s0, s1) = (mesh.arc_length[e], mesh.arc_length[e + 1]);
+        let fraction = s / total;
+        let chord = (layout.chord)(fraction);
+        if chord.is_nan() || chord <= 0.0 {
+            return Err(format!(
+                "chord at s/L = {fraction} is {chord}; it must be positive"
+            ));
+        }
+        let tau = (layout.twist)(fraction);
+        // Nose-up twist τ turns chord and normal about n₀ × t₀ (t₀ = axis 2, n₀ = ±axis 3), so the
+        // trailing edge goes down: t = (0, cos τ, −σ sin τ), n = (0, sin τ, σ cos τ).
+        let sigma = layout.normal_sign;
+        let chord_axis = Vector3::new(0.0, tau.cos(), -sigma * tau.sin());
+        let normal_axis = Vector3::new(0.0, tau.sin(), sigma * tau.cos());
+        out.push(Station {
+            nodes: [mesh.nodes[e], mesh.nodes[e + 1]],
+            xi: (s - s0) / (s1 - s0),
+            s,
+            width: total / layout.count as f64,
+            semichord: 0.5 * chord,
+            chord_axis,
+            normal_axis,
+            offset: chord_axis * ((0.25 - layout.reference_chord_fraction) * chord),
+        });
+    }
+    Ok(out)
+}
