@@ -19,7 +19,7 @@ use crate::aero::coefficients::CoefficientModel;
 use crate::aero::peters::PetersInflow;
 use crate::aero::section::{self, SectionData, SectionMotion};
 use crate::solver::functions::TimeFunction;
-use crate::solver::lie::{skew, so3_exp, so3_log};
+use crate::solver::lie::{skew, so3_exp, so3_log, so3_tangent, so3_tangent_inv};
 use crate::solver::model::Model;
 use crate::solver::system::{AppliedLoads, LoadJacobian, LoadProvider, State, StepParameters};
 
@@ -84,6 +84,7 @@ struct Linearization {
     du_dg: SMatrix<f64, 1, 15>,
     dw_dg: SMatrix<f64, 1, 15>,
     rate: f64,
+    frame_rate: [Matrix3<f64>; 2],
 }
 
 /// Section outputs recorded for probes.
@@ -115,6 +116,10 @@ pub struct LiftingSurface {
 /// Kinematics of a station in global components.
 struct Kinematics {
     rot: Matrix3<f64>,
+    /// Global rotation increment of the section frame per body rotation increment of node A and B:
+    /// R_s = R_A exp(ξψ), ψ = log(R_Aᵀ R_B), gives M_B = R_s ξ T(ξψ) T⁻¹(ψ) and
+    /// M_A = R_s [R(ξψ)ᵀ − ξ T(ξψ) T⁻¹(ψ) R(ψ)ᵀ].
+    frame_rate: [Matrix3<f64>; 2],
     rho: Vector3<f64>,
     v_p: Vector3<f64>,
     a_p: Vector3<f64>,
@@ -127,8 +132,16 @@ fn kinematics(st: &Station, state: &State) -> Kinematics {
     let (wa, wb) = (1.0 - st.xi, st.xi);
     let ra = state.rotation[a];
     let rel = so3_log(&(ra.inverse() * state.rotation[b]));
-    let rs: UnitQuaternion<f64> = ra * so3_exp(&(rel * st.xi));
+    let part = so3_exp(&(rel * st.xi));
+    let rs: UnitQuaternion<f64> = ra * part;
     let rot = rs.to_rotation_matrix().into_inner();
+    let chain = st.xi * so3_tangent(&(rel * st.xi)) * so3_tangent_inv(&rel);
+    let r_part = part.to_rotation_matrix().into_inner();
+    let r_rel = so3_exp(&rel).to_rotation_matrix().into_inner();
+    let frame_rate = [
+        rot * (r_part.transpose() - chain * r_rel.transpose()),
+        rot * chain,
+    ];
     let rho = rot * st.offset;
     let lin = |v: &Vector6<f64>| Vector3::new(v[0], v[1], v[2]);
     let ang = |i: usize, v: &Vector6<f64>| state.rotation[i] * Vector3::new(v[3], v[4], v[5]);
@@ -140,6 +153,7 @@ fn kinematics(st: &Station, state: &State) -> Kinematics {
     let a_s = wa * lin(aa) + wb * lin(ab);
     Kinematics {
         rot,
+        frame_rate,
         rho,
         v_p: v_s + omega.cross(&rho),
         a_p: a_s + alpha.cross(&rho) + omega.cross(&omega.cross(&rho)),
@@ -229,7 +243,7 @@ impl LiftingSurface {
         put(&mut d[2], 4, -e_s.cross(&kin.omega));
         put(&mut d[4], 3, -e_s);
         put(&mut d[4], 4, -e_s.cross(&kin.alpha));
-        // w0_dot = −a_P·e_n + Vr·(ω × e_n) + ȧir·e_n − ½b α·e_s (frame rotation of the second term left out).
+        // w0_dot = −a_P·e_n + Vr·(ω × e_n) + ȧir·e_n − ½b α·e_s.
         let cross_n = kin.omega.cross(&e_n);
         put(&mut d[3], 0, -cross_n);
         put(
@@ -242,7 +256,12 @@ impl LiftingSurface {
         put(
             &mut d[3],
             4,
-            -tr(&dap_dphi, &e_n) - e_n.cross(&(air_dot - kin.a_p)) - tr(&dvp_dphi, &cross_n),
+            // e_n turning: (ȧir − a_P)·(δφ × e_n) and Vr·(ω × (δφ × e_n)) = δφ·((ω·e_n)Vr − (Vr·e_n)ω);
+            // e_s turning in −½b α·e_s.
+            -tr(&dap_dphi, &e_n) + e_n.cross(&(air_dot - kin.a_p)) - tr(&dvp_dphi, &cross_n)
+                + vr * kin.omega.dot(&e_n)
+                - kin.omega * vr.dot(&e_n)
+                - 0.5 * b * e_s.cross(&kin.alpha),
         );
         (m, d, [e_s, e_t, e_n])
     }
@@ -258,7 +277,9 @@ fn to_node(
     dg: &SMatrix<f64, 6, 15>,
     w: f64,
     r: &Matrix3<f64>,
+    frame_rate: &Matrix3<f64>,
     omega_body: &Vector3<f64>,
+    omega_dot_body: &Vector3<f64>,
 ) -> (Matrix6<f64>, Matrix6<f64>, Matrix6<f64>) {
     let block = |k: usize| dg.fixed_view::<6, 3>(0, 3 * k).into_owned();
     let mut dq = Matrix6::zeros();
@@ -270,9 +291,12 @@ fn to_node(
     da.fixed_view_mut::<6, 3>(0, 0).copy_from(&(block(2) * w));
     da.fixed_view_mut::<6, 3>(0, 3)
         .copy_from(&(block(3) * (w * r)));
-    // φ_s = Σ w R δθ; ω_s = Σ w R Ω also turns with R: δ(RΩ) = −R Ω~ δθ.
-    dq.fixed_view_mut::<6, 3>(0, 3)
-        .copy_from(&(block(4) * (w * r) - block(1) * (w * r * skew(omega_body))));
+    // φ_s = Σ M_i δθ_i; ω_s = Σ w R Ω and α_s = Σ w R Ω̇ turn with R: δ(RΩ) = −R Ω~ δθ.
+    dq.fixed_view_mut::<6, 3>(0, 3).copy_from(
+        &(block(4) * frame_rate
+            - block(1) * (w * r * skew(omega_body))
+            - block(3) * (w * r * skew(omega_dot_body))),
+    );
     (dq, dv, da)
 }
 
@@ -455,7 +479,13 @@ impl LoadProvider for LiftingSurface {
                         state.velocity[j][4],
                         state.velocity[j][5],
                     );
-                    let (mut dq, dv, da) = to_node(&rows, weights[ja], &rj, &om);
+                    let om_dot = Vector3::new(
+                        state.acceleration[j][3],
+                        state.acceleration[j][4],
+                        state.acceleration[j][5],
+                    );
+                    let (mut dq, dv, da) =
+                        to_node(&rows, weights[ja], &rj, &kin.frame_rate[ja], &om, &om_dot);
                     if i == j {
                         // Rᵢᵀ turning with node i: +(Rᵢᵀ M)~.
                         let mut extra = Matrix6::zeros();
@@ -481,6 +511,7 @@ impl LoadProvider for LiftingSurface {
                 du_dg,
                 dw_dg: dw34_dg,
                 rate,
+                frame_rate: kin.frame_rate,
             });
         }
     }
@@ -498,13 +529,15 @@ impl LoadProvider for LiftingSurface {
                 let w = if ia == 0 { 1.0 - st.xi } else { st.xi };
                 let d = &delta[6 * i..6 * i + 6];
                 let dx = Vector3::new(d[0], d[1], d[2]);
-                let dth = state.rotation[i] * Vector3::new(d[3], d[4], d[5]);
+                let body = Vector3::new(d[3], d[4], d[5]);
+                let dth = state.rotation[i] * body;
+                let dphi = lin.frame_rate[ia] * body;
                 for c in 0..3 {
                     dg[c] += w * gamma_prime * dx[c];
                     dg[3 + c] += w * gamma_prime * dth[c];
                     dg[6 + c] += w * beta_prime * dx[c];
                     dg[9 + c] += w * beta_prime * dth[c];
-                    dg[12 + c] += w * dth[c];
+                    dg[12 + c] += dphi[c];
                 }
             }
             let du = (lin.du_dg * dg)[0];
@@ -572,4 +605,182 @@ pub fn strips(model: &Model, layout: &StripLayout) -> Result<Vec<Station>, Strin
         });
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aero::coefficients::Dickinson;
+    use crate::solver::model::{BeamSpec, ReferenceLine, Section};
+
+    fn wing() -> (Model, LiftingSurface) {
+        let mut model = Model::default();
+        let mut mass = Matrix6::identity() * 0.01;
+        mass.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * 1e-6));
+        model
+            .add_beam(&BeamSpec {
+                name: "w".into(),
+                line: ReferenceLine::Polyline(vec![Vector3::zeros(), Vector3::new(0.1, 0.0, 0.0)]),
+                elements: 2,
+                section_axis2: Some(Vector3::new(0.0, -1.0, 0.0)),
+                twist_rad: vec![0.0, 0.2],
+                section: Section {
+                    stiffness: Matrix6::identity() * 100.0,
+                    mass,
+                    damping_s: Vector6::zeros(),
+                },
+                stations: vec![],
+            })
+            .unwrap();
+        let stations = strips(
+            &model,
+            &StripLayout {
+                beam: "w",
+                count: 3,
+                chord: &|s| 0.02 * (1.0 - 0.3 * s),
+                twist: &|s| 0.6 + 0.1 * s,
+                reference_chord_fraction: 0.0,
+                normal_sign: -1.0,
+            },
+        )
+        .unwrap();
+        let air = Air {
+            density: 1.2,
+            velocity: Vector3::new(0.3, -1.5, 0.4),
+            gust_velocity: Vector3::zeros(),
+            gust_time: TimeFunction::Constant,
+        };
+        let spec = SurfaceSpec {
+            name: "w".into(),
+            stations,
+            inflow_states: 4,
+            wake_speed_floor: 0.05,
+        };
+        let surface = LiftingSurface::new(spec, air, Box::new(Dickinson)).unwrap();
+        (model, surface)
+    }
+
+    fn moving_state(model: &Model) -> State {
+        let mut st = State::reference(model);
+        for i in 0..st.position.len() {
+            let f = i as f64 + 1.0;
+            st.rotation[i] *= so3_exp(&Vector3::new(0.05 * f, -0.03 * f, 0.02));
+            st.velocity[i] = Vector6::new(0.2 * f, 2.0 + 0.3 * f, -0.4, 3.0, -1.0 * f, 20.0 + f);
+            st.acceleration[i] = Vector6::new(-5.0, 30.0 * f, 2.0, 100.0, -50.0, 200.0 * f);
+        }
+        st
+    }
+
+    /// The condensed loads' derivatives: with μ eliminated through its linearised state equation
+    /// (μ̇ = μ̇₀ + r(μ − μ₀), r = 40), the node loads are a function of the nodal state alone; the
+    /// reported Jacobian matches its central differences in positions/rotations, velocities and
+    /// accelerations, for a twisted, tapered wing moving fast in a skewed stream. Tolerance 1e-6 of
+    /// the largest entry (measured ≈ 1e-8: the linearisation is exact).
+    #[test]
+    fn condensed_jacobian_matches_finite_differences() {
+        let (model, mut surface) = wing();
+        let base = moving_state(&model);
+        let rate = 40.0;
+        let n_nodes = model.nodes.len();
+        // States μ₀ and rates μ̇₀ that satisfy the state equation at the base state.
+        let n = surface.inflow.len();
+        let mut mu0 = Vec::new();
+        let mut mu_dot0 = Vec::new();
+        for (k, st) in surface.spec.stations.iter().enumerate() {
+            let kin = kinematics(st, &base);
+            let (m, _, _) = surface.section_inputs(st, &kin, 0.0);
+            let w34 = m.w_qc + st.semichord * m.rate;
+            let (u, _, _) = section::wake_speed(m.u0, w34, 0.05);
+            let mu = DVector::from_fn(n, |i, _| 0.01 * ((i + k) as f64 + 0.3).sin());
+            let rhs = -((&mu + &surface.inflow.a_inv_c * w34) * (u / st.semichord));
+            mu_dot0.push(surface.inflow.a.clone().lu().solve(&rhs).unwrap());
+            mu0.push(mu);
+        }
+        let loads_at = |surface: &mut LiftingSurface, st: &State| -> (Vec<f64>, AppliedLoads) {
+            for (k, station) in surface.spec.stations.clone().iter().enumerate() {
+                let kin = kinematics(station, st);
+                let (m, _, _) = surface.section_inputs(station, &kin, 0.0);
+                let w34 = m.w_qc + station.semichord * m.rate;
+                let (u, _, _) = section::wake_speed(m.u0, w34, 0.05);
+                let b = station.semichord;
+                let lhs = &surface.inflow.a * rate + DMatrix::identity(n, n) * (u / b);
+                let rhs = &surface.inflow.a * &mu0[k] * rate
+                    - &surface.inflow.a * &mu_dot0[k]
+                    - &surface.inflow.a_inv_c * (u / b * w34);
+                let mu = lhs.lu().solve(&rhs).unwrap();
+                surface.mu_dot[k] = &mu_dot0[k] + (&mu - &mu0[k]) * rate;
+                surface.mu[k] = mu;
+            }
+            let mut out = AppliedLoads {
+                force: vec![Vector6::zeros(); n_nodes],
+                jacobian: Vec::new(),
+            };
+            surface.evaluate(0.0, st, rate, &mut out);
+            (
+                out.force.iter().flat_map(|f| f.iter().copied()).collect(),
+                out,
+            )
+        };
+        let (_, exact) = loads_at(&mut surface, &base);
+        let mut dense = [
+            vec![vec![0.0; 6 * n_nodes]; 6 * n_nodes],
+            vec![vec![0.0; 6 * n_nodes]; 6 * n_nodes],
+            vec![vec![0.0; 6 * n_nodes]; 6 * n_nodes],
+        ];
+        for jb in &exact.jacobian {
+            for r in 0..6 {
+                for c in 0..6 {
+                    dense[0][6 * jb.row + r][6 * jb.col + c] += jb.dq[(r, c)];
+                    dense[1][6 * jb.row + r][6 * jb.col + c] += jb.dv[(r, c)];
+                    dense[2][6 * jb.row + r][6 * jb.col + c] += jb.da[(r, c)];
+                }
+            }
+        }
+        for (which, name) in ["configuration", "velocity", "acceleration"]
+            .iter()
+            .enumerate()
+        {
+            let scale = dense[which]
+                .iter()
+                .flatten()
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            let h = [1e-6, 1e-5, 1e-3][which];
+            let mut worst = (0.0f64, 0, 0, 0.0, 0.0);
+            for col in 0..6 * n_nodes {
+                let (mut sp, mut sm) = (base.clone(), base.clone());
+                let (node, comp) = (col / 6, col % 6);
+                match which {
+                    0 => {
+                        let mut d = vec![0.0; 6 * n_nodes];
+                        d[col] = h;
+                        sp.increment_configuration(&d);
+                        d[col] = -h;
+                        sm.increment_configuration(&d);
+                    }
+                    1 => {
+                        sp.velocity[node][comp] += h;
+                        sm.velocity[node][comp] -= h;
+                    }
+                    _ => {
+                        sp.acceleration[node][comp] += h;
+                        sm.acceleration[node][comp] -= h;
+                    }
+                }
+                let (fp, _) = loads_at(&mut surface, &sp);
+                let (fm, _) = loads_at(&mut surface, &sm);
+                for row in 0..6 * n_nodes {
+                    let fd = (fp[row] - fm[row]) / (2.0 * h);
+                    let err = (fd - dense[which][row][col]).abs();
+                    if err > worst.0 {
+                        worst = (err, row, col, fd, dense[which][row][col]);
+                    }
+                }
+            }
+            assert!(
+                worst.0 < 1e-6 * scale,
+                "{name} derivative: (error, row, col, fd, matrix) = {worst:?}, scale {scale}"
+            );
+        }
+    }
 }
