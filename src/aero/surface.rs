@@ -666,7 +666,7 @@ mod tests {
         for i in 0..st.position.len() {
             let f = i as f64 + 1.0;
             st.rotation[i] *= so3_exp(&Vector3::new(0.05 * f, -0.03 * f, 0.02));
-            st.velocity[i] = Vector6::new(0.2 * f, 2.0 + 0.3 * f, -0.4, 3.0, -1.0 * f, 20.0 + f);
+            st.velocity[i] = Vector6::new(0.2 * f, 2.0 + 0.3 * f, -0.4, 3.0, -f, 20.0 + f);
             st.acceleration[i] = Vector6::new(-5.0, 30.0 * f, 2.0, 100.0, -50.0, 200.0 * f);
         }
         st
