@@ -13,7 +13,7 @@
 //! A μ̇ + (u/b)(μ + A⁻¹c w₃/₄) = 0 is linearised with μ̇ = μ̇* + r δμ (r the step's rate coefficient,
 //! 0 in statics) and eliminated exactly from the iteration; `correct` recovers δμ after the solve.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{DVector, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
 
 use crate::aero::coefficients::CoefficientModel;
 use crate::aero::peters::PetersInflow;
@@ -75,12 +75,9 @@ pub struct SurfaceSpec {
 /// Per-station linearisation kept from `evaluate` for `correct`.
 #[derive(Debug, Clone)]
 struct Linearization {
-    /// LU of J = rA + (u/b)I.
-    jacobian: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
-    residual: DVector<f64>,
-    /// ∂R_z/∂g = v1 ⊗ du/dg + v2 ⊗ dw/dg (scaled by 1/b), g = (v_s, ω_s, a_s, α_s, φ_s).
-    v1: DVector<f64>,
-    v2: DVector<f64>,
+    /// J⁻¹R, J⁻¹v1, J⁻¹v2 (columns) with J = rA + (u/b)I and ∂R/∂g = v1 ⊗ du/dg + v2 ⊗ dw/dg,
+    /// g = (v_s, ω_s, a_s, α_s, φ_s); then δμ = −(J⁻¹R + J⁻¹v1 du + J⁻¹v2 dw).
+    solved: nalgebra::DMatrix<f64>,
     du_dg: SMatrix<f64, 1, 15>,
     dw_dg: SMatrix<f64, 1, 15>,
     rate: f64,
@@ -111,6 +108,13 @@ pub struct LiftingSurface {
     lin: Vec<Option<Linearization>>,
     /// Station outputs of the latest evaluation, shared with whoever records probes.
     outputs: std::sync::Arc<std::sync::Mutex<Vec<StationOutput>>>,
+    /// Derivative blocks summed over stations, one per coupled node pair, and each station's four
+    /// pair indices (AA, AB, BA, BB).
+    blocks: Vec<LoadJacobian>,
+    station_blocks: Vec<[usize; 4]>,
+    /// Per pair, summed over its stations: w_i w_j ∂(F, M + ρ×F)/∂(v_s, ω_s, a_s, α_s) (global
+    /// rows), w_i ∂(…)/∂φ_s · M_j, and (diagonal pairs) the nodal body moment.
+    pair_sums: Vec<(SMatrix<f64, 6, 12>, SMatrix<f64, 6, 3>, Vector3<f64>)>,
 }
 
 /// Kinematics of a station in global components.
@@ -187,7 +191,41 @@ impl LiftingSurface {
                 StationOutput::default();
                 count
             ])),
-        })
+            blocks: Vec::new(),
+            station_blocks: Vec::new(),
+            pair_sums: Vec::new(),
+        }
+        .with_blocks())
+    }
+
+    fn with_blocks(mut self) -> Self {
+        let pairs = self.couplings();
+        self.blocks = pairs
+            .iter()
+            .map(|&(row, col)| LoadJacobian {
+                row,
+                col,
+                dq: Matrix6::zeros(),
+                dv: Matrix6::zeros(),
+                da: Matrix6::zeros(),
+            })
+            .collect();
+        self.pair_sums = vec![(SMatrix::zeros(), SMatrix::zeros(), Vector3::zeros()); pairs.len()];
+        let index = |i: usize, j: usize| {
+            pairs
+                .binary_search(&(i, j))
+                .expect("pair listed by couplings")
+        };
+        self.station_blocks = self
+            .spec
+            .stations
+            .iter()
+            .map(|st| {
+                let [a, b] = st.nodes;
+                [index(a, a), index(a, b), index(b, a), index(b, b)]
+            })
+            .collect();
+        self
     }
 
     /// A handle on the station outputs of the latest evaluation.
@@ -271,35 +309,6 @@ impl LiftingSurface {
     }
 }
 
-/// Maps a derivative with respect to g = (v_s, ω_s, a_s, α_s, φ_s) to nodal (dq, dv, da) columns
-/// of node `i` with weight `w`.
-fn to_node(
-    dg: &SMatrix<f64, 6, 15>,
-    w: f64,
-    r: &Matrix3<f64>,
-    frame_rate: &Matrix3<f64>,
-    omega_body: &Vector3<f64>,
-    omega_dot_body: &Vector3<f64>,
-) -> (Matrix6<f64>, Matrix6<f64>, Matrix6<f64>) {
-    let block = |k: usize| dg.fixed_view::<6, 3>(0, 3 * k).into_owned();
-    let mut dq = Matrix6::zeros();
-    let mut dv = Matrix6::zeros();
-    let mut da = Matrix6::zeros();
-    dv.fixed_view_mut::<6, 3>(0, 0).copy_from(&(block(0) * w));
-    dv.fixed_view_mut::<6, 3>(0, 3)
-        .copy_from(&(block(1) * (w * r)));
-    da.fixed_view_mut::<6, 3>(0, 0).copy_from(&(block(2) * w));
-    da.fixed_view_mut::<6, 3>(0, 3)
-        .copy_from(&(block(3) * (w * r)));
-    // φ_s = Σ M_i δθ_i; ω_s = Σ w R Ω and α_s = Σ w R Ω̇ turn with R: δ(RΩ) = −R Ω~ δθ.
-    dq.fixed_view_mut::<6, 3>(0, 3).copy_from(
-        &(block(4) * frame_rate
-            - block(1) * (w * r * skew(omega_body))
-            - block(3) * (w * r * skew(omega_dot_body))),
-    );
-    (dq, dv, da)
-}
-
 impl LoadProvider for LiftingSurface {
     fn couplings(&self) -> Vec<(usize, usize)> {
         let mut out = Vec::new();
@@ -346,25 +355,33 @@ impl LoadProvider for LiftingSurface {
     }
 
     fn evaluate(&mut self, time: f64, state: &State, rate: f64, out: &mut AppliedLoads) {
-        let data_density = self.air.density;
+        let density = self.air.density;
+        let want = out.want_jacobian;
         let shared = self.outputs.clone();
         let mut outputs = match shared.lock() {
             Ok(guard) => guard,
             Err(poisoned) => poisoned.into_inner(),
         };
+        if want {
+            for sum in self.pair_sums.iter_mut() {
+                *sum = (SMatrix::zeros(), SMatrix::zeros(), Vector3::zeros());
+            }
+        }
+        let n = self.inflow.len();
+        let half_b = &self.inflow.b * 0.5;
         for k in 0..self.spec.stations.len() {
-            let st = self.spec.stations[k].clone();
-            let kin = kinematics(&st, state);
-            let (m, dinp, [e_s, e_t, e_n]) = self.section_inputs(&st, &kin, time);
+            let st = &self.spec.stations[k];
+            let kin = kinematics(st, state);
+            let (m, dinp, [e_s, e_t, e_n]) = self.section_inputs(st, &kin, time);
             let b = st.semichord;
             let w34 = m.w_qc + b * m.rate;
             if rate == 0.0 {
                 // Statics: steady inflow for the current motion.
-                self.mu[k] = self.steady_states(w34);
+                self.mu[k] = -&self.inflow.a_inv_c * w34;
             }
             let data = SectionData {
                 semichord: b,
-                air_density: data_density,
+                air_density: density,
             };
             let l = section::loads(
                 &data,
@@ -373,146 +390,159 @@ impl LoadProvider for LiftingSurface {
                 &m,
                 self.mu[k].as_slice(),
             );
-            // Inflow equation residual and its condensation.
+            // Inflow equation R = A μ̇ + (u/b)(μ + A⁻¹c w₃/₄) and its elimination with J = rA + (u/b)I:
+            // δμ = −J⁻¹(R + (v1 du + v2 dw)), v1 = (μ + A⁻¹c w₃/₄)/b, v2 = (u/b) A⁻¹c.
             let (u_w, du_du0, du_dw34) = section::wake_speed(m.u0, w34, self.spec.wake_speed_floor);
-            let v2 = self.inflow.a_inv_c.clone();
-            let v1 = &self.mu[k] + &v2 * w34;
-            let residual = &self.inflow.a * &self.mu_dot[k] + &v1 * (u_w / b);
-            let n = self.inflow.len();
-            let jac = &self.inflow.a * rate + DMatrix::identity(n, n) * (u_w / b);
-            let half_b = &self.inflow.b * 0.5;
-            // y solves Jᵀy = ½b, so that ½bᵀ J⁻¹ v = y·v.
-            let y = jac.transpose().lu().solve(&half_b);
-            let lu = jac.lu();
+            let v1 = (&self.mu[k] + &self.inflow.a_inv_c * w34) / b;
+            let v2 = &self.inflow.a_inv_c * (u_w / b);
+            let residual = &self.inflow.a * &self.mu_dot[k] + &v1 * u_w;
+            let mut jac = &self.inflow.a * rate;
+            for i in 0..n {
+                jac[(i, i)] += u_w / b;
+            }
             let dw34_dg = dinp[1] + dinp[2] * b;
             let du_dg = dinp[0] * du_du0 + dw34_dg * du_dw34;
-            // δλ0 = −y·R − (1/b)[(y·v1) du/dg + u (y·v2) dw/dg] δg.
-            let (dl0_const, dl0_dg) = match &y {
-                Some(y) => (
-                    -y.dot(&residual),
-                    -(du_dg * y.dot(&v1) + dw34_dg * (u_w * y.dot(&v2))) / b,
-                ),
-                None => (0.0, SMatrix::<f64, 1, 15>::zeros()),
-            };
-            // Section outputs and their g-derivatives (per unit span), condensed over μ.
+            let mut rhs = nalgebra::DMatrix::<f64>::zeros(n, 3);
+            rhs.set_column(0, &residual);
+            rhs.set_column(1, &v1);
+            rhs.set_column(2, &v2);
+            // J is regular (u/b > 0 or r > 0 with A regular); fall back to no condensation if not.
+            let solved = jac
+                .lu()
+                .solve(&rhs)
+                .unwrap_or_else(|| nalgebra::DMatrix::zeros(n, 3));
+            // δλ0 = ½bᵀδμ = −½bᵀJ⁻¹R − (½bᵀJ⁻¹v1) du − (½bᵀJ⁻¹v2) dw.
+            let project = |c: usize| half_b.dot(&solved.column(c));
+            let dl0_const = -project(0);
+            let dl0_dg = -(du_dg * project(1) + dw34_dg * project(2));
             let value = [l.force_t, l.force_n, l.moment];
-            let mut dout = [SMatrix::<f64, 1, 15>::zeros(); 3];
-            let mut eff = [0.0; 3];
-            for row in 0..3 {
-                for (inp, d) in dinp.iter().enumerate() {
-                    dout[row] += d * l.d_motion[row][inp];
-                }
-                dout[row] += dl0_dg * l.d_lambda0[row];
-                eff[row] = value[row] + l.d_lambda0[row] * dl0_const;
-            }
+            let eff: [f64; 3] =
+                std::array::from_fn(|row| value[row] + l.d_lambda0[row] * dl0_const);
             let width = st.width;
             let force = (e_t * eff[0] + e_n * eff[1]) * width;
             let moment = -e_s * eff[2] * width;
             outputs[k] = StationOutput {
                 alpha: l.alpha,
                 lambda0: l.lambda0,
-                force: (e_t * value[0] + e_n * value[1]),
+                force: e_t * value[0] + e_n * value[1],
                 moment: -e_s * value[2],
             };
-            // ∂(F, M)/∂g: the scalar outputs along their axes, plus the axes turning with φ.
-            let mut dfm = SMatrix::<f64, 6, 15>::zeros();
-            for c in 0..15 {
-                let f = (e_t * dout[0][(0, c)] + e_n * dout[1][(0, c)]) * width;
-                let mm = -e_s * dout[2][(0, c)] * width;
-                for r in 0..3 {
-                    dfm[(r, c)] = f[r];
-                    dfm[(3 + r, c)] = mm[r];
-                }
-            }
-            let phi_f = -skew(&force);
-            let phi_m = -skew(&moment);
-            for r in 0..3 {
-                for c in 0..3 {
-                    dfm[(r, 12 + c)] += phi_f[(r, c)];
-                    dfm[(3 + r, 12 + c)] += phi_m[(r, c)];
-                }
-            }
-            // Moment about the reference line: M + ρ × F, with ∂ρ/∂φ = −ρ~.
-            let rho_t = skew(&kin.rho);
             let total_moment = moment + kin.rho.cross(&force);
-            let mut dline = dfm;
-            for c in 0..15 {
-                let df = Vector3::new(dfm[(0, c)], dfm[(1, c)], dfm[(2, c)]);
-                let add = rho_t * df;
-                for r in 0..3 {
-                    dline[(3 + r, c)] += add[r];
-                }
-            }
-            let f_rho = skew(&force) * rho_t;
-            for r in 0..3 {
-                for c in 0..3 {
-                    dline[(3 + r, 12 + c)] += f_rho[(r, c)];
-                }
-            }
             let weights = [1.0 - st.xi, st.xi];
-            for (ia, &i) in st.nodes.iter().enumerate() {
-                let ri = state.rotation[i].to_rotation_matrix().into_inner();
+            let rotations = [
+                state.rotation[st.nodes[0]]
+                    .to_rotation_matrix()
+                    .into_inner(),
+                state.rotation[st.nodes[1]]
+                    .to_rotation_matrix()
+                    .into_inner(),
+            ];
+            let mut body_moments = [Vector3::zeros(); 2];
+            for ia in 0..2 {
                 let wi = weights[ia];
-                let body_moment = ri.transpose() * total_moment * wi;
-                out.force[i] += Vector6::new(
-                    force.x * wi,
-                    force.y * wi,
-                    force.z * wi,
-                    body_moment.x,
-                    body_moment.y,
-                    body_moment.z,
+                body_moments[ia] = rotations[ia].transpose() * total_moment * wi;
+                let f = force * wi;
+                out.force[st.nodes[ia]] += Vector6::new(
+                    f.x,
+                    f.y,
+                    f.z,
+                    body_moments[ia].x,
+                    body_moments[ia].y,
+                    body_moments[ia].z,
                 );
-                // Rows of node i: global force w_i F, body moment w_i Rᵢᵀ(M + ρ×F).
-                let mut rows = dline * wi;
-                let rt = ri.transpose();
-                for c in 0..15 {
-                    let mv = Vector3::new(rows[(3, c)], rows[(4, c)], rows[(5, c)]);
-                    let b = rt * mv;
-                    for r in 0..3 {
-                        rows[(3 + r, c)] = b[r];
+            }
+            if want {
+                // Scalar outputs' g-derivatives (per unit span), condensed over μ.
+                let mut dout = [SMatrix::<f64, 1, 15>::zeros(); 3];
+                for row in 0..3 {
+                    for (inp, d) in dinp.iter().enumerate() {
+                        dout[row] += d * l.d_motion[row][inp];
                     }
+                    dout[row] += dl0_dg * l.d_lambda0[row];
                 }
-                for (ja, &j) in st.nodes.iter().enumerate() {
-                    let rj = state.rotation[j].to_rotation_matrix().into_inner();
-                    let om = Vector3::new(
-                        state.velocity[j][3],
-                        state.velocity[j][4],
-                        state.velocity[j][5],
-                    );
-                    let om_dot = Vector3::new(
-                        state.acceleration[j][3],
-                        state.acceleration[j][4],
-                        state.acceleration[j][5],
-                    );
-                    let (mut dq, dv, da) =
-                        to_node(&rows, weights[ja], &rj, &kin.frame_rate[ja], &om, &om_dot);
-                    if i == j {
-                        // Rᵢᵀ turning with node i: +(Rᵢᵀ M)~.
-                        let mut extra = Matrix6::zeros();
-                        extra
-                            .fixed_view_mut::<3, 3>(3, 3)
-                            .copy_from(&skew(&body_moment));
-                        dq += extra;
+                // ∂(F, M + ρ×F)/∂g: outputs along their axes, the axes turning with φ, the lever arm.
+                let rho_t = skew(&kin.rho);
+                let mut dline = SMatrix::<f64, 6, 15>::zeros();
+                for c in 0..15 {
+                    let f = (e_t * dout[0][(0, c)] + e_n * dout[1][(0, c)]) * width;
+                    let mm = -e_s * dout[2][(0, c)] * width + rho_t * f;
+                    dline.fixed_view_mut::<3, 1>(0, c).copy_from(&f);
+                    dline.fixed_view_mut::<3, 1>(3, c).copy_from(&mm);
+                }
+                let phi_f = -skew(&force);
+                let phi_m = -skew(&moment) + rho_t * phi_f + skew(&force) * rho_t;
+                let mut view = dline.fixed_view_mut::<3, 3>(0, 12);
+                view += phi_f;
+                let mut view = dline.fixed_view_mut::<3, 3>(3, 12);
+                view += phi_m;
+                let slots = self.station_blocks[k];
+                let g_part = dline.fixed_view::<6, 12>(0, 0).into_owned();
+                let phi_part = dline.fixed_view::<6, 3>(0, 12).into_owned();
+                for ia in 0..2 {
+                    for ja in 0..2 {
+                        let sum = &mut self.pair_sums[slots[2 * ia + ja]];
+                        sum.0 += g_part * (weights[ia] * weights[ja]);
+                        sum.1 += phi_part * kin.frame_rate[ja] * weights[ia];
+                        if ia == ja {
+                            sum.2 += body_moments[ia];
+                        }
                     }
-                    out.jacobian.push(LoadJacobian {
-                        row: i,
-                        col: j,
-                        dq,
-                        dv,
-                        da,
-                    });
                 }
             }
             self.lin[k] = Some(Linearization {
-                jacobian: Some(lu),
-                residual,
-                v1: v1 / b,
-                v2: v2 * (u_w / b),
+                solved,
                 du_dg,
                 dw_dg: dw34_dg,
                 rate,
                 frame_rate: kin.frame_rate,
             });
+        }
+        if want {
+            for (blk, (g, phi, body_moment)) in self.blocks.iter_mut().zip(&self.pair_sums) {
+                let (i, j) = (blk.row, blk.col);
+                let ri_t = state.rotation[i]
+                    .to_rotation_matrix()
+                    .into_inner()
+                    .transpose();
+                let rj = state.rotation[j].to_rotation_matrix().into_inner();
+                // Moment rows to node i's body frame.
+                let mut g = *g;
+                let mut phi = *phi;
+                let gm = ri_t * g.fixed_view::<3, 12>(3, 0);
+                g.fixed_view_mut::<3, 12>(3, 0).copy_from(&gm);
+                let pm = ri_t * phi.fixed_view::<3, 3>(3, 0);
+                phi.fixed_view_mut::<3, 3>(3, 0).copy_from(&pm);
+                let block = |k: usize| g.fixed_view::<6, 3>(0, 3 * k).into_owned();
+                let om = Vector3::new(
+                    state.velocity[j][3],
+                    state.velocity[j][4],
+                    state.velocity[j][5],
+                );
+                let om_dot = Vector3::new(
+                    state.acceleration[j][3],
+                    state.acceleration[j][4],
+                    state.acceleration[j][5],
+                );
+                blk.dv.fixed_view_mut::<6, 3>(0, 0).copy_from(&block(0));
+                blk.dv
+                    .fixed_view_mut::<6, 3>(0, 3)
+                    .copy_from(&(block(1) * rj));
+                blk.da.fixed_view_mut::<6, 3>(0, 0).copy_from(&block(2));
+                blk.da
+                    .fixed_view_mut::<6, 3>(0, 3)
+                    .copy_from(&(block(3) * rj));
+                blk.dq.fill(0.0);
+                // φ_s = Σ M_j δθ_j; ω_s and α_s turn with R_j: δ(RΩ) = −R Ω~ δθ.
+                blk.dq
+                    .fixed_view_mut::<6, 3>(0, 3)
+                    .copy_from(&(phi - block(1) * rj * skew(&om) - block(3) * rj * skew(&om_dot)));
+                if i == j {
+                    // Rᵢᵀ turning with node i: +(Rᵢᵀ M)~.
+                    let mut view = blk.dq.fixed_view_mut::<3, 3>(3, 3);
+                    view += skew(body_moment);
+                }
+            }
+            out.jacobian.extend(self.blocks.iter().cloned());
         }
     }
 
@@ -542,11 +572,10 @@ impl LoadProvider for LiftingSurface {
             }
             let du = (lin.du_dg * dg)[0];
             let dw = (lin.dw_dg * dg)[0];
-            let rhs = -(&lin.residual + &lin.v1 * du + &lin.v2 * dw);
-            if let Some(dmu) = lin.jacobian.as_ref().and_then(|j| j.solve(&rhs)) {
-                self.mu[k] += &dmu;
-                self.mu_dot[k] += &dmu * lin.rate;
-            }
+            let x = &lin.solved;
+            let dmu = -(x.column(0) + x.column(1) * du + x.column(2) * dw);
+            self.mu[k] += &dmu;
+            self.mu_dot[k] += &dmu * lin.rate;
         }
     }
 }
@@ -612,6 +641,7 @@ mod tests {
     use super::*;
     use crate::aero::coefficients::Dickinson;
     use crate::solver::model::{BeamSpec, ReferenceLine, Section};
+    use nalgebra::DMatrix;
 
     fn wing() -> (Model, LiftingSurface) {
         let mut model = Model::default();
@@ -715,6 +745,7 @@ mod tests {
             let mut out = AppliedLoads {
                 force: vec![Vector6::zeros(); n_nodes],
                 jacobian: Vec::new(),
+                want_jacobian: true,
             };
             surface.evaluate(0.0, st, rate, &mut out);
             (

@@ -94,6 +94,8 @@ pub struct AppliedLoads {
     /// Per node: (global force, body moment).
     pub force: Vec<Vector6<f64>>,
     pub jacobian: Vec<LoadJacobian>,
+    /// Whether derivatives are wanted in this evaluation (residual-only evaluations skip them).
+    pub want_jacobian: bool,
 }
 
 /// Generalized-α parameters of the step being taken, for providers with first-order internal
@@ -240,6 +242,7 @@ impl System {
             applied: AppliedLoads {
                 force: vec![Vector6::zeros(); n],
                 jacobian: Vec::new(),
+                want_jacobian: true,
             },
             values,
             residual,
