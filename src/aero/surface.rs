@@ -453,13 +453,13 @@ impl LoadProvider for LiftingSurface {
             }
             if want {
                 // Scalar outputs' g-derivatives (per unit span), condensed over μ.
-                let mut dout = [SMatrix::<f64, 1, 15>::zeros(); 3];
-                for row in 0..3 {
+                let dout: [SMatrix<f64, 1, 15>; 3] = std::array::from_fn(|row| {
+                    let mut acc = dl0_dg * l.d_lambda0[row];
                     for (inp, d) in dinp.iter().enumerate() {
-                        dout[row] += d * l.d_motion[row][inp];
+                        acc += d * l.d_motion[row][inp];
                     }
-                    dout[row] += dl0_dg * l.d_lambda0[row];
-                }
+                    acc
+                });
                 // ∂(F, M + ρ×F)/∂g: outputs along their axes, the axes turning with φ, the lever arm.
                 let rho_t = skew(&kin.rho);
                 let mut dline = SMatrix::<f64, 6, 15>::zeros();
