@@ -96,3 +96,49 @@ fn singular_model_reports_diagnostics() {
         "{stderr}"
     );
 }
+
+#[test]
+fn section_command_writes_documented_series() {
+    let path = format!(
+        "{}/configs/sections/theodorsen-pitch.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let output = flapsweep()
+        .args(["section", &path, "--quiet"])
+        .output()
+        .expect("run");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON on stdout");
+    let n = json["t"].as_array().map(Vec::len).expect("t");
+    assert!(n > 1000);
+    for key in ["lift", "drag", "moment", "lambda0", "alpha_eff_deg"] {
+        assert_eq!(json[key].as_array().map(Vec::len), Some(n), "{key}");
+    }
+    let bad = std::env::temp_dir().join(format!("flapsweep-section-{}.toml", std::process::id()));
+    std::fs::write(&bad, "[section]\nsemichord = 1.0\nfreestream = 1.0\nair_density = 1.0\ninflow_states = 12\n[run]\nt_end = 1.0\ndt = 0.1\n").expect("write");
+    let output = flapsweep().arg("section").arg(&bad).output().expect("run");
+    std::fs::remove_file(&bad).ok();
+    assert!(!output.status.success());
+    assert!(String::from_utf8_lossy(&output.stderr).contains("section.inflow_states"));
+}
+
+#[test]
+fn aeroelastic_deck_runs_from_the_command_line() {
+    let output = flapsweep()
+        .args(["solve", &deck_path("aeroelastic-wing.toml"), "--quiet"])
+        .output()
+        .expect("run");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
+    assert!(json["aero_probes"]["tip_section"]["alpha_deg"]
+        .as_array()
+        .is_some_and(|a| !a.is_empty()));
+}
