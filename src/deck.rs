@@ -45,7 +45,7 @@ impl From<ModelError> for DeckError {
     }
 }
 
-fn invalid(what: impl Into<String>, problem: impl Into<String>) -> DeckError {
+pub(crate) fn invalid(what: impl Into<String>, problem: impl Into<String>) -> DeckError {
     DeckError::Invalid(ModelError::invalid(what, problem))
 }
 
@@ -407,6 +407,14 @@ fn v3(a: [f64; 3]) -> Vector3<f64> {
     Vector3::new(a[0], a[1], a[2])
 }
 
+pub(crate) fn finite(what: &str, v: f64) -> Result<f64, DeckError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(invalid(what, format!("must be a finite number, got {v}")))
+    }
+}
+
 fn finite3(what: &str, a: &[f64; 3]) -> Result<Vector3<f64>, DeckError> {
     if a.iter().all(|v| v.is_finite()) {
         Ok(v3(*a))
@@ -415,7 +423,7 @@ fn finite3(what: &str, a: &[f64; 3]) -> Result<Vector3<f64>, DeckError> {
     }
 }
 
-fn positive(what: &str, v: f64) -> Result<f64, DeckError> {
+pub(crate) fn positive(what: &str, v: f64) -> Result<f64, DeckError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
@@ -423,7 +431,7 @@ fn positive(what: &str, v: f64) -> Result<f64, DeckError> {
     }
 }
 
-fn non_negative(what: &str, v: f64) -> Result<f64, DeckError> {
+pub(crate) fn non_negative(what: &str, v: f64) -> Result<f64, DeckError> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {

@@ -8,13 +8,8 @@ use crate::aero::coefficients::{CoefficientModel, Dickinson, TableModel, ThinAir
 use crate::aero::peters::MAX_STATES;
 use crate::aero::section::SectionData;
 use crate::aero::simulate::{SectionCase, Signal};
-use crate::deck::DeckError;
-use crate::solver::error::ModelError;
+use crate::deck::{finite, invalid, non_negative, positive, DeckError};
 use crate::solver::functions::Table;
-
-fn invalid(what: impl Into<String>, problem: impl Into<String>) -> DeckError {
-    DeckError::Invalid(ModelError::invalid(what, problem))
-}
 
 /// A coefficient model by name, or a table.
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -144,33 +139,6 @@ pub struct SectionDeck {
     pub run: RunBlock,
     #[serde(default)]
     pub motion: MotionBlock,
-}
-
-fn finite(what: &str, v: f64) -> Result<f64, DeckError> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(invalid(what, format!("must be a finite number, got {v}")))
-    }
-}
-
-fn positive(what: &str, v: f64) -> Result<f64, DeckError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(invalid(what, format!("must be a positive number, got {v}")))
-    }
-}
-
-fn non_negative(what: &str, v: f64) -> Result<f64, DeckError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(invalid(
-            what,
-            format!("must be a non-negative number, got {v}"),
-        ))
-    }
 }
 
 fn pitch(what: &str, p: &Option<PitchDeck>) -> Result<Signal, DeckError> {

@@ -96,26 +96,34 @@ fn pendulum_period_matches_elliptic_integral() {
     let inertia_about_hinge = 0.02 + mass * d * d;
     let k = (theta0 / 2.0).sin();
     let exact = 4.0 * (inertia_about_hinge / (mass * g * d)).sqrt() * elliptic_k(k);
-    let mut system = System::new(md.model.clone(), Vec::new());
-    let mut state = State::reference(&system.model);
-    let mut history: Vec<(f64, f64)> = Vec::new();
-    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
-        history.push((t, s.velocity[0][5]))
-    })
-    .expect("dynamic run");
-    // First crossing of ω from negative (swinging down) to positive: t = T/2.
-    let crossing = history
-        .windows(2)
-        .find(|w| w[0].0 > 0.1 && w[0].1 < 0.0 && w[1].1 >= 0.0)
-        .map(|w| w[0].0 + (w[1].0 - w[0].0) * (-w[0].1) / (w[1].1 - w[0].1))
-        .expect("a half period within the run");
-    let period = 2.0 * crossing;
+    let (period, state) = pendulum_period(&md.model, &settings);
     assert!(
         (period - exact).abs() < 1e-5 * exact,
         "period {period} vs exact {exact}"
     );
     // The hinge holds: the mass centre stays at d from it.
     assert!((state.position[0].norm() - d).abs() < 1e-10);
+}
+
+/// Runs a pendulum deck and returns its period, from the first zero crossing of the angular
+/// velocity from negative (swinging down) to positive, at t = T/2, with the final state.
+fn pendulum_period(
+    model: &flapsweep::solver::model::Model,
+    settings: &DynamicSettings,
+) -> (f64, State) {
+    let mut system = System::new(model.clone(), Vec::new());
+    let mut state = State::reference(&system.model);
+    let mut history: Vec<(f64, f64)> = Vec::new();
+    solve_dynamic(&mut system, &mut state, settings, |t, s| {
+        history.push((t, s.velocity[0][5]))
+    })
+    .expect("dynamic run");
+    let crossing = history
+        .windows(2)
+        .find(|w| w[0].0 > 0.1 && w[0].1 < 0.0 && w[1].1 >= 0.0)
+        .map(|w| w[0].0 + (w[1].0 - w[0].0) * (-w[0].1) / (w[1].1 - w[0].1))
+        .expect("a half period within the run");
+    (2.0 * crossing, state)
 }
 
 /// K(k) = π / (2 AGM(1, √(1 − k²))).
@@ -229,22 +237,10 @@ fn pendulum_with_offset_mass_centre() {
     let inertia_about_hinge = 0.02 + 1.0;
     let exact =
         4.0 * (inertia_about_hinge / 9.81f64).sqrt() * elliptic_k((60f64).to_radians().sin());
-    let mut system = System::new(md.model.clone(), Vec::new());
-    let mut state = State::reference(&system.model);
-    let mut history: Vec<(f64, f64)> = Vec::new();
-    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
-        history.push((t, s.velocity[0][5]))
-    })
-    .expect("dynamic run");
-    let crossing = history
-        .windows(2)
-        .find(|w| w[0].0 > 0.1 && w[0].1 < 0.0 && w[1].1 >= 0.0)
-        .map(|w| w[0].0 + (w[1].0 - w[0].0) * (-w[0].1) / (w[1].1 - w[0].1))
-        .expect("a half period within the run");
+    let (period, state) = pendulum_period(&md.model, &settings);
     assert!(
-        (2.0 * crossing - exact).abs() < 1e-5 * exact,
-        "period {} vs {exact}",
-        2.0 * crossing
+        (period - exact).abs() < 1e-5 * exact,
+        "period {period} vs {exact}"
     );
     // The node stays at the hinge.
     assert!(state.position[0].norm() < 1e-10);
