@@ -89,20 +89,7 @@ fn solve(
     let deck = Deck::parse(&text)
         .and_then(|d| d.build())
         .with_context(|| format!("in deck {}", path.display()))?;
-    let mut last_percent = -1i64;
-    let mut progress = |f: f64| {
-        if quiet {
-            return;
-        }
-        let p = (f * 100.0).floor() as i64;
-        if p != last_percent && p % 5 == 0 {
-            last_percent = p;
-            eprint!("\r{} {:>3}%", deck.title, p);
-            if p >= 100 {
-                eprintln!();
-            }
-        }
-    };
+    let mut progress = progress_printer(deck.title.clone(), quiet);
     let output = run_deck(&deck, Vec::new(), &mut progress)
         .with_context(|| format!("solving {}", path.display()))?;
     if let Some(p) = plot {
@@ -144,17 +131,12 @@ fn section(
     let (case, model) = deck
         .build()
         .with_context(|| format!("in deck {}", path.display()))?;
-    let mut last = -1i64;
-    let mut progress = |f: f64| {
-        let p = (f * 100.0).floor() as i64;
-        if !quiet && p != last && p % 10 == 0 {
-            last = p;
-            eprint!("\rsection {p:>3}%");
-            if p >= 100 {
-                eprintln!();
-            }
-        }
+    let label = if deck.title.is_empty() {
+        "section".to_string()
+    } else {
+        deck.title.clone()
     };
+    let mut progress = progress_printer(label, quiet);
     let history = flapsweep::aero::simulate::run(&case, model.as_ref(), &mut progress)
         .map_err(|e| anyhow::anyhow!(e))
         .with_context(|| format!("running {}", path.display()))?;
@@ -170,4 +152,22 @@ fn section(
         None => writeln!(std::io::stdout().lock(), "{json}").context("writing results")?,
     }
     Ok(())
+}
+
+/// Prints "label  NN%" on standard error every 5 %, unless quiet.
+fn progress_printer(label: String, quiet: bool) -> impl FnMut(f64) {
+    let mut last_percent = -1i64;
+    move |fraction: f64| {
+        if quiet {
+            return;
+        }
+        let p = (fraction * 100.0).floor() as i64;
+        if p != last_percent && p % 5 == 0 {
+            last_percent = p;
+            eprint!("\r{label} {p:>3}%");
+            if p >= 100 {
+                eprintln!();
+            }
+        }
+    }
 }
