@@ -84,8 +84,7 @@ fn solve(
     plot: Option<&std::path::Path>,
     quiet: bool,
 ) -> Result<()> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read deck {}", path.display()))?;
+    let text = read_deck(path)?;
     let deck = Deck::parse(&text)
         .and_then(|d| d.build())
         .with_context(|| format!("in deck {}", path.display()))?;
@@ -93,19 +92,12 @@ fn solve(
     let output = run_deck(&deck, Vec::new(), &mut progress)
         .with_context(|| format!("solving {}", path.display()))?;
     if let Some(p) = plot {
-        let svg = flapsweep::plot::render(&output)
-            .map_err(|e| anyhow::anyhow!("drawing the plot: {e}"))?;
-        std::fs::write(p, svg).with_context(|| format!("cannot write {}", p.display()))?;
+        write_plot(p, flapsweep::plot::render(&output))?;
     }
-    let json = serde_json::to_string_pretty(&output).context("serialising results")?;
-    match out {
-        Some(p) => std::fs::write(p, json + "\n")
-            .with_context(|| format!("cannot write {}", p.display()))?,
-        None => {
-            let mut stdout = std::io::stdout().lock();
-            writeln!(stdout, "{json}").context("writing results")?;
-        }
-    }
+    write_results(
+        out,
+        serde_json::to_string_pretty(&output).context("serialising results")?,
+    )?;
     if !quiet {
         eprintln!(
             "{}: {} steps, {} Newton iterations, {:.3} s",
@@ -124,8 +116,7 @@ fn section(
     plot: Option<&std::path::Path>,
     quiet: bool,
 ) -> Result<()> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read deck {}", path.display()))?;
+    let text = read_deck(path)?;
     let deck = flapsweep::section_deck::SectionDeck::parse(&text)
         .with_context(|| format!("in deck {}", path.display()))?;
     let (case, model) = deck
@@ -141,17 +132,31 @@ fn section(
         .map_err(|e| anyhow::anyhow!(e))
         .with_context(|| format!("running {}", path.display()))?;
     if let Some(p) = plot {
-        let svg = flapsweep::plot::render_section(&deck.title, &history)
-            .map_err(|e| anyhow::anyhow!("drawing the plot: {e}"))?;
-        std::fs::write(p, svg).with_context(|| format!("cannot write {}", p.display()))?;
+        write_plot(p, flapsweep::plot::render_section(&deck.title, &history))?;
     }
-    let json = serde_json::to_string(&history).context("serialising results")?;
+    write_results(
+        out,
+        serde_json::to_string(&history).context("serialising results")?,
+    )
+}
+
+fn read_deck(path: &std::path::Path) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("cannot read deck {}", path.display()))
+}
+
+fn write_plot(path: &std::path::Path, svg: Result<String, String>) -> Result<()> {
+    let svg = svg.map_err(|e| anyhow::anyhow!("drawing the plot: {e}"))?;
+    std::fs::write(path, svg).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Writes JSON to `out`, or to standard output.
+fn write_results(out: Option<&std::path::Path>, json: String) -> Result<()> {
     match out {
-        Some(p) => std::fs::write(p, json + "\n")
-            .with_context(|| format!("cannot write {}", p.display()))?,
-        None => writeln!(std::io::stdout().lock(), "{json}").context("writing results")?,
+        Some(p) => {
+            std::fs::write(p, json + "\n").with_context(|| format!("cannot write {}", p.display()))
+        }
+        None => writeln!(std::io::stdout().lock(), "{json}").context("writing results"),
     }
-    Ok(())
 }
 
 /// Prints "label  NN%" on standard error every 5 %, unless quiet.

@@ -70,59 +70,32 @@ pub fn render(output: &RunOutput) -> Result<String, String> {
                 )
                 .map_err(|e| e.to_string())?;
         } else {
-            let steps = &output.steps;
-            let (x0, x1) = bounds(steps.iter().copied().chain([0.0]));
-            let all = output
-                .probes
-                .values()
-                .flat_map(|p| p.displacement.iter().flat_map(|d| d.iter().copied()));
-            let (y0, y1) = bounds(all.chain([0.0]));
             let x_desc = if output.analysis == "static" {
                 "load factor"
             } else {
                 "time"
             };
-            let mut chart = ChartBuilder::on(&root)
-                .caption(&title, ("sans-serif", 20))
-                .margin(16)
-                .x_label_area_size(40)
-                .y_label_area_size(70)
-                .build_cartesian_2d(x0..x1, y0..y1)
-                .map_err(|e| e.to_string())?;
-            chart
-                .configure_mesh()
-                .x_desc(x_desc)
-                .y_desc("probe displacement")
-                .draw()
-                .map_err(|e| e.to_string())?;
-            let mut colour = 0;
+            let mut series = Vec::new();
             for (name, probe) in &output.probes {
                 for (axis, label) in ["x", "y", "z"].iter().enumerate() {
-                    let series: Vec<(f64, f64)> = steps
+                    let points: Vec<(f64, f64)> = output
+                        .steps
                         .iter()
                         .copied()
                         .zip(probe.displacement.iter().map(|d| d[axis]))
                         .collect();
-                    if series.iter().all(|(_, v)| v.abs() < 1e-12 * (y1 - y0)) {
-                        continue;
-                    }
-                    let c = COLOURS[colour % COLOURS.len()];
-                    colour += 1;
-                    chart
-                        .draw_series(LineSeries::new(series, c.stroke_width(2)))
-                        .map_err(|e| e.to_string())?
-                        .label(format!("{name} u{label}"))
-                        .legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-                        });
+                    series.push((format!("{name} u{label}"), points));
                 }
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| e.to_string())?;
+            // Components that stay at zero would only clutter the legend.
+            let (y0, y1) = bounds(
+                series
+                    .iter()
+                    .flat_map(|(_, p)| p.iter().map(|q| q.1))
+                    .chain([0.0]),
+            );
+            series.retain(|(_, p)| p.iter().any(|(_, v)| v.abs() >= 1e-12 * (y1 - y0)));
+            lines(&root, &title, x_desc, "probe displacement", &series)?;
         }
         root.present().map_err(|e| e.to_string())?;
     }
@@ -135,47 +108,73 @@ pub fn render_section(title: &str, h: &SectionHistory) -> Result<String, String>
     {
         let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let (x0, x1) = bounds(h.t.iter().copied());
-        let (y0, y1) = bounds(h.lift.iter().chain(&h.moment).copied().chain([0.0]));
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                if title.is_empty() { "section" } else { title },
-                ("sans-serif", 20),
-            )
-            .margin(16)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("time")
-            .y_desc("per unit span")
-            .draw()
-            .map_err(|e| e.to_string())?;
-        for (i, (name, series)) in [("lift", &h.lift), ("moment about pivot", &h.moment)]
-            .into_iter()
-            .enumerate()
-        {
-            let c = COLOURS[i];
-            chart
-                .draw_series(LineSeries::new(
-                    h.t.iter().copied().zip(series.iter().copied()),
-                    c.stroke_width(2),
-                ))
-                .map_err(|e| e.to_string())?
-                .label(name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-                });
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
+        let pair = |y: &[f64]| {
+            h.t.iter()
+                .copied()
+                .zip(y.iter().copied())
+                .collect::<Vec<_>>()
+        };
+        let series = [
+            ("lift".to_string(), pair(&h.lift)),
+            ("moment about pivot".to_string(), pair(&h.moment)),
+        ];
+        lines(
+            &root,
+            if title.is_empty() { "section" } else { title },
+            "time",
+            "per unit span",
+            &series,
+        )?;
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)
+}
+
+/// Named (x, y) series as lines with a legend, axes fitted to the data (and to y = 0).
+fn lines(
+    root: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<(), String> {
+    let (x0, x1) = bounds(
+        series
+            .iter()
+            .flat_map(|(_, p)| p.iter().map(|q| q.0))
+            .chain([0.0]),
+    );
+    let (y0, y1) = bounds(
+        series
+            .iter()
+            .flat_map(|(_, p)| p.iter().map(|q| q.1))
+            .chain([0.0]),
+    );
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 20))
+        .margin(16)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (i, (name, points)) in series.iter().enumerate() {
+        let c = COLOURS[i % COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(points.iter().copied(), c.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())
 }

@@ -18,7 +18,7 @@ const THEODORSEN: [(f64, f64, f64); 4] = [
 ];
 
 fn case(states: usize, k: f64, pitch: Signal, plunge: Signal) -> SectionCase {
-    // b = U = ρ = 1, so k = ω and time is in semichord transit times; 60 cycles, 400 steps each.
+    // b = U = ρ = 1, so k = ω and time is in semichord transit times; 30 cycles, 400 steps each.
     let omega = k;
     let period = TAU / omega;
     SectionCase {

@@ -6,8 +6,8 @@ mod common;
 use std::f64::consts::PI;
 
 use common::{build, deck, last};
+use flapsweep::aero::surface::LiftingSurface;
 use flapsweep::deck::Analysis;
-use flapsweep::run::run_deck;
 use flapsweep::solver::analysis::solve_dynamic;
 use flapsweep::solver::system::{State, System};
 
@@ -20,51 +20,19 @@ use flapsweep::solver::system::{State, System};
 fn revolving_wing_matches_quasi_steady_blade_element_theory() {
     let d = deck("revolving-wing.toml");
     let md = build(&d);
-    let surfaces: Vec<Box<dyn flapsweep::solver::system::LoadProvider>> = Vec::new();
     assert_eq!(md.surfaces.len(), 1);
     let Analysis::Dynamic { settings, .. } = md.analysis.clone() else {
         panic!("dynamic deck")
     };
-    // Run through the public runner to build the surface providers, then again by hand to read the
-    // multipliers: both must agree, so use the runner's aero probe as a cross-check.
-    let out = run_deck(&md, surfaces, &mut |_| {}).expect("run");
-    let (rho, omega, c, r_tip, n): (f64, f64, f64, f64, usize) =
-        (1.225, 2.0 * PI * 10.0, 0.02, 0.1, 50);
-    let cl = 0.225 + 1.58 * (2.13 * 45.0f64 - 7.2).to_radians().sin();
-    let cd = 1.92 - 1.55 * (2.04 * 45.0f64 - 9.82).to_radians().cos();
-    let dr = r_tip / n as f64;
-    let (s2, s3): (f64, f64) = (0..n)
-        .map(|i| (i as f64 + 0.5) * dr)
-        .fold((0.0, 0.0), |(a, b), r| (a + r * r * dr, b + r * r * r * dr));
-    let thrust = 0.5 * rho * omega * omega * c * cl * s2;
-    let torque = 0.5 * rho * omega * omega * c * cd * s3;
-    // Mid-span section: lift per span ½ρ(Ωr)²cC_L upward, drag against the motion.
-    let mid = &out.aero_probes["mid"];
-    let r = mid.s;
-    let f = last(&mid.force);
-    let q = 0.5 * rho * (omega * r).powi(2) * c;
-    assert!(
-        (f[2] - q * cl).abs() < 5e-3 * q * cl,
-        "section lift {} vs {}",
-        f[2],
-        q * cl
-    );
-    assert!(
-        (f[1] + q * cd).abs() < 5e-3 * q * cd,
-        "section drag {} vs {}",
-        f[1],
-        -q * cd
-    );
-    // Whole wing through the joint reactions.
-    let mut providers: Vec<Box<dyn flapsweep::solver::system::LoadProvider>> = Vec::new();
-    for s in &md.surfaces {
-        let model = s.coefficients.build("wing").expect("model");
-        providers.push(Box::new(
-            flapsweep::aero::surface::LiftingSurface::new(s.spec.clone(), md.air.clone(), model)
-                .expect("surface"),
-        ));
-    }
-    let mut system = System::new(md.model.clone(), providers);
+    let s = &md.surfaces[0];
+    let surface = LiftingSurface::new(
+        s.spec.clone(),
+        md.air.clone(),
+        s.coefficients.build("wing").expect("model"),
+    )
+    .expect("surface");
+    let stations = surface.shared_outputs();
+    let mut system = System::new(md.model.clone(), vec![Box::new(surface)]);
     let mut state = State::reference(&system.model);
     let (mut sum_t, mut sum_q, mut count) = (0.0, 0.0, 0.0);
     solve_dynamic(&mut system, &mut state, &settings, |t, s| {
@@ -75,6 +43,36 @@ fn revolving_wing_matches_quasi_steady_blade_element_theory() {
         }
     })
     .expect("dynamic run");
+    let (rho, omega, c, r_tip, n): (f64, f64, f64, f64, usize) =
+        (1.225, 2.0 * PI * 10.0, 0.02, 0.1, 50);
+    let cl = 0.225 + 1.58 * (2.13 * 45.0f64 - 7.2).to_radians().sin();
+    let cd = 1.92 - 1.55 * (2.04 * 45.0f64 - 9.82).to_radians().cos();
+    let dr = r_tip / n as f64;
+    let (s2, s3): (f64, f64) = (0..n)
+        .map(|i| (i as f64 + 0.5) * dr)
+        .fold((0.0, 0.0), |(a, b), r| (a + r * r * dr, b + r * r * r * dr));
+    let thrust = 0.5 * rho * omega * omega * c * cl * s2;
+    let torque = 0.5 * rho * omega * omega * c * cd * s3;
+    // Mid-span section: lift per span ½ρ(Ωr)²cC_L upward (+z), drag against the motion (−y).
+    let (_, k) = md.aero_probes["mid"];
+    let r = s.spec.stations[k].s;
+    let f = stations.lock().expect("station outputs")[k].force;
+    let q = 0.5 * rho * (omega * r).powi(2) * c;
+    assert!(
+        (f.z - q * cl).abs() < 5e-3 * q * cl,
+        "section lift {} vs {}",
+        f.z,
+        q * cl
+    );
+    assert!(
+        (f.y + q * cd).abs() < 5e-3 * q * cd,
+        "section drag {} vs {}",
+        f.y,
+        -q * cd
+    );
+    // Whole wing through the drive's multipliers: the hinge carries the thrust (point equation z)
+    // and the drag torque (the prescribed angle's equation); their signs follow the equations'
+    // orientation, so magnitudes are compared.
     let (t_mean, q_mean) = (sum_t / count, sum_q / count);
     assert!(
         (t_mean.abs() - thrust).abs() < 5e-3 * thrust,

@@ -256,16 +256,9 @@ fn stiffness_proportional_damping_ratio() {
     let mu = 0.02;
     d.beams[0].section.damping = Some(flapsweep::deck::Damping::Uniform(mu));
     d.loads[0].force = Some([0.0, 1e-3, 0.0]);
-    d.loads[0].time = Some(
-        flapsweep::deck::Deck::parse(
-            "[analysis]\ntype = \"static\"\n[[load]]\nat = \"x\"\nforce = [0, 0, 0]\ntime = { kind = \"table\", points = [[0.0, 1.0], [0.5, 1.0], [0.501, 0.0]] }\n",
-        )
-        .unwrap()
-        .loads[0]
-            .time
-            .clone()
-            .unwrap(),
-    );
+    d.loads[0].time = Some(flapsweep::deck::TimeDeck::Table {
+        points: vec![[0.0, 1.0], [0.5, 1.0], [0.501, 0.0]],
+    });
     d.analysis.t_end = Some(12.0);
     let md = build(&d);
     let Analysis::Dynamic { settings, .. } = md.analysis else {

@@ -54,8 +54,6 @@ pub struct SectionLoads {
     pub alpha: f64,
     /// ∂(force_t, force_n, moment)/∂(u0, w_qc, rate, w0_dot, rate_dot).
     pub d_motion: [[f64; 5]; 3],
-    /// ∂(force_t, force_n, moment)/∂μ.
-    pub d_states: [Vec<f64>; 3],
     /// ∂(force_t, force_n, moment)/∂λ0 (μ enters only through λ0 = ½bᵀμ + D w₃/₄).
     pub d_lambda0: [f64; 3],
 }
@@ -139,10 +137,6 @@ pub fn loads(
     d[2][U0] += -0.5 * PI * rho * b * b * w1;
     d[2][RATE] += -0.5 * PI * rho * b * b * b * m.u0;
     d[2][RATE_DOT] = -0.125 * PI * rho * b.powi(4);
-    let d_states = std::array::from_fn(|row| {
-        let dw = circ[row].1;
-        inflow.b.iter().map(|bn| -0.5 * bn * dw).collect()
-    });
     SectionLoads {
         force_t: ft,
         force_n,
@@ -150,7 +144,6 @@ pub fn loads(
         lambda0,
         alpha,
         d_motion: d,
-        d_states,
         d_lambda0: [-circ[0].1, -circ[1].1, -circ[2].1],
     }
 }
@@ -236,10 +229,12 @@ mod tests {
                         value(&loads(&data, &inflow, model, &m, &mm)),
                     );
                     for row in 0..3 {
+                        // μ enters through λ0 = ½bᵀμ + D w₃/₄ only.
                         let fd = (p[row] - q[row]) / (2.0 * h);
+                        let exact = base.d_lambda0[row] * 0.5 * inflow.b[j];
                         assert!(
-                            (fd - base.d_states[row][j]).abs() < 1e-5 * (1.0 + fd.abs()),
-                            "state {j} row {row}"
+                            (fd - exact).abs() < 1e-5 * (1.0 + fd.abs()),
+                            "state {j} row {row}: {fd} vs {exact}"
                         );
                     }
                 }

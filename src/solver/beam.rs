@@ -158,119 +158,106 @@ mod tests {
         }
     }
 
-    /// The stiffness and damping matrices are the derivatives of the internal forces
-    /// (central differences with right rotation increments; tolerance 1e-5 relative).
+    /// Internal forces of `e` with nodal configuration increments `q` (global δx, right δθ) on
+    /// the frames (xa, ra), (xb, rb) and nodal velocities `v`, stacked as a 12-vector.
+    fn perturbed_forces(
+        e: &BeamElement,
+        frames: &[(Vector3<f64>, UnitQuaternion<f64>); 2],
+        q: &[f64; 12],
+        v: &[Vector6<f64>; 2],
+    ) -> SMatrix<f64, 12, 1> {
+        let node = |k: usize| {
+            let d = &q[6 * k..6 * k + 6];
+            (
+                frames[k].0 + Vector3::new(d[0], d[1], d[2]),
+                frames[k].1 * so3_exp(&Vector3::new(d[3], d[4], d[5])),
+            )
+        };
+        let ((pa, qa), (pb, qb)) = (node(0), node(1));
+        let out = evaluate(
+            e,
+            &NodeView {
+                x: &pa,
+                r: &qa,
+                v: &v[0],
+            },
+            &NodeView {
+                x: &pb,
+                r: &qb,
+                v: &v[1],
+            },
+            false,
+        );
+        let mut f = SMatrix::<f64, 12, 1>::zeros();
+        f.fixed_rows_mut::<6>(0).copy_from(&out.force[0]);
+        f.fixed_rows_mut::<6>(6).copy_from(&out.force[1]);
+        f
+    }
+
+    /// The stiffness and damping matrices are the derivatives of the internal forces (central
+    /// differences with right rotation increments). The configuration derivative is checked
+    /// undamped: the configuration dependence of the damping forces (through P and Rᵀẋ) is left out
+    /// of the tangent, as documented. Tolerances 1e-5 (stiffness) and 1e-6 (damping) relative.
     #[test]
     fn tangent_matches_finite_differences() {
         let e = element();
-        let xa = Vector3::new(0.1, -0.2, 0.3);
-        let ra = so3_exp(&Vector3::new(0.3, -0.5, 0.8));
-        let xb = Vector3::new(1.7, 0.9, -0.4);
-        let rb = so3_exp(&Vector3::new(-0.2, 0.9, 1.1));
-        let va = Vector6::new(0.3, -0.1, 0.2, 0.5, -0.4, 0.1);
-        let vb = Vector6::new(-0.2, 0.4, 0.1, -0.3, 0.2, 0.6);
-        let eval = |q: &[f64; 12], v: &[Vector6<f64>; 2]| {
-            let pa = xa + Vector3::new(q[0], q[1], q[2]);
-            let qa = ra * so3_exp(&Vector3::new(q[3], q[4], q[5]));
-            let pb = xb + Vector3::new(q[6], q[7], q[8]);
-            let qb = rb * so3_exp(&Vector3::new(q[9], q[10], q[11]));
-            let out = evaluate(
-                &e,
+        let frames = [
+            (
+                Vector3::new(0.1, -0.2, 0.3),
+                so3_exp(&Vector3::new(0.3, -0.5, 0.8)),
+            ),
+            (
+                Vector3::new(1.7, 0.9, -0.4),
+                so3_exp(&Vector3::new(-0.2, 0.9, 1.1)),
+            ),
+        ];
+        let v = [
+            Vector6::new(0.3, -0.1, 0.2, 0.5, -0.4, 0.1),
+            Vector6::new(-0.2, 0.4, 0.1, -0.3, 0.2, 0.6),
+        ];
+        let tangent = |e: &BeamElement| {
+            evaluate(
+                e,
                 &NodeView {
-                    x: &pa,
-                    r: &qa,
+                    x: &frames[0].0,
+                    r: &frames[0].1,
                     v: &v[0],
                 },
                 &NodeView {
-                    x: &pb,
-                    r: &qb,
+                    x: &frames[1].0,
+                    r: &frames[1].1,
                     v: &v[1],
                 },
-                false,
-            );
-            let mut f = SMatrix::<f64, 12, 1>::zeros();
-            f.fixed_rows_mut::<6>(0).copy_from(&out.force[0]);
-            f.fixed_rows_mut::<6>(6).copy_from(&out.force[1]);
-            f
+                true,
+            )
         };
-        let exact = evaluate(
-            &e,
-            &NodeView {
-                x: &xa,
-                r: &ra,
-                v: &va,
-            },
-            &NodeView {
-                x: &xb,
-                r: &rb,
-                v: &vb,
-            },
-            true,
-        );
         let h = 1e-6;
+        let mut undamped = e.clone();
+        undamped.damping_s = Vector6::zeros();
+        let exact = tangent(&undamped);
         let scale = exact.stiffness.abs().max();
-        // Damping forces also depend on the configuration (through P and Rᵀẋ); that part is left
-        // out of the tangent (documented), so the configuration derivative is checked undamped.
-        // Undamped configuration derivative: exact to round-off.
-        let mut e0 = e.clone();
-        e0.damping_s = Vector6::zeros();
-        let eval0 = |q: &[f64; 12]| {
-            let pa = xa + Vector3::new(q[0], q[1], q[2]);
-            let qa = ra * so3_exp(&Vector3::new(q[3], q[4], q[5]));
-            let pb = xb + Vector3::new(q[6], q[7], q[8]);
-            let qb = rb * so3_exp(&Vector3::new(q[9], q[10], q[11]));
-            let out = evaluate(
-                &e0,
-                &NodeView {
-                    x: &pa,
-                    r: &qa,
-                    v: &va,
-                },
-                &NodeView {
-                    x: &pb,
-                    r: &qb,
-                    v: &vb,
-                },
-                false,
-            );
-            let mut f = SMatrix::<f64, 12, 1>::zeros();
-            f.fixed_rows_mut::<6>(0).copy_from(&out.force[0]);
-            f.fixed_rows_mut::<6>(6).copy_from(&out.force[1]);
-            f
-        };
-        let exact0 = evaluate(
-            &e0,
-            &NodeView {
-                x: &xa,
-                r: &ra,
-                v: &va,
-            },
-            &NodeView {
-                x: &xb,
-                r: &rb,
-                v: &vb,
-            },
-            true,
-        );
         for i in 0..12 {
-            let mut qp = [0.0; 12];
+            let (mut qp, mut qm) = ([0.0; 12], [0.0; 12]);
             qp[i] = h;
-            let mut qm = [0.0; 12];
             qm[i] = -h;
-            let fd = (eval0(&qp) - eval0(&qm)) / (2.0 * h);
-            let err = (fd - exact0.stiffness.column(i)).norm();
+            let fd = (perturbed_forces(&undamped, &frames, &qp, &v)
+                - perturbed_forces(&undamped, &frames, &qm, &v))
+                / (2.0 * h);
+            let err = (fd - exact.stiffness.column(i)).norm();
             assert!(err < 1e-5 * scale, "column {i}: error {err}, scale {scale}");
         }
         // Velocity derivative of the damped element: exact (forces are linear in the velocities).
+        let damped = tangent(&e);
         for i in 0..12 {
-            let mut vp = [va, vb];
-            let mut vm = [va, vb];
+            let (mut vp, mut vm) = (v, v);
             vp[i / 6][i % 6] += h;
             vm[i / 6][i % 6] -= h;
-            let fd = (eval(&[0.0; 12], &vp) - eval(&[0.0; 12], &vm)) / (2.0 * h);
-            let err = (fd - exact.damping.column(i)).norm();
+            let fd = (perturbed_forces(&e, &frames, &[0.0; 12], &vp)
+                - perturbed_forces(&e, &frames, &[0.0; 12], &vm))
+                / (2.0 * h);
+            let err = (fd - damped.damping.column(i)).norm();
             assert!(
-                err < 1e-6 * exact.damping.abs().max(),
+                err < 1e-6 * damped.damping.abs().max(),
                 "damping column {i}: {err}"
             );
         }

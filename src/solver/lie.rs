@@ -13,7 +13,7 @@
 //!   The scalar functions a, b follow from the Bernoulli series of (x/2)coth(x/2); see
 //!   `inverse_tangent_coefficients`.
 
-use nalgebra::{Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 
 /// Skew-symmetric matrix ṽ with ṽ w = v × w.
 #[inline]
@@ -150,15 +150,6 @@ pub fn se3_relative_log(
     Vector6::new(u.x, u.y, u.z, psi.x, psi.y, psi.z)
 }
 
-/// SE(3) exponential: the frame reached from the identity along the twist d = (u, ψ),
-/// returned as (translation, rotation).
-pub fn se3_exp(d: &Vector6<f64>) -> (Vector3<f64>, UnitQuaternion<f64>) {
-    let u = d.fixed_rows::<3>(0).into_owned();
-    let psi = d.fixed_rows::<3>(3).into_owned();
-    // J(ψ) = T(−ψ).
-    (so3_tangent(&(-psi)) * u, so3_exp(&psi))
-}
-
 /// Everything the beam element needs about the inverse tangent at d, computed once:
 /// T⁻¹(±d) = E ± O, with E = I + a ad² + b ad⁴ (even part) and O = ½ ad (odd part).
 pub struct Se3InverseTangent {
@@ -237,19 +228,18 @@ fn lambda(v: &Vector6<f64>) -> Matrix6<f64> {
     m
 }
 
-/// 3×3 block (r, c) of a 6×6 or 12×12 matrix, copied.
-#[inline]
-pub fn block3<const R: usize, const C: usize>(
-    m: &SMatrix<f64, R, C>,
-    r: usize,
-    c: usize,
-) -> Matrix3<f64> {
-    m.fixed_view::<3, 3>(r, c).into_owned()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// SE(3) exponential: the frame reached from the identity along the twist d = (u, ψ),
+    /// returned as (translation, rotation).
+    fn se3_exp(d: &Vector6<f64>) -> (Vector3<f64>, UnitQuaternion<f64>) {
+        let u = d.fixed_rows::<3>(0).into_owned();
+        let psi = d.fixed_rows::<3>(3).into_owned();
+        // J(ψ) = T(−ψ).
+        (so3_tangent(&(-psi)) * u, so3_exp(&psi))
+    }
 
     fn series_tangent(d: &Vector6<f64>) -> Matrix6<f64> {
         // T(d) = Σ (−ad)^k/(k+1)!, summed until round-off.
