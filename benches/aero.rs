@@ -47,9 +47,9 @@ fn section(c: &mut Criterion) {
         w0_dot: 100.0,
         rate_dot: 1000.0,
     };
-    let mu = vec![0.01; 6];
+    let induced = 0.01;
     c.bench_function("section_loads_with_derivatives", |b| {
-        b.iter(|| black_box(loads(&data, &inflow, &Dickinson, black_box(&m), &mu)))
+        b.iter(|| black_box(loads(&data, &inflow, &Dickinson, black_box(&m), induced)))
     });
 }
 
@@ -80,11 +80,24 @@ fn flapping_step(c: &mut Criterion) {
     group.finish();
 }
 
+/// Evaluations at a state of the flapping wing 300 steps into its run (mid-stroke of the fade-in,
+/// wing bent and twisted, every station moving).
 fn surface_evaluation(c: &mut Criterion) {
     let md = wing();
+    let Analysis::Dynamic { settings, .. } = md.analysis else {
+        panic!("dynamic deck expected")
+    };
+    let mut system = System::new(md.model.clone(), vec![Box::new(surface(&md))]);
+    let mut state = State::reference(&system.model);
+    let mut integrator =
+        Integrator::new(&mut system, &mut state, &settings).expect("initial state");
+    for _ in 0..300 {
+        integrator.step(&mut system, &mut state).expect("step");
+    }
+    let time = integrator.time();
     let mut s = surface(&md);
-    let state = State::reference(&md.model);
-    s.initialize(0.0, &state);
+    s.initialize(time, &state);
+    let rate = settings.dt.recip();
     let mut out = AppliedLoads {
         force: vec![nalgebra::Vector6::zeros(); md.model.nodes.len()],
         jacobian: Vec::new(),
@@ -93,8 +106,15 @@ fn surface_evaluation(c: &mut Criterion) {
     c.bench_function("surface_evaluate_125_stations", |b| {
         b.iter(|| {
             out.jacobian.clear();
-            s.evaluate(0.0, &state, 100.0, &mut out);
+            s.evaluate(time, &state, rate, &mut out);
             black_box(out.jacobian.len())
+        })
+    });
+    out.want_jacobian = false;
+    c.bench_function("surface_residual_125_stations", |b| {
+        b.iter(|| {
+            s.evaluate(time, &state, rate, &mut out);
+            black_box(out.force[0])
         })
     });
 }

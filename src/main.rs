@@ -100,10 +100,11 @@ fn solve(
     )?;
     if !quiet {
         eprintln!(
-            "{}: {} steps, {} Newton iterations, {:.3} s",
+            "{}: {} steps, {} Newton and {} chord iterations, {:.3} s",
             output.analysis,
             output.diagnostics.steps,
             output.diagnostics.newton_iterations,
+            output.diagnostics.chord_iterations,
             output.diagnostics.wall_time_s
         );
     }

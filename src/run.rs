@@ -39,6 +39,7 @@ pub struct ModesOutput {
 pub struct RunDiagnostics {
     pub steps: usize,
     pub newton_iterations: usize,
+    pub chord_iterations: usize,
     pub cutbacks: usize,
     pub wall_time_s: f64,
     pub nodes: usize,
@@ -274,6 +275,7 @@ pub fn run_deck(
         diagnostics: RunDiagnostics {
             steps: diag.steps,
             newton_iterations: diag.newton_iterations,
+            chord_iterations: diag.chord_iterations,
             cutbacks: diag.cutbacks,
             wall_time_s: start.elapsed().as_secs_f64(),
             nodes,

@@ -54,7 +54,7 @@ pub struct SectionLoads {
     pub alpha: f64,
     /// ∂(force_t, force_n, moment)/∂(u0, w_qc, rate, w0_dot, rate_dot).
     pub d_motion: [[f64; 5]; 3],
-    /// ∂(force_t, force_n, moment)/∂λ0 (μ enters only through λ0 = ½bᵀμ + D w₃/₄).
+    /// ∂(force_t, force_n, moment)/∂λ0 (the states enter only through λ0 = ½bᵀμ + D w₃/₄).
     pub d_lambda0: [f64; 3],
 }
 
@@ -65,18 +65,19 @@ pub struct SectionData {
     pub air_density: f64,
 }
 
-/// The section's loads for motion `m` and transformed inflow states `mu`.
+/// The section's loads for motion `m` and the inflow states' part of λ0, `induced` = ½bᵀμ
+/// (`PetersInflow::modal.induced` of the modal states).
 pub fn loads(
     data: &SectionData,
     inflow: &PetersInflow,
     model: &dyn CoefficientModel,
     m: &SectionMotion,
-    mu: &[f64],
+    induced: f64,
 ) -> SectionLoads {
     let b = data.semichord;
     let rho = data.air_density;
     let w34 = m.w_qc + b * m.rate;
-    let lambda0 = inflow.lambda0(mu, w34);
+    let lambda0 = inflow.lambda0(induced, w34);
     let we = w34 - lambda0;
     let v2 = m.u0 * m.u0 + we * we;
     let v = v2.sqrt();
@@ -173,7 +174,7 @@ mod tests {
             semichord: 0.015,
             air_density: 1.225,
         };
-        let mu: Vec<f64> = (0..6).map(|i| 0.1 * (i as f64 + 1.0).sin()).collect();
+        let induced = 0.37;
         let models: [&dyn CoefficientModel; 2] = [&ThinAirfoil, &Dickinson];
         for model in models {
             for m in [
@@ -192,7 +193,7 @@ mod tests {
                     rate_dot: 100.0,
                 },
             ] {
-                let base = loads(&data, &inflow, model, &m, &mu);
+                let base = loads(&data, &inflow, model, &m, induced);
                 let value = |l: &SectionLoads| [l.force_t, l.force_n, l.moment];
                 for k in 0..5 {
                     let h = 1e-6 * (1.0 + [m.u0, m.w_qc, m.rate, m.w0_dot, m.rate_dot][k].abs());
@@ -205,7 +206,7 @@ mod tests {
                             W0_DOT => p.w0_dot += s,
                             _ => p.rate_dot += s,
                         }
-                        value(&loads(&data, &inflow, model, &p, &mu))
+                        value(&loads(&data, &inflow, model, &p, induced))
                     };
                     let (p, q) = (shift(h), shift(-h));
                     for row in 0..3 {
@@ -218,25 +219,19 @@ mod tests {
                         );
                     }
                 }
-                for j in 0..6 {
-                    let h = 1e-7;
-                    let mut mp = mu.clone();
-                    mp[j] += h;
-                    let mut mm = mu.clone();
-                    mm[j] -= h;
-                    let (p, q) = (
-                        value(&loads(&data, &inflow, model, &m, &mp)),
-                        value(&loads(&data, &inflow, model, &m, &mm)),
+                let h = 1e-7;
+                let (p, q) = (
+                    value(&loads(&data, &inflow, model, &m, induced + h)),
+                    value(&loads(&data, &inflow, model, &m, induced - h)),
+                );
+                for row in 0..3 {
+                    // The states enter through λ0 = induced + D w₃/₄ only.
+                    let fd = (p[row] - q[row]) / (2.0 * h);
+                    let exact = base.d_lambda0[row];
+                    assert!(
+                        (fd - exact).abs() < 1e-5 * (1.0 + fd.abs()),
+                        "row {row}: {fd} vs {exact}"
                     );
-                    for row in 0..3 {
-                        // μ enters through λ0 = ½bᵀμ + D w₃/₄ only.
-                        let fd = (p[row] - q[row]) / (2.0 * h);
-                        let exact = base.d_lambda0[row] * 0.5 * inflow.b[j];
-                        assert!(
-                            (fd - exact).abs() < 1e-5 * (1.0 + fd.abs()),
-                            "state {j} row {row}: {fd} vs {exact}"
-                        );
-                    }
                 }
             }
         }

@@ -2,7 +2,6 @@
 //! Peters states integrated by the trapezoidal rule (second order, A-stable): the engine behind
 //! `flapsweep section` and the verification of the aerodynamics against Theodorsen and Wagner.
 
-use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
 use crate::aero::coefficients::CoefficientModel;
@@ -157,12 +156,14 @@ pub fn run(
     let b = case.data.semichord;
     let h = case.dt;
     let steps = (case.t_end / h - 1e-9).ceil().max(0.0) as usize;
-    let mut mu = DVector::<f64>::zeros(n);
+    let modal = &inflow.modal;
+    // Modal inflow states ν (peters.rs).
+    let mut nu = vec![0.0; n];
+    let mut b_nu = vec![0.0; n];
     let mut out = SectionHistory::default();
-    let a_over_h = &inflow.a / h;
-    let record = |out: &mut SectionHistory, t: f64, mu: &DVector<f64>| {
+    let record = |out: &mut SectionHistory, t: f64, nu: &[f64]| {
         let (m, theta) = motion(case, t);
-        let l = loads(&case.data, &inflow, model, &m, mu.as_slice());
+        let l = loads(&case.data, &inflow, model, &m, modal.induced(nu));
         // Section axes to (x, z): t = (cos θ, −sin θ), n = (sin θ, cos θ).
         let (s, c) = theta.sin_cos();
         let fx = l.force_t * c + l.force_n * s;
@@ -176,29 +177,28 @@ pub fn run(
         out.lambda0.push(l.lambda0);
         out.alpha_eff_deg.push(l.alpha.to_degrees());
     };
-    // Each state equation reads A μ̇ + (u/b)(μ + A⁻¹c w) = 0.
+    // Each state equation reads B ν̇ + (u/b)(ν + W⁻¹A⁻¹c w) = 0.
     let drive = |t: f64| -> (f64, f64) {
         let (m, _) = motion(case, t);
         let w34 = m.w_qc + b * m.rate;
         let (u, _, _) = wake_speed(m.u0, w34, case.wake_speed_floor);
         (u / b, w34)
     };
-    record(&mut out, 0.0, &mu);
+    record(&mut out, 0.0, &nu);
     let (mut k0, mut w0) = drive(0.0);
     for step in 1..=steps {
         let t = step as f64 * h;
         let (k1, w1) = drive(t);
-        let lhs: DMatrix<f64> = &a_over_h + DMatrix::identity(n, n) * (0.5 * k1);
-        let rhs =
-            &a_over_h * &mu - &mu * (0.5 * k0) - &inflow.a_inv_c * (0.5 * (k1 * w1 + k0 * w0));
-        mu = lhs
-            .lu()
-            .solve(&rhs)
-            .ok_or_else(|| format!("singular inflow update at t = {t}"))?;
-        if mu.iter().any(|v| !v.is_finite()) {
+        // Trapezoidal rule: (B/h + ½k₁) ν₁ = (B/h − ½k₀) ν₀ − ½ W⁻¹A⁻¹c (k₁w₁ + k₀w₀).
+        modal.apply(&nu, &mut b_nu);
+        for i in 0..n {
+            nu[i] = b_nu[i] / h - 0.5 * k0 * nu[i] - 0.5 * modal.forcing[i] * (k1 * w1 + k0 * w0);
+        }
+        modal.solve_shifted(1.0 / h, 0.5 * k1, &mut nu);
+        if nu.iter().any(|v| !v.is_finite()) {
             return Err(format!("inflow states became non-finite at t = {t}"));
         }
-        record(&mut out, t, &mu);
+        record(&mut out, t, &nu);
         (k0, w0) = (k1, w1);
         progress(step as f64 / steps as f64);
     }

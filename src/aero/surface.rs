@@ -9,11 +9,12 @@
 //! width) move to the nodes with the same weights, the force's lever arm about the reference line
 //! included, so total force and moment are preserved.
 //!
-//! The inflow states are Newton unknowns: each station's state equation
-//! A μ̇ + (u/b)(μ + A⁻¹c w₃/₄) = 0 is linearised with μ̇ = μ̇* + r δμ (r the step's rate coefficient,
-//! 0 in statics) and eliminated exactly from the iteration; `correct` recovers δμ after the solve.
+//! The inflow states are Newton unknowns: each station's state equation, in A's modal coordinates
+//! B ν̇ + (u/b)(ν + f w₃/₄) = 0 (peters.rs), is linearised with ν̇ = ν̇* + r δν (r the step's rate
+//! coefficient, 0 in statics) and eliminated exactly from the iteration; `correct` recovers δν
+//! after the solve. B is block diagonal, so the elimination costs O(N) per station.
 
-use nalgebra::{DVector, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
 
 use crate::aero::coefficients::CoefficientModel;
 use crate::aero::peters::PetersInflow;
@@ -72,14 +73,27 @@ pub struct SurfaceSpec {
     pub wake_speed_floor: f64,
 }
 
-/// Per-station linearisation kept from `evaluate` for `correct`.
-#[derive(Debug, Clone)]
+/// A row of derivatives with respect to g = (v_s, ω_s, a_s, α_s, φ_s).
+type Row = [f64; 15];
+
+fn dot(a: &Row, b: &Row) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Adds `v` to block `block` (3 columns) of `row`.
+fn put(row: &mut Row, block: usize, v: Vector3<f64>) {
+    for c in 0..3 {
+        row[3 * block + c] += v[c];
+    }
+}
+
+/// Per-station linearisation kept from `evaluate` for `correct`. With J = rB + (u/b)I and
+/// ∂R/∂g = v1 ⊗ du/dg + v2 ⊗ dw/dg, g = (v_s, ω_s, a_s, α_s, φ_s), the state correction is
+/// δν = −(J⁻¹R + J⁻¹v1 du + J⁻¹v2 dw); the three vectors live in `LiftingSurface::solved`.
+#[derive(Debug, Clone, Copy, Default)]
 struct Linearization {
-    /// J⁻¹R, J⁻¹v1, J⁻¹v2 (columns) with J = rA + (u/b)I and ∂R/∂g = v1 ⊗ du/dg + v2 ⊗ dw/dg,
-    /// g = (v_s, ω_s, a_s, α_s, φ_s); then δμ = −(J⁻¹R + J⁻¹v1 du + J⁻¹v2 dw).
-    solved: nalgebra::DMatrix<f64>,
-    du_dg: SMatrix<f64, 1, 15>,
-    dw_dg: SMatrix<f64, 1, 15>,
+    du_dg: Row,
+    dw_dg: Row,
     rate: f64,
     frame_rate: [Matrix3<f64>; 2],
 }
@@ -99,13 +113,16 @@ pub struct LiftingSurface {
     air: Air,
     inflow: PetersInflow,
     model: Box<dyn CoefficientModel>,
-    /// Transformed inflow states μ, their rates and the auxiliary rates, per station (N each).
-    mu: Vec<DVector<f64>>,
-    mu_dot: Vec<DVector<f64>>,
-    aux: Vec<DVector<f64>>,
-    start_mu: Vec<DVector<f64>>,
-    start_mu_dot: Vec<DVector<f64>>,
-    lin: Vec<Option<Linearization>>,
+    /// Modal inflow states ν, their rates and the auxiliary rates, N per station, station after
+    /// station.
+    nu: Vec<f64>,
+    nu_dot: Vec<f64>,
+    aux: Vec<f64>,
+    start_nu: Vec<f64>,
+    start_nu_dot: Vec<f64>,
+    lin: Vec<Linearization>,
+    /// J⁻¹R, J⁻¹v1, J⁻¹v2 per station (3N each), from the latest evaluation.
+    solved: Vec<f64>,
     /// Station outputs of the latest evaluation, shared with whoever records probes.
     outputs: std::sync::Arc<std::sync::Mutex<Vec<StationOutput>>>,
     /// Derivative blocks summed over stations, one per coupled node pair, and each station's four
@@ -114,7 +131,90 @@ pub struct LiftingSurface {
     station_blocks: Vec<[usize; 4]>,
     /// Per pair, summed over its stations: w_i w_j ∂(F, M + ρ×F)/∂(v_s, ω_s, a_s, α_s) (global
     /// rows), w_i ∂(…)/∂φ_s · M_j, and (diagonal pairs) the nodal body moment.
-    pair_sums: Vec<(SMatrix<f64, 6, 12>, SMatrix<f64, 6, 3>, Vector3<f64>)>,
+    pair_sums: Vec<PairSum>,
+}
+
+/// One coupled node pair's derivative sums over its stations (rows: force, moment about the
+/// reference line, global): w_i w_j ∂/∂(v_s, ω_s, a_s, α_s), w_i ∂/∂φ_s · M_j, and (diagonal pairs)
+/// the nodal body moment. Row-major, the layout the per-station accumulation streams through.
+#[derive(Debug, Clone, Copy, Default)]
+struct PairSum {
+    g: [[f64; 12]; 6],
+    phi: [[f64; 3]; 6],
+    body_moment: Vector3<f64>,
+}
+
+/// The derivative sums of one element's stations before they go to its four node pairs (AA, AB,
+/// BA, BB): the g-part by weight product (w_A², w_A w_B, w_B²; AB and BA share theirs), the
+/// φ-part by (row node, column node). Kept small so that it stays in L1 while the element's
+/// stations stream through it.
+struct ElementSums {
+    slots: [usize; 4],
+    g: [[[f64; 12]; 6]; 3],
+    phi: [[[f64; 3]; 6]; 4],
+    body_moment: [Vector3<f64>; 2],
+}
+
+impl ElementSums {
+    fn new(slots: [usize; 4]) -> Self {
+        Self {
+            slots,
+            g: [[[0.0; 12]; 6]; 3],
+            phi: [[[0.0; 3]; 6]; 4],
+            body_moment: [Vector3::zeros(); 2],
+        }
+    }
+
+    fn add(
+        &mut self,
+        dline: &[[f64; 15]; 6],
+        phi_by_node: &[[[f64; 3]; 6]; 2],
+        [wa, wb]: [f64; 2],
+        body_moments: &[Vector3<f64>; 2],
+    ) {
+        for (acc, w) in self.g.iter_mut().zip([wa * wa, wa * wb, wb * wb]) {
+            for (acc_row, line) in acc.iter_mut().zip(dline) {
+                for (a, v) in acc_row.iter_mut().zip(&line[..12]) {
+                    *a += w * v;
+                }
+            }
+        }
+        for (pair, acc) in self.phi.iter_mut().enumerate() {
+            let (w, node) = ([wa, wb][pair / 2], pair % 2);
+            for (acc_row, line) in acc.iter_mut().zip(&phi_by_node[node]) {
+                for (a, v) in acc_row.iter_mut().zip(line) {
+                    *a += w * v;
+                }
+            }
+        }
+        self.body_moment[0] += body_moments[0];
+        self.body_moment[1] += body_moments[1];
+    }
+
+    fn flush(&self, pair_sums: &mut [PairSum]) {
+        if self.slots[0] == usize::MAX {
+            return;
+        }
+        for (pair, &slot) in self.slots.iter().enumerate() {
+            let sum = &mut pair_sums[slot];
+            let g = &self.g[[0, 1, 1, 2][pair]];
+            for (acc_row, row) in sum.g.iter_mut().zip(g) {
+                for (a, v) in acc_row.iter_mut().zip(row) {
+                    *a += v;
+                }
+            }
+            for (acc_row, row) in sum.phi.iter_mut().zip(&self.phi[pair]) {
+                for (a, v) in acc_row.iter_mut().zip(row) {
+                    *a += v;
+                }
+            }
+            match pair {
+                0 => sum.body_moment += self.body_moment[0],
+                3 => sum.body_moment += self.body_moment[1],
+                _ => {}
+            }
+        }
+    }
 }
 
 /// Kinematics of a station in global components.
@@ -131,39 +231,81 @@ struct Kinematics {
     alpha: Vector3<f64>,
 }
 
-fn kinematics(st: &Station, state: &State) -> Kinematics {
-    let [a, b] = st.nodes;
-    let (wa, wb) = (1.0 - st.xi, st.xi);
-    let ra = state.rotation[a];
-    let rel = so3_log(&(ra.inverse() * state.rotation[b]));
-    let part = so3_exp(&(rel * st.xi));
-    let rs: UnitQuaternion<f64> = ra * part;
-    let rot = rs.to_rotation_matrix().into_inner();
-    let chain = st.xi * so3_tangent(&(rel * st.xi)) * so3_tangent_inv(&rel);
-    let r_part = part.to_rotation_matrix().into_inner();
-    let r_rel = so3_exp(&rel).to_rotation_matrix().into_inner();
-    let frame_rate = [
-        rot * (r_part.transpose() - chain * r_rel.transpose()),
-        rot * chain,
-    ];
-    let rho = rot * st.offset;
-    let lin = |v: &Vector6<f64>| Vector3::new(v[0], v[1], v[2]);
-    let ang = |i: usize, v: &Vector6<f64>| state.rotation[i] * Vector3::new(v[3], v[4], v[5]);
-    let (va, vb) = (&state.velocity[a], &state.velocity[b]);
-    let (aa, ab) = (&state.acceleration[a], &state.acceleration[b]);
-    let omega = wa * ang(a, va) + wb * ang(b, vb);
-    let alpha = wa * ang(a, aa) + wb * ang(b, ab);
-    let v_s = wa * lin(va) + wb * lin(vb);
-    let a_s = wa * lin(aa) + wb * lin(ab);
-    Kinematics {
-        rot,
-        frame_rate,
-        rho,
-        v_p: v_s + omega.cross(&rho),
-        a_p: a_s + alpha.cross(&rho) + omega.cross(&omega.cross(&rho)),
-        omega,
-        alpha,
+/// What the stations of one element share: its nodes' frames and motion in global components.
+struct ElementKinematics {
+    nodes: [usize; 2],
+    ra: UnitQuaternion<f64>,
+    /// ψ = log(R_Aᵀ R_B), T⁻¹(ψ) R(ψ)ᵀ… pieces of the frame-rate chain.
+    rel: Vector3<f64>,
+    tangent_inv_rel: Matrix3<f64>,
+    r_rel_t: Matrix3<f64>,
+    /// Node rotation matrices (body to global).
+    rot: [Matrix3<f64>; 2],
+    v: [Vector3<f64>; 2],
+    a: [Vector3<f64>; 2],
+    omega: [Vector3<f64>; 2],
+    alpha: [Vector3<f64>; 2],
+}
+
+impl ElementKinematics {
+    fn new(nodes: [usize; 2], state: &State) -> Self {
+        let [a, b] = nodes;
+        let ra = state.rotation[a];
+        let rel = so3_log(&(ra.inverse() * state.rotation[b]));
+        let rot = [
+            ra.to_rotation_matrix().into_inner(),
+            state.rotation[b].to_rotation_matrix().into_inner(),
+        ];
+        let lin = |v: &Vector6<f64>| Vector3::new(v[0], v[1], v[2]);
+        let ang = |k: usize, v: &Vector6<f64>| rot[k] * Vector3::new(v[3], v[4], v[5]);
+        Self {
+            nodes,
+            ra,
+            rel,
+            tangent_inv_rel: so3_tangent_inv(&rel),
+            r_rel_t: so3_exp(&rel).to_rotation_matrix().into_inner().transpose(),
+            v: [lin(&state.velocity[a]), lin(&state.velocity[b])],
+            a: [lin(&state.acceleration[a]), lin(&state.acceleration[b])],
+            omega: [ang(0, &state.velocity[a]), ang(1, &state.velocity[b])],
+            alpha: [
+                ang(0, &state.acceleration[a]),
+                ang(1, &state.acceleration[b]),
+            ],
+            rot,
+        }
     }
+
+    fn station(&self, st: &Station) -> Kinematics {
+        let (wa, wb) = (1.0 - st.xi, st.xi);
+        let part = so3_exp(&(self.rel * st.xi));
+        let rs: UnitQuaternion<f64> = self.ra * part;
+        let rot = rs.to_rotation_matrix().into_inner();
+        let chain = st.xi * so3_tangent(&(self.rel * st.xi)) * self.tangent_inv_rel;
+        let r_part = part.to_rotation_matrix().into_inner();
+        let frame_rate = [
+            rot * (r_part.transpose() - chain * self.r_rel_t),
+            rot * chain,
+        ];
+        let rho = rot * st.offset;
+        let omega = wa * self.omega[0] + wb * self.omega[1];
+        let alpha = wa * self.alpha[0] + wb * self.alpha[1];
+        let v_s = wa * self.v[0] + wb * self.v[1];
+        let a_s = wa * self.a[0] + wb * self.a[1];
+        Kinematics {
+            rot,
+            frame_rate,
+            rho,
+            v_p: v_s + omega.cross(&rho),
+            a_p: a_s + alpha.cross(&rho) + omega.cross(&omega.cross(&rho)),
+            omega,
+            alpha,
+        }
+    }
+}
+
+#[cfg(test)]
+fn kinematics(st: &Station, state: &State) -> Kinematics {
+    ElementKinematics::new(st.nodes, state).station(st)
 }
 
 impl LiftingSurface {
@@ -175,18 +317,19 @@ impl LiftingSurface {
         let inflow = PetersInflow::new(spec.inflow_states).map_err(|e| e.to_string())?;
         let n = inflow.len();
         let count = spec.stations.len();
-        let zeros = vec![DVector::zeros(n); count];
+        let zeros = vec![0.0; n * count];
         Ok(Self {
             spec,
             air,
             inflow,
             model,
-            mu: zeros.clone(),
-            mu_dot: zeros.clone(),
+            nu: zeros.clone(),
+            nu_dot: zeros.clone(),
             aux: zeros.clone(),
-            start_mu: zeros.clone(),
-            start_mu_dot: zeros,
-            lin: vec![None; count],
+            start_nu: zeros.clone(),
+            start_nu_dot: zeros,
+            lin: vec![Linearization::default(); count],
+            solved: vec![0.0; 3 * n * count],
             outputs: std::sync::Arc::new(std::sync::Mutex::new(vec![
                 StationOutput::default();
                 count
@@ -210,7 +353,7 @@ impl LiftingSurface {
                 da: Matrix6::zeros(),
             })
             .collect();
-        self.pair_sums = vec![(SMatrix::zeros(), SMatrix::zeros(), Vector3::zeros()); pairs.len()];
+        self.pair_sums = vec![PairSum::default(); pairs.len()];
         let index = |i: usize, j: usize| {
             pairs
                 .binary_search(&(i, j))
@@ -233,15 +376,17 @@ impl LiftingSurface {
         self.outputs.clone()
     }
 
-    /// Section motion of station `k` and the derivatives of its inputs (u0, w_qc, rate, w0_dot,
-    /// rate_dot) with respect to g = (v_s, ω_s, a_s, α_s, φ_s), plus the aero axes.
+    /// Section motion of a station and the derivatives of its inputs (u0, w_qc, rate, w0_dot,
+    /// rate_dot) with respect to g = (v_s, ω_s, a_s, α_s, φ_s), plus the aero axes; `air` is the
+    /// air velocity and its rate.
+    /// Without `all_derivatives` only those of u0, w_qc and rate are formed (all the inflow
+    /// correction needs); the rest stay zero.
     fn section_inputs(
-        &self,
         st: &Station,
         kin: &Kinematics,
-        time: f64,
-    ) -> (SectionMotion, [SMatrix<f64, 1, 15>; 5], [Vector3<f64>; 3]) {
-        let (air, air_dot) = self.air.velocity_at(time);
+        (air, air_dot): (Vector3<f64>, Vector3<f64>),
+        all_derivatives: bool,
+    ) -> (SectionMotion, [Row; 5], [Vector3<f64>; 3]) {
         let e_t = kin.rot * st.chord_axis;
         let e_n = kin.rot * st.normal_axis;
         // Span axis of the aerofoil: nose-up rotation is about −e_s = e_n × e_t.
@@ -261,16 +406,8 @@ impl LiftingSurface {
         let om_t = skew(&kin.omega);
         let dvp_dw = -rho_t;
         let dvp_dphi = -om_t * rho_t;
-        let dap_dw = -skew(&kin.omega.cross(&kin.rho)) - om_t * rho_t;
-        let dap_dal = -rho_t;
-        let dap_dphi = -skew(&kin.alpha) * rho_t - om_t * om_t * rho_t;
-        let put = |row: &mut SMatrix<f64, 1, 15>, block: usize, v: Vector3<f64>| {
-            for c in 0..3 {
-                row[(0, 3 * block + c)] += v[c];
-            }
-        };
         let tr = |m: &Matrix3<f64>, v: &Vector3<f64>| m.transpose() * v;
-        let mut d = [SMatrix::<f64, 1, 15>::zeros(); 5];
+        let mut d = [[0.0; 15]; 5];
         // u0 = Vr·e_t with Vr = air − v_P.
         for (k, e) in [(0usize, e_t), (1, e_n)] {
             put(&mut d[k], 0, -e);
@@ -279,6 +416,12 @@ impl LiftingSurface {
         }
         put(&mut d[2], 1, -e_s);
         put(&mut d[2], 4, -e_s.cross(&kin.omega));
+        if !all_derivatives {
+            return (m, d, [e_s, e_t, e_n]);
+        }
+        let dap_dw = -skew(&kin.omega.cross(&kin.rho)) - om_t * rho_t;
+        let dap_dal = -rho_t;
+        let dap_dphi = -skew(&kin.alpha) * rho_t - om_t * om_t * rho_t;
         put(&mut d[4], 3, -e_s);
         put(&mut d[4], 4, -e_s.cross(&kin.alpha));
         // w0_dot = −a_P·e_n + Vr·(ω × e_n) + ȧir·e_n − ½b α·e_s.
@@ -304,8 +447,15 @@ impl LiftingSurface {
         (m, d, [e_s, e_t, e_n])
     }
 
-    fn steady_states(&self, w34: f64) -> DVector<f64> {
-        -&self.inflow.a_inv_c * w34
+    /// Sets station `k`'s states to the steady inflow of a 3/4-chord normal velocity `w34`.
+    fn set_steady(&mut self, k: usize, w34: f64) {
+        let n = self.inflow.len();
+        for (v, f) in self.nu[k * n..(k + 1) * n]
+            .iter_mut()
+            .zip(self.inflow.modal.forcing.iter())
+        {
+            *v = -f * w34;
+        }
     }
 }
 
@@ -327,29 +477,32 @@ impl LoadProvider for LiftingSurface {
     fn initialize(&mut self, time: f64, state: &State) {
         for k in 0..self.spec.stations.len() {
             let st = &self.spec.stations[k];
-            let kin = kinematics(st, state);
-            let (m, _, _) = self.section_inputs(st, &kin, time);
+            let kin = ElementKinematics::new(st.nodes, state).station(st);
+            let (m, _, _) = Self::section_inputs(st, &kin, self.air.velocity_at(time), false);
             let w34 = m.w_qc + st.semichord * m.rate;
-            self.mu[k] = self.steady_states(w34);
-            self.mu_dot[k].fill(0.0);
-            self.aux[k].fill(0.0);
+            self.set_steady(k, w34);
         }
+        self.nu_dot.fill(0.0);
+        self.aux.fill(0.0);
     }
 
     fn begin_step(&mut self, p: &StepParameters) {
-        for k in 0..self.mu.len() {
-            self.start_mu[k].clone_from(&self.mu[k]);
-            self.start_mu_dot[k].clone_from(&self.mu_dot[k]);
-            let b_new = (&self.mu_dot[k] - &self.aux[k] * p.alpha_m) / (1.0 - p.alpha_m);
-            self.mu[k] =
-                &self.start_mu[k] + (&self.aux[k] * (1.0 - p.gamma) + &b_new * p.gamma) * p.dt;
+        self.start_nu.clone_from(&self.nu);
+        self.start_nu_dot.clone_from(&self.nu_dot);
+        for ((nu, &rate), &aux) in self.nu.iter_mut().zip(&self.nu_dot).zip(&self.aux) {
+            let b_new = (rate - aux * p.alpha_m) / (1.0 - p.alpha_m);
+            *nu += (aux * (1.0 - p.gamma) + b_new * p.gamma) * p.dt;
         }
     }
 
     fn end_step(&mut self, p: &StepParameters) {
-        for k in 0..self.mu.len() {
-            self.aux[k] = (&self.start_mu_dot[k] * p.alpha_f + &self.mu_dot[k] * (1.0 - p.alpha_f)
-                - &self.aux[k] * p.alpha_m)
+        for ((aux, &start), &rate) in self
+            .aux
+            .iter_mut()
+            .zip(&self.start_nu_dot)
+            .zip(&self.nu_dot)
+        {
+            *aux = (start * p.alpha_f + rate * (1.0 - p.alpha_f) - *aux * p.alpha_m)
                 / (1.0 - p.alpha_m);
         }
     }
@@ -363,22 +516,36 @@ impl LoadProvider for LiftingSurface {
             Err(poisoned) => poisoned.into_inner(),
         };
         if want {
-            for sum in self.pair_sums.iter_mut() {
-                *sum = (SMatrix::zeros(), SMatrix::zeros(), Vector3::zeros());
-            }
+            self.pair_sums.fill(PairSum::default());
         }
         let n = self.inflow.len();
-        let half_b = &self.inflow.b * 0.5;
+        let modal = &self.inflow.modal;
+        let mut b_rate = [0.0; crate::aero::peters::MAX_STATES];
+        let air = self.air.velocity_at(time);
+        let mut element: Option<ElementKinematics> = None;
+        let mut sums = ElementSums::new([usize::MAX; 4]);
         for k in 0..self.spec.stations.len() {
             let st = &self.spec.stations[k];
-            let kin = kinematics(st, state);
-            let (m, dinp, [e_s, e_t, e_n]) = self.section_inputs(st, &kin, time);
+            // Stations run along the beam, so an element's are consecutive.
+            if element.as_ref().is_none_or(|e| e.nodes != st.nodes) {
+                element = Some(ElementKinematics::new(st.nodes, state));
+            }
+            let Some(elem) = element.as_ref() else {
+                continue;
+            };
+            let kin = elem.station(st);
+            let rotations = elem.rot;
+            let (m, dinp, [e_s, e_t, e_n]) = Self::section_inputs(st, &kin, air, want);
             let b = st.semichord;
             let w34 = m.w_qc + b * m.rate;
+            let states = k * n..(k + 1) * n;
             if rate == 0.0 {
                 // Statics: steady inflow for the current motion.
-                self.mu[k] = -&self.inflow.a_inv_c * w34;
+                for (v, f) in self.nu[states.clone()].iter_mut().zip(modal.forcing.iter()) {
+                    *v = -f * w34;
+                }
             }
+            let nu = &self.nu[states.clone()];
             let data = SectionData {
                 semichord: b,
                 air_density: density,
@@ -388,33 +555,32 @@ impl LoadProvider for LiftingSurface {
                 &self.inflow,
                 self.model.as_ref(),
                 &m,
-                self.mu[k].as_slice(),
+                modal.induced(nu),
             );
-            // Inflow equation R = A μ̇ + (u/b)(μ + A⁻¹c w₃/₄) and its elimination with J = rA + (u/b)I:
-            // δμ = −J⁻¹(R + (v1 du + v2 dw)), v1 = (μ + A⁻¹c w₃/₄)/b, v2 = (u/b) A⁻¹c.
+            // Inflow equation R = B ν̇ + (u/b)(ν + f w₃/₄) and its elimination with J = rB + (u/b)I:
+            // δν = −J⁻¹(R + (v1 du + v2 dw)), v1 = (ν + f w₃/₄)/b, v2 = (u/b) f.
             let (u_w, du_du0, du_dw34) = section::wake_speed(m.u0, w34, self.spec.wake_speed_floor);
-            let v1 = (&self.mu[k] + &self.inflow.a_inv_c * w34) / b;
-            let v2 = &self.inflow.a_inv_c * (u_w / b);
-            let residual = &self.inflow.a * &self.mu_dot[k] + &v1 * u_w;
-            let mut jac = &self.inflow.a * rate;
+            let s = u_w / b;
+            modal.apply(&self.nu_dot[states.clone()], &mut b_rate[..n]);
+            let solved = &mut self.solved[3 * n * k..3 * n * (k + 1)];
+            let (jr, rest) = solved.split_at_mut(n);
+            let (jv1, jv2) = rest.split_at_mut(n);
             for i in 0..n {
-                jac[(i, i)] += u_w / b;
+                let v1 = (nu[i] + modal.forcing[i] * w34) / b;
+                jr[i] = b_rate[i] + u_w * v1;
+                jv1[i] = v1;
+                jv2[i] = s * modal.forcing[i];
             }
-            let dw34_dg = dinp[1] + dinp[2] * b;
-            let du_dg = dinp[0] * du_du0 + dw34_dg * du_dw34;
-            let mut rhs = nalgebra::DMatrix::<f64>::zeros(n, 3);
-            rhs.set_column(0, &residual);
-            rhs.set_column(1, &v1);
-            rhs.set_column(2, &v2);
-            // J is regular (u/b > 0 or r > 0 with A regular); fall back to no condensation if not.
-            let solved = jac
-                .lu()
-                .solve(&rhs)
-                .unwrap_or_else(|| nalgebra::DMatrix::zeros(n, 3));
-            // δλ0 = ½bᵀδμ = −½bᵀJ⁻¹R − (½bᵀJ⁻¹v1) du − (½bᵀJ⁻¹v2) dw.
-            let project = |c: usize| half_b.dot(&solved.column(c));
-            let dl0_const = -project(0);
-            let dl0_dg = -(du_dg * project(1) + dw34_dg * project(2));
+            // J is regular: s > 0 (the wake speed is floored) and B's eigenvalues have σ > 0.
+            for x in [&mut *jr, &mut *jv1, &mut *jv2] {
+                modal.solve_shifted(rate, s, x);
+            }
+            let dw34_dg: Row = std::array::from_fn(|c| dinp[1][c] + dinp[2][c] * b);
+            let du_dg: Row = std::array::from_fn(|c| dinp[0][c] * du_du0 + dw34_dg[c] * du_dw34);
+            // δλ0 = outputᵀδν = −outputᵀJ⁻¹R − (outputᵀJ⁻¹v1) du − (outputᵀJ⁻¹v2) dw.
+            let dl0_const = -modal.induced(jr);
+            let (p1, p2) = (modal.induced(jv1), modal.induced(jv2));
+            let dl0_dg: Row = std::array::from_fn(|c| -(du_dg[c] * p1 + dw34_dg[c] * p2));
             let value = [l.force_t, l.force_n, l.moment];
             let eff: [f64; 3] =
                 std::array::from_fn(|row| value[row] + l.d_lambda0[row] * dl0_const);
@@ -429,14 +595,6 @@ impl LoadProvider for LiftingSurface {
             };
             let total_moment = moment + kin.rho.cross(&force);
             let weights = [1.0 - st.xi, st.xi];
-            let rotations = [
-                state.rotation[st.nodes[0]]
-                    .to_rotation_matrix()
-                    .into_inner(),
-                state.rotation[st.nodes[1]]
-                    .to_rotation_matrix()
-                    .into_inner(),
-            ];
             let mut body_moments = [Vector3::zeros(); 2];
             for ia in 0..2 {
                 let wi = weights[ia];
@@ -452,53 +610,83 @@ impl LoadProvider for LiftingSurface {
                 );
             }
             if want {
-                // Scalar outputs' g-derivatives (per unit span), condensed over μ.
-                let dout: [SMatrix<f64, 1, 15>; 3] = std::array::from_fn(|row| {
-                    let mut acc = dl0_dg * l.d_lambda0[row];
-                    for (inp, d) in dinp.iter().enumerate() {
-                        acc += d * l.d_motion[row][inp];
-                    }
-                    acc
-                });
-                // ∂(F, M + ρ×F)/∂g: outputs along their axes, the axes turning with φ, the lever arm.
-                let rho_t = skew(&kin.rho);
-                let mut dline = SMatrix::<f64, 6, 15>::zeros();
-                for c in 0..15 {
-                    let f = (e_t * dout[0][(0, c)] + e_n * dout[1][(0, c)]) * width;
-                    let mm = -e_s * dout[2][(0, c)] * width + rho_t * f;
-                    dline.fixed_view_mut::<3, 1>(0, c).copy_from(&f);
-                    dline.fixed_view_mut::<3, 1>(3, c).copy_from(&mm);
+                // ∂(F, M + ρ×F)/∂g = T D G: G stacks the inputs' g-derivatives and δλ0's (condensed
+                // over ν), D the section outputs' derivatives by them (per unit span), T takes the
+                // outputs to global force and moment about the reference line. Plain row-major
+                // arrays: the products stream along the 15 columns.
+                let mut g = [[0.0; 15]; 6];
+                for (row, d) in g
+                    .iter_mut()
+                    .zip(dinp.iter().chain(std::iter::once(&dl0_dg)))
+                {
+                    row.copy_from_slice(d);
                 }
-                let phi_f = -skew(&force);
-                let phi_m = -skew(&moment) + rho_t * phi_f + skew(&force) * rho_t;
-                let mut view = dline.fixed_view_mut::<3, 3>(0, 12);
-                view += phi_f;
-                let mut view = dline.fixed_view_mut::<3, 3>(3, 12);
-                view += phi_m;
-                let slots = self.station_blocks[k];
-                let g_part = dline.fixed_view::<6, 12>(0, 0).into_owned();
-                let phi_part = dline.fixed_view::<6, 3>(0, 12).into_owned();
-                for ia in 0..2 {
-                    for ja in 0..2 {
-                        let sum = &mut self.pair_sums[slots[2 * ia + ja]];
-                        sum.0 += g_part * (weights[ia] * weights[ja]);
-                        sum.1 += phi_part * kin.frame_rate[ja] * weights[ia];
-                        if ia == ja {
-                            sum.2 += body_moments[ia];
+                let mut dout = [[0.0; 15]; 3];
+                for (r, out_row) in dout.iter_mut().enumerate() {
+                    for (i, g_row) in g.iter().enumerate() {
+                        let d = if i < 5 {
+                            l.d_motion[r][i]
+                        } else {
+                            l.d_lambda0[r]
+                        };
+                        for (o, v) in out_row.iter_mut().zip(g_row) {
+                            *o += d * v;
                         }
                     }
                 }
+                let rho_t = skew(&kin.rho);
+                let (ft, fn_) = (e_t * width, e_n * width);
+                let (mt, mn, ms) = (rho_t * ft, rho_t * fn_, -e_s * width);
+                let mut dline = [[0.0; 15]; 6];
+                for (row, line) in dline.iter_mut().enumerate() {
+                    let coeff = if row < 3 {
+                        [ft[row], fn_[row], 0.0]
+                    } else {
+                        [mt[row - 3], mn[row - 3], ms[row - 3]]
+                    };
+                    for (c, out_row) in coeff.iter().zip(&dout) {
+                        for (o, v) in line.iter_mut().zip(out_row) {
+                            *o += c * v;
+                        }
+                    }
+                }
+                // The output axes turn with φ, and so does the lever arm.
+                let phi_f = -skew(&force);
+                let phi_m = -skew(&moment) + rho_t * phi_f + skew(&force) * rho_t;
+                for r in 0..3 {
+                    for c in 0..3 {
+                        dline[r][12 + c] += phi_f[(r, c)];
+                        dline[3 + r][12 + c] += phi_m[(r, c)];
+                    }
+                }
+                let slots = self.station_blocks[k];
+                let phi_by_node: [[[f64; 3]; 6]; 2] = std::array::from_fn(|j| {
+                    let m = &kin.frame_rate[j];
+                    std::array::from_fn(|r| {
+                        std::array::from_fn(|c| {
+                            (0..3).map(|q| dline[r][12 + q] * m[(q, c)]).sum::<f64>()
+                        })
+                    })
+                });
+                if sums.slots != slots {
+                    sums.flush(&mut self.pair_sums);
+                    sums = ElementSums::new(slots);
+                }
+                sums.add(&dline, &phi_by_node, weights, &body_moments);
             }
-            self.lin[k] = Some(Linearization {
-                solved,
+            self.lin[k] = Linearization {
                 du_dg,
                 dw_dg: dw34_dg,
                 rate,
                 frame_rate: kin.frame_rate,
-            });
+            };
         }
         if want {
-            for (blk, (g, phi, body_moment)) in self.blocks.iter_mut().zip(&self.pair_sums) {
+            sums.flush(&mut self.pair_sums);
+            for (blk, sum) in self.blocks.iter_mut().zip(&self.pair_sums) {
+                let mut g = SMatrix::<f64, 6, 12>::from_fn(|r, c| sum.g[r][c]);
+                let mut phi = SMatrix::<f64, 6, 3>::from_fn(|r, c| sum.phi[r][c]);
+                let body_moment = &sum.body_moment;
                 let (i, j) = (blk.row, blk.col);
                 let ri_t = state.rotation[i]
                     .to_rotation_matrix()
@@ -506,8 +694,6 @@ impl LoadProvider for LiftingSurface {
                     .transpose();
                 let rj = state.rotation[j].to_rotation_matrix().into_inner();
                 // Moment rows to node i's body frame.
-                let mut g = *g;
-                let mut phi = *phi;
                 let gm = ri_t * g.fixed_view::<3, 12>(3, 0);
                 g.fixed_view_mut::<3, 12>(3, 0).copy_from(&gm);
                 let pm = ri_t * phi.fixed_view::<3, 3>(3, 0);
@@ -547,14 +733,15 @@ impl LoadProvider for LiftingSurface {
     }
 
     fn correct(&mut self, state: &State, delta: &[f64], gamma_prime: f64, beta_prime: f64) {
+        let n = self.inflow.len();
         for k in 0..self.spec.stations.len() {
-            let Some(lin) = &self.lin[k] else { continue };
+            let lin = &self.lin[k];
             if lin.rate == 0.0 {
                 continue;
             }
             let st = &self.spec.stations[k];
             // δg from the nodal corrections: δv = γ′δ, δa = β′δ, δφ = R δθ.
-            let mut dg = SMatrix::<f64, 15, 1>::zeros();
+            let mut dg: Row = [0.0; 15];
             for (ia, &i) in st.nodes.iter().enumerate() {
                 let w = if ia == 0 { 1.0 - st.xi } else { st.xi };
                 let d = &delta[6 * i..6 * i + 6];
@@ -570,12 +757,14 @@ impl LoadProvider for LiftingSurface {
                     dg[12 + c] += dphi[c];
                 }
             }
-            let du = (lin.du_dg * dg)[0];
-            let dw = (lin.dw_dg * dg)[0];
-            let x = &lin.solved;
-            let dmu = -(x.column(0) + x.column(1) * du + x.column(2) * dw);
-            self.mu[k] += &dmu;
-            self.mu_dot[k] += &dmu * lin.rate;
+            let du = dot(&lin.du_dg, &dg);
+            let dw = dot(&lin.dw_dg, &dg);
+            let x = &self.solved[3 * n * k..3 * n * (k + 1)];
+            for i in 0..n {
+                let dnu = -(x[i] + x[n + i] * du + x[2 * n + i] * dw);
+                self.nu[k * n + i] += dnu;
+                self.nu_dot[k * n + i] += dnu * lin.rate;
+            }
         }
     }
 }
@@ -641,7 +830,7 @@ mod tests {
     use super::*;
     use crate::aero::coefficients::Dickinson;
     use crate::solver::model::{BeamSpec, ReferenceLine, Section};
-    use nalgebra::DMatrix;
+    use nalgebra::{DMatrix, DVector};
 
     fn wing() -> (Model, LiftingSurface) {
         let mut model = Model::default();
@@ -703,7 +892,8 @@ mod tests {
     }
 
     /// The condensed loads' derivatives: with μ eliminated through its linearised state equation
-    /// (μ̇ = μ̇₀ + r(μ − μ₀), r = 40), the node loads are a function of the nodal state alone; the
+    /// (μ̇ = μ̇₀ + r(μ − μ₀), r = 40; solved here densely in the original coordinates, then handed
+    /// to the surface in its modal ones), the node loads are a function of the nodal state alone; the
     /// reported Jacobian matches its central differences in positions/rotations, velocities and
     /// accelerations, for a twisted, tapered wing moving fast in a skewed stream. Tolerance 1e-6 of
     /// the largest entry (measured ≈ 1e-8: the linearisation is exact).
@@ -719,7 +909,8 @@ mod tests {
         let mut mu_dot0 = Vec::new();
         for (k, st) in surface.spec.stations.iter().enumerate() {
             let kin = kinematics(st, &base);
-            let (m, _, _) = surface.section_inputs(st, &kin, 0.0);
+            let (m, _, _) =
+                LiftingSurface::section_inputs(st, &kin, surface.air.velocity_at(0.0), false);
             let w34 = m.w_qc + st.semichord * m.rate;
             let (u, _, _) = section::wake_speed(m.u0, w34, 0.05);
             let mu = DVector::from_fn(n, |i, _| 0.01 * ((i + k) as f64 + 0.3).sin());
@@ -730,7 +921,12 @@ mod tests {
         let loads_at = |surface: &mut LiftingSurface, st: &State| -> (Vec<f64>, AppliedLoads) {
             for (k, station) in surface.spec.stations.clone().iter().enumerate() {
                 let kin = kinematics(station, st);
-                let (m, _, _) = surface.section_inputs(station, &kin, 0.0);
+                let (m, _, _) = LiftingSurface::section_inputs(
+                    station,
+                    &kin,
+                    surface.air.velocity_at(0.0),
+                    false,
+                );
                 let w34 = m.w_qc + station.semichord * m.rate;
                 let (u, _, _) = section::wake_speed(m.u0, w34, 0.05);
                 let b = station.semichord;
@@ -739,8 +935,12 @@ mod tests {
                     - &surface.inflow.a * &mu_dot0[k]
                     - &surface.inflow.a_inv_c * (u / b * w34);
                 let mu = lhs.lu().solve(&rhs).unwrap();
-                surface.mu_dot[k] = &mu_dot0[k] + (&mu - &mu0[k]) * rate;
-                surface.mu[k] = mu;
+                let mu_dot = &mu_dot0[k] + (&mu - &mu0[k]) * rate;
+                // To the surface's modal coordinates, ν = W⁻¹μ.
+                let w_lu = surface.inflow.modal.w.clone().lu();
+                let (nu, nu_dot) = (w_lu.solve(&mu).unwrap(), w_lu.solve(&mu_dot).unwrap());
+                surface.nu[k * n..(k + 1) * n].copy_from_slice(nu.as_slice());
+                surface.nu_dot[k * n..(k + 1) * n].copy_from_slice(nu_dot.as_slice());
             }
             let mut out = AppliedLoads {
                 force: vec![Vector6::zeros(); n_nodes],

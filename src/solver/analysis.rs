@@ -71,8 +71,18 @@ impl Default for DynamicSettings {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Diagnostics {
     pub steps: usize,
+    /// Full Newton iterations (assembly of the matrix and a factorisation each).
     pub newton_iterations: usize,
+    /// Chord iterations (a residual and a solve with the latest factorisation each).
+    pub chord_iterations: usize,
     pub cutbacks: usize,
+}
+
+/// Work of one time step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepReport {
+    pub newton_iterations: usize,
+    pub chord_iterations: usize,
 }
 
 /// Generalized-α parameters for a spectral radius at infinity ρ∞ ∈ [0, 1] (Chung & Hulbert 1993).
@@ -131,6 +141,11 @@ fn reference_length(system: &System) -> f64 {
 }
 
 /// Norm used for convergence: translations relative to `length`, rotations in radians.
+/// A chord iteration is kept when its correction is at most this fraction of the previous one.
+const CHORD_CONTRACTION: f64 = 0.1;
+/// Chord iterations per step before the matrix is rebuilt regardless.
+const MAX_CHORD_ITERATIONS: usize = 6;
+
 fn increment_norm(delta: &[f64], nodes: usize, length: f64) -> f64 {
     let mut worst: f64 = 0.0;
     for i in 0..nodes {
@@ -429,7 +444,11 @@ impl Integrator {
     }
 
     /// Advances `state` by one step; returns the Newton iterations used.
-    pub fn step(&mut self, system: &mut System, state: &mut State) -> Result<usize, SolveError> {
+    pub fn step(
+        &mut self,
+        system: &mut System,
+        state: &mut State,
+    ) -> Result<StepReport, SolveError> {
         let h = self.settings.dt;
         let p = self.params;
         let n = state.position.len();
@@ -459,12 +478,15 @@ impl Integrator {
         }
         let mut residuals = Vec::new();
         let mut increment_norms = Vec::new();
-        // After a full Newton correction, the next residual is first tried against the factorisation
-        // just used: that solve predicts the next Newton correction to first order. If it is below the
-        // tolerance it is applied and the step ends (saving an assembly of the matrix and a
-        // factorisation); otherwise the matrix is rebuilt at the same state and Newton continues.
+        // After a full Newton correction, the next residual is first solved with the factorisation
+        // just used (a chord iteration: one residual evaluation, no assembly of the matrix, no
+        // factorisation). Its correction is applied when it contracts at least as fast as
+        // CHORD_CONTRACTION, which near the solution it does at the rate the Newton step itself
+        // contracted; otherwise the matrix is rebuilt at the same state and Newton continues.
         let mut check_with_previous = false;
         let mut iteration = 0;
+        let mut chord_iterations = 0;
+        let mut previous_increment = f64::INFINITY;
         while iteration < self.settings.newton.max_iterations {
             self.set_configuration(state);
             let coeffs = Coefficients {
@@ -499,10 +521,15 @@ impl Integrator {
                     stage: format!("time {t}"),
                 });
             }
-            if !full && inc > self.settings.newton.tolerance {
-                // Not converged: redo this iteration with the matrix at the current state.
-                check_with_previous = false;
-                continue;
+            if !full {
+                chord_iterations += 1;
+                let contracting = inc <= CHORD_CONTRACTION * previous_increment
+                    && chord_iterations <= MAX_CHORD_ITERATIONS;
+                if inc > self.settings.newton.tolerance && !contracting {
+                    // Too slow: redo this iteration with the matrix at the current state.
+                    check_with_previous = false;
+                    continue;
+                }
             }
             for i in 0..n {
                 let d = Vector6::from_column_slice(&self.rhs[6 * i..6 * i + 6]);
@@ -515,6 +542,7 @@ impl Integrator {
                 *l += d / self.row_scale;
             }
             increment_norms.push(inc);
+            previous_increment = inc;
             if inc <= self.settings.newton.tolerance {
                 self.set_configuration(state);
                 system.end_step(&step_parameters);
@@ -524,7 +552,10 @@ impl Integrator {
                         - p.alpha_m * self.aux[i])
                         / (1.0 - p.alpha_m);
                 }
-                return Ok(iteration);
+                return Ok(StepReport {
+                    newton_iterations: iteration,
+                    chord_iterations,
+                });
             }
             check_with_previous = true;
         }
@@ -553,7 +584,9 @@ pub fn solve_dynamic(
     observe(0.0, state);
     let steps = (settings.t_end / settings.dt - 1e-9).ceil().max(0.0) as usize;
     for _ in 0..steps {
-        diag.newton_iterations += integrator.step(system, state)?;
+        let report = integrator.step(system, state)?;
+        diag.newton_iterations += report.newton_iterations;
+        diag.chord_iterations += report.chord_iterations;
         diag.steps += 1;
         observe(integrator.time(), state);
     }
