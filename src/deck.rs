@@ -1002,6 +1002,7 @@ impl Deck {
                 }
             }
             let spec = BeamSpec {
+                graded_sections: Vec::new(),
                 name: b.name.clone(),
                 line,
                 elements: b.elements,
@@ -1150,6 +1151,7 @@ impl Deck {
                             stiffness,
                             damping,
                             prescribed,
+                            stop: None,
                         },
                         frame_with_axis(&axis),
                     )

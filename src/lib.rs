@@ -3,7 +3,8 @@
 //! [`solver`] is the pure numerical core (multibody dynamics) and [`aero`] the unsteady
 //! aerodynamics; [`deck`] reads and validates model
 //! decks and turns them into solver models; [`run`] drives an analysis of a deck and collects its
-//! results for output; [`plot`] draws them as SVG.
+//! results for output; [`plot`] draws them as SVG; [`vehicle`] is the parametric flapping-wing
+//! vehicle (design, sections, model builder, hover simulation).
 
 pub mod aero;
 pub mod deck;
@@ -11,3 +12,4 @@ pub mod plot;
 pub mod run;
 pub mod section_deck;
 pub mod solver;
+pub mod vehicle;

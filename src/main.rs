@@ -1,4 +1,5 @@
-//! The `flapsweep` command line: runs model decks and (later) the sweep service.
+//! The `flapsweep` command line: runs model decks, 2D sections and vehicle designs (and, later,
+//! the sweep service).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -51,6 +52,30 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Simulate a vehicle design in hover to periodic steady state and report cycle-averaged
+    /// thrust, control moments, power and the wing's deformation.
+    Simulate {
+        /// The vehicle config (TOML, fields of the design; unset fields take the seed's values).
+        config: PathBuf,
+        /// Override a design field: --set frequency_hz=14 (repeatable).
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        overrides: Vec<String>,
+        /// Rigid wing instead of the flexible one (same as --set rigid_wing=true).
+        #[arg(long)]
+        rigid: bool,
+        /// Print the result as JSON (summary, diagnostics, design) instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Write the whole run's histories as CSV here.
+        #[arg(long, value_name = "FILE.csv")]
+        history: Option<PathBuf>,
+        /// Low-pass the CSV histories at this cut-off (the paper filtered at 100 Hz).
+        #[arg(long, value_name = "HZ")]
+        filter_hz: Option<f64>,
+        /// Do not print progress on standard error.
+        #[arg(long)]
+        quiet: bool,
+    },
 }
 
 fn main() {
@@ -75,7 +100,183 @@ fn run() -> Result<()> {
             plot,
             quiet,
         } => section(&deck, out.as_deref(), plot.as_deref(), quiet),
+        Command::Simulate {
+            config,
+            overrides,
+            rigid,
+            json,
+            history,
+            filter_hz,
+            quiet,
+        } => simulate(
+            &config,
+            &overrides,
+            rigid,
+            json,
+            history.as_deref(),
+            filter_hz,
+            quiet,
+        ),
     }
+}
+
+fn simulate(
+    path: &std::path::Path,
+    assignments: &[String],
+    rigid: bool,
+    json: bool,
+    history_path: Option<&std::path::Path>,
+    filter_hz: Option<f64>,
+    quiet: bool,
+) -> Result<()> {
+    use flapsweep::vehicle::design::Design;
+    let text = read_deck(path)?;
+    let base = Design::from_toml(&text).with_context(|| format!("in {}", path.display()))?;
+    let mut overrides = serde_json::Map::new();
+    for a in assignments {
+        let (name, value) = Design::parse_assignment(a).context("in --set")?;
+        overrides.insert(name, value);
+    }
+    if rigid {
+        overrides.insert("rigid_wing".into(), serde_json::Value::Bool(true));
+    }
+    let design = base.with_overrides(&overrides).context("in --set")?;
+    let start = std::time::Instant::now();
+    let mut report = |p: flapsweep::vehicle::simulate::Progress| {
+        if !quiet {
+            eprintln!(
+                "cycle {:>2}/{}: mean thrust {:.3} gf ({} steps)",
+                p.cycle, p.max_cycles, p.mean_thrust_gf, p.steps
+            );
+        }
+        true
+    };
+    let result = flapsweep::vehicle::simulate::simulate(&design, &mut report, &|| false)
+        .with_context(|| format!("simulating {}", path.display()))?;
+    let wall = start.elapsed().as_secs_f64();
+    for w in &result.diagnostics.warnings {
+        eprintln!("warning: {w}");
+    }
+    if let Some(p) = history_path {
+        let h = &result.history;
+        let dt = design_dt(&design);
+        let f = |v: &[f64]| match filter_hz {
+            Some(fc) => flapsweep::vehicle::simulate::low_pass(v, fc, dt),
+            None => v.to_vec(),
+        };
+        let columns = [
+            ("stroke_deg", f(&h.stroke_deg)),
+            ("thrust_gf", f(&h.thrust_gf)),
+            ("roll_nmm", f(&h.roll_nmm)),
+            ("pitch_nmm", f(&h.pitch_nmm)),
+            ("yaw_nmm", f(&h.yaw_nmm)),
+            ("power_mw", f(&h.power_mw)),
+            (
+                "tip_angular_velocity_rad_s",
+                h.tip_angular_velocity_rad_s.clone(),
+            ),
+            ("pitch_75_deg", h.pitch_75_deg.clone()),
+            ("aoa_75_deg", h.aoa_75_deg.clone()),
+        ];
+        let mut csv = String::from("t_s");
+        for (name, _) in &columns {
+            csv.push(',');
+            csv.push_str(name);
+        }
+        csv.push('\n');
+        for (i, t) in h.t_s.iter().enumerate() {
+            csv.push_str(&format!("{t:.6e}"));
+            for (_, v) in &columns {
+                csv.push_str(&format!(",{:.6e}", v[i]));
+            }
+            csv.push('\n');
+        }
+        std::fs::write(p, csv).with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    if json {
+        let doc = serde_json::json!({
+            "summary": result.summary,
+            "diagnostics": result.diagnostics,
+            "wall_time_s": wall,
+            "design": result.design,
+        });
+        return write_results(
+            None,
+            serde_json::to_string_pretty(&doc).context("serialising results")?,
+        );
+    }
+    let s = &result.summary;
+    let d = &result.diagnostics;
+    let rows = [
+        ("mean thrust", format!("{:.3} gf", s.mean_thrust_gf)),
+        (
+            "mean moment roll / pitch / yaw",
+            format!(
+                "{:.4} / {:.4} / {:.4} N·mm",
+                s.mean_moment_nmm.roll, s.mean_moment_nmm.pitch, s.mean_moment_nmm.yaw
+            ),
+        ),
+        (
+            "peak moment roll / pitch / yaw",
+            format!(
+                "{:.3} / {:.3} / {:.3} N·mm",
+                s.peak_moment_nmm.roll, s.peak_moment_nmm.pitch, s.peak_moment_nmm.yaw
+            ),
+        ),
+        ("aerodynamic power", format!("{:.2} mW", s.power_mw)),
+        (
+            "tip displacement",
+            format!("{:.2} mm", s.tip_displacement_mm),
+        ),
+        (
+            "passive pitch amplitude at 75 %",
+            format!("{:.1}°", s.pitch_amplitude_deg),
+        ),
+        (
+            "mid-stroke angle of attack at 75 %",
+            format!("{:.1}°", s.mid_stroke_aoa_deg),
+        ),
+        (
+            "vehicle mass (wings)",
+            format!("{:.2} g ({:.3} g)", s.vehicle_mass_g, s.wing_mass_g),
+        ),
+        (
+            "cycles, steps, Newton + chord iterations",
+            format!(
+                "{} ({}), {}, {} + {}",
+                d.cycles,
+                if d.periodic {
+                    "periodic"
+                } else {
+                    "not periodic"
+                },
+                d.steps,
+                d.newton_iterations,
+                d.chord_iterations
+            ),
+        ),
+        ("wall time", format!("{wall:.2} s")),
+    ];
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "{} at {} Hz{}",
+        design.name,
+        design.frequency_hz,
+        if design.rigid_wing {
+            " (rigid wing)"
+        } else {
+            ""
+        }
+    )?;
+    for (k, v) in rows {
+        writeln!(out, "  {k:<40} {v}")?;
+    }
+    Ok(())
+}
+
+fn design_dt(d: &flapsweep::vehicle::design::Design) -> f64 {
+    1.0 / (d.frequency_hz * d.steps_per_cycle as f64)
 }
 
 fn solve(

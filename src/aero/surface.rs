@@ -106,6 +106,12 @@ pub struct StationOutput {
     /// Force per unit span at the air station and moment per unit span about it, global.
     pub force: Vector3<f64>,
     pub moment: Vector3<f64>,
+    /// The air station's position and velocity and the section's angular velocity, global.
+    pub position: Vector3<f64>,
+    pub velocity: Vector3<f64>,
+    pub angular_velocity: Vector3<f64>,
+    /// Strip width (span).
+    pub width: f64,
 }
 
 pub struct LiftingSurface {
@@ -241,6 +247,7 @@ struct ElementKinematics {
     r_rel_t: Matrix3<f64>,
     /// Node rotation matrices (body to global).
     rot: [Matrix3<f64>; 2],
+    x: [Vector3<f64>; 2],
     v: [Vector3<f64>; 2],
     a: [Vector3<f64>; 2],
     omega: [Vector3<f64>; 2],
@@ -264,6 +271,7 @@ impl ElementKinematics {
             rel,
             tangent_inv_rel: so3_tangent_inv(&rel),
             r_rel_t: so3_exp(&rel).to_rotation_matrix().into_inner().transpose(),
+            x: [state.position[a], state.position[b]],
             v: [lin(&state.velocity[a]), lin(&state.velocity[b])],
             a: [lin(&state.acceleration[a]), lin(&state.acceleration[b])],
             omega: [ang(0, &state.velocity[a]), ang(1, &state.velocity[b])],
@@ -273,6 +281,11 @@ impl ElementKinematics {
             ],
             rot,
         }
+    }
+
+    /// The station's point on the reference line.
+    fn position(&self, st: &Station) -> Vector3<f64> {
+        (1.0 - st.xi) * self.x[0] + st.xi * self.x[1]
     }
 
     fn station(&self, st: &Station) -> Kinematics {
@@ -592,6 +605,10 @@ impl LoadProvider for LiftingSurface {
                 lambda0: l.lambda0,
                 force: e_t * value[0] + e_n * value[1],
                 moment: -e_s * value[2],
+                position: elem.position(st) + kin.rho,
+                velocity: kin.v_p,
+                angular_velocity: kin.omega,
+                width: st.width,
             };
             let total_moment = moment + kin.rho.cross(&force);
             let weights = [1.0 - st.xi, st.xi];
@@ -839,6 +856,7 @@ mod tests {
             .copy_from(&(Matrix3::identity() * 1e-6));
         model
             .add_beam(&BeamSpec {
+                graded_sections: Vec::new(),
                 name: "w".into(),
                 line: ReferenceLine::Polyline(vec![Vector3::zeros(), Vector3::new(0.1, 0.0, 0.0)]),
                 elements: 2,

@@ -11,7 +11,7 @@ use nalgebra::{Matrix6, UnitQuaternion, Vector3, Vector6};
 
 use crate::solver::functions::Motion;
 use crate::solver::lie::skew;
-use crate::solver::model::{Endpoint, Joint, JointKind, Model};
+use crate::solver::model::{Endpoint, HingeStop, Joint, JointKind, Model};
 
 /// Position and rotation of an endpoint (the ground is at the origin with identity rotation).
 #[derive(Clone, Copy)]
@@ -53,6 +53,7 @@ pub struct HingeSpring {
     qb1: Vector3<f64>,
     pub stiffness: f64,
     pub damping: f64,
+    pub stop: Option<HingeStop>,
 }
 
 /// Values, Jacobian rows and tangent blocks of one group of 1 or 3 equations.
@@ -127,6 +128,7 @@ impl Constraints {
                 stiffness,
                 damping,
                 prescribed,
+                stop,
             } => {
                 push(Primitive::Dot { p: fa[2], q: fb[0] }, 1, self);
                 push(Primitive::Dot { p: fa[2], q: fb[1] }, 1, self);
@@ -142,7 +144,7 @@ impl Constraints {
                         self,
                     );
                 }
-                if *stiffness != 0.0 || *damping != 0.0 {
+                if *stiffness != 0.0 || *damping != 0.0 || stop.is_some() {
                     self.springs.push(HingeSpring {
                         a: j.a,
                         b: j.b,
@@ -150,6 +152,7 @@ impl Constraints {
                         qb1: fb[0],
                         stiffness: *stiffness,
                         damping: *damping,
+                        stop: *stop,
                     });
                 }
             }
@@ -318,8 +321,8 @@ impl HingeSpring {
         (phi, self.pa[2], b.r.inverse_transform_vector(&axis))
     }
 
-    /// The tangent keeps the first-order part k ∂φᵀ∂φ; the curvature term kφ ∂²φ is dropped, which
-    /// is exact at φ = 0 and costs only Newton iterations elsewhere.
+    /// The tangent keeps the first-order part (dM/dφ) ∂φᵀ∂φ; the curvature term M ∂²φ is dropped,
+    /// which is exact at φ = 0 and costs only Newton iterations elsewhere.
     pub fn linearize(
         &self,
         a: &Pose,
@@ -331,7 +334,9 @@ impl HingeSpring {
         let wa = Vector3::new(va[3], va[4], va[5]);
         let wb = Vector3::new(vb[3], vb[4], vb[5]);
         let rate = nb.dot(&wb) - na.dot(&wa);
-        let moment = self.stiffness * phi + self.damping * rate;
+        let (stop_moment, stop_stiffness) = self.stop.map_or((0.0, 0.0), |s| s.moment(phi));
+        let moment = self.stiffness * phi + stop_moment + self.damping * rate;
+        let tangent_stiffness = self.stiffness + stop_stiffness;
         let grads = [-na, nb];
         let mut force = [Vector6::zeros(); 2];
         let mut k = [Matrix6::zeros(); 4];
@@ -342,7 +347,7 @@ impl HingeSpring {
                 let outer = gi * gj.transpose();
                 k[2 * i + j]
                     .fixed_view_mut::<3, 3>(3, 3)
-                    .copy_from(&(self.stiffness * outer));
+                    .copy_from(&(tangent_stiffness * outer));
                 g[2 * i + j]
                     .fixed_view_mut::<3, 3>(3, 3)
                     .copy_from(&(self.damping * outer));

@@ -150,9 +150,35 @@ pub enum JointKind {
         stiffness: f64,
         damping: f64,
         prescribed: Option<Motion>,
+        /// Smooth elastic stops at ±angle (a membrane going taut).
+        stop: Option<HingeStop>,
     },
     /// Coincident points, rotations free.
     Spherical,
+}
+
+/// Elastic stops of a revolute: beyond ±`angle_rad` the hinge moment grows by `stiffness` per
+/// radian, blended over `smoothing_rad` so that the moment and its derivative stay continuous:
+/// M_stop(φ) = k [s(φ − φ_s) − s(−φ − φ_s)], s(x) = ½(x + √(x² + ε²)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HingeStop {
+    pub angle_rad: f64,
+    pub stiffness: f64,
+    pub smoothing_rad: f64,
+}
+
+impl HingeStop {
+    /// Stop moment and its derivative at relative angle φ.
+    pub fn moment(&self, phi: f64) -> (f64, f64) {
+        let eps2 = self.smoothing_rad * self.smoothing_rad;
+        let soft = |x: f64| {
+            let r = (x * x + eps2).sqrt();
+            (0.5 * (x + r), 0.5 * (1.0 + x / r))
+        };
+        let (up, dup) = soft(phi - self.angle_rad);
+        let (down, ddown) = soft(-phi - self.angle_rad);
+        (self.stiffness * (up - down), self.stiffness * (dup + ddown))
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -226,6 +252,10 @@ pub struct BeamSpec {
     /// Section twist (radians) at the key points (polyline) or at the two ends (arc).
     pub twist_rad: Vec<f64>,
     pub section: Section,
+    /// Spanwise-graded sections: (end of the interval as a fraction of the length, section), in
+    /// ascending order; an element takes the section of the interval holding its midpoint, and
+    /// `section` beyond the last. Empty: `section` everywhere.
+    pub graded_sections: Vec<(f64, Section)>,
     /// Arc lengths at which a node must exist (connection points).
     pub stations: Vec<f64>,
 }
@@ -439,9 +469,19 @@ impl Model {
                 ),
             ));
         }
-        let per_length = spec
+        let uniform = spec
             .section
             .inertia_per_length(&format!("{what}.section"))?;
+        let graded = spec
+            .graded_sections
+            .iter()
+            .enumerate()
+            .map(|(i, (end, section))| {
+                section
+                    .inertia_per_length(&format!("{what}.graded_sections[{i}]"))
+                    .map(|inertia| (*end, section, inertia))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         let total = spec.line.length();
         let mut stations: Vec<f64> = (0..=spec.elements)
             .map(|i| total * i as f64 / spec.elements as f64)
@@ -499,6 +539,11 @@ impl Model {
         for w in 0..node_ids.len() - 1 {
             let (a, b) = (node_ids[w], node_ids[w + 1]);
             let length = stations[w + 1] - stations[w];
+            let middle = 0.5 * (stations[w] + stations[w + 1]) / total;
+            let (section, per_length) = graded
+                .iter()
+                .find(|(end, _, _)| middle <= *end)
+                .map_or((&spec.section, uniform), |(_, s, i)| (*s, *i));
             let d0 = se3_relative_log(
                 &self.nodes[a].position,
                 &self.nodes[a].orientation,
@@ -514,8 +559,8 @@ impl Model {
             self.elements.push(BeamElement {
                 nodes: [a, b],
                 length,
-                stiffness: spec.section.stiffness,
-                damping_s: spec.section.damping_s,
+                stiffness: section.stiffness,
+                damping_s: section.damping_s,
                 reference_strain: d0 / length,
             });
             element_ids.push(self.elements.len() - 1);
@@ -554,5 +599,36 @@ impl JointKind {
             JointKind::Revolute { prescribed, .. } => 5 + usize::from(prescribed.is_some()),
             JointKind::Spherical => 3,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::HingeStop;
+
+    /// The stop moment is odd, vanishes inside the stops to O(ε²/φ_s), grows as k(|φ| − φ_s) well
+    /// beyond them (exact limits of s(x) → 0 and s(x) → x), and its reported derivative matches
+    /// central differences (1e-7 relative).
+    #[test]
+    fn hinge_stop_limits_and_derivative() {
+        let stop = HingeStop {
+            angle_rad: 0.35,
+            stiffness: 2.0,
+            smoothing_rad: 0.01,
+        };
+        for phi in [-1.2, -0.4, -0.35, -0.1, 0.0, 0.2, 0.35, 0.36, 0.9] {
+            let (m, dm) = stop.moment(phi);
+            let (mm, _) = stop.moment(-phi);
+            assert!((m + mm).abs() < 1e-15, "odd at {phi}");
+            let h = 1e-6;
+            let fd = (stop.moment(phi + h).0 - stop.moment(phi - h).0) / (2.0 * h);
+            assert!(
+                (fd - dm).abs() < 1e-7 * (1.0 + dm.abs()),
+                "{phi}: {fd} vs {dm}"
+            );
+        }
+        assert!(stop.moment(0.2).0.abs() < 2.0 * 0.01f64.powi(2) / 0.15);
+        let beyond = stop.moment(1.0).0;
+        assert!((beyond - 2.0 * 0.65).abs() < 1e-3, "{beyond}");
     }
 }

@@ -702,6 +702,7 @@ mod tests {
             .copy_from(&Matrix3::from_diagonal(&Vector3::new(0.02, 0.01, 0.015)));
         model
             .add_beam(&BeamSpec {
+                graded_sections: Vec::new(),
                 name: "b".into(),
                 line: ReferenceLine::Arc {
                     center: Vector3::new(0.0, 2.0, 0.0),
@@ -761,6 +762,7 @@ mod tests {
                 stiffness: 5.0,
                 damping: 0.3,
                 prescribed: None,
+                stop: None,
             },
             a: Endpoint::Node(tip),
             b: Endpoint::Node(hub),
@@ -781,6 +783,7 @@ mod tests {
                     },
                     ramp_s: 0.0,
                 }),
+                stop: None,
             },
             a: Endpoint::Node(hub),
             b: Endpoint::Node(arm),

@@ -1,0 +1,421 @@
+//! Design → multibody model: the paper's vehicle on its load cell (physics.md §1).
+//!
+//! Axes: x forward, y to the right, z up; the vehicle reference point (its mass centre) is the
+//! origin and is fixed (the load-cell test). Per wing (the left one mirrors the right):
+//!
+//! - a hub on a vertical revolute at (0, ±s, h), driven through φ(t) = ±A sin 2πft (both wings
+//!   sweep forward together), faded in over the first cycle;
+//! - the leading-edge rod, a beam along ±y from the root (r₀ from the flapping axis) to the tip,
+//!   rigidly fixed to the hub;
+//! - the main wing (membrane and veins), a second beam on the same line with nodes at the same
+//!   places, its sections from `thin_section` element by element; each of its nodes but the root
+//!   is joined to the rod node at the same place by a revolute about the rod axis (the passive
+//!   pitch; damped by `pitch_damping_nmms_per_rad`);
+//! - the connecting-rod body at the root, on a revolute about the rod axis driven through the
+//!   control twist β(t), and the main wing's root on a revolute to it with the root attachment:
+//!   a soft spring while the root membrane is slack and stops at ±`wing_incidence_deg`
+//!   from the stroke-plane normal, where it goes taut;
+//! - a lifting surface on the main wing, air stations at 25 % chord.
+//!
+//! The wing's chord hangs along −z at rest (section axis 2 from the leading to the trailing edge),
+//! so the geometric angle of attack is 90° minus the pitch about the leading edge.
+//!
+//! Control (physics.md Gaps 11–12): a rod turned by δ moves the root trailing edge by r_op sin δ,
+//! a root twist β = atan(r_op sin δ / c_root). Pitch turns both rods the same way (a constant β,
+//! same sign on both wings); yaw turns them oppositely (constant β of opposite signs); roll
+//! modulates the twist with the stroke, β(t) = ±β_roll cos 2πft (the trailing edge tightens in
+//! both half strokes on one side and loosens on the other), which changes the two wings' thrust
+//! in opposite senses.
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+
+use crate::aero::coefficients::Dickinson;
+use crate::aero::surface::{strips, Air, LiftingSurface, StripLayout, SurfaceSpec};
+use crate::solver::functions::{Motion, MotionKind, TimeFunction};
+use crate::solver::model::{
+    BeamSpec, Endpoint, HingeStop, Joint, JointKind, Model, ReferenceLine, Section,
+};
+use crate::vehicle::design::Design;
+use crate::vehicle::thin_section::{Material, SectionProperties, Sleeve, Strip};
+use crate::vehicle::VehicleError;
+
+/// Stiffness multiplier that makes the beams of the rigid wing rigid for this problem: the first
+/// bending frequency rises by √1e4 = 100×, far above the flapping harmonics that carry thrust.
+const RIGID_FACTOR: f64 = 1e4;
+
+/// Handles into the built model for one wing.
+#[derive(Debug, Clone)]
+pub struct WingHandles {
+    pub hub: usize,
+    pub rod_nodes: Vec<usize>,
+    pub wing_nodes: Vec<usize>,
+    /// +1 right wing, −1 left.
+    pub side: f64,
+}
+
+/// The model, its lifting surfaces (one per wing) and what the simulation reads back.
+pub struct VehicleModel {
+    pub model: Model,
+    pub surfaces: Vec<LiftingSurface>,
+    pub wings: [WingHandles; 2],
+    /// Mass of one wing (rod and main wing), kg.
+    pub wing_mass_kg: f64,
+    pub period_s: f64,
+    pub dt_s: f64,
+}
+
+fn material(modulus_gpa: f64, shear_gpa: f64, density: f64) -> Material {
+    Material {
+        modulus_pa: modulus_gpa * 1e9,
+        shear_modulus_pa: shear_gpa * 1e9,
+        density_kg_m3: density,
+    }
+}
+
+/// The leading-edge rod's section (solid circle), axis 2 along the chord.
+pub fn rod_section(d: &Design) -> Section {
+    let r = 0.5e-3 * d.rod_diameter_mm;
+    let area = std::f64::consts::PI * r * r;
+    let second = std::f64::consts::FRAC_PI_4 * r.powi(4);
+    let (e, g, rho) = (
+        d.rod_modulus_gpa * 1e9,
+        d.rod_shear_modulus_gpa * 1e9,
+        d.rod_density_kg_m3,
+    );
+    let props = SectionProperties {
+        ea: e * area,
+        ga_chord: 0.9 * g * area,
+        ga_normal: 0.9 * g * area,
+        gj: g * 2.0 * second,
+        ei_flap: e * second,
+        ei_lag: e * second,
+        mass_per_length: rho * area,
+        inertia_yy: rho * second,
+        inertia_zz: rho * second,
+        ..SectionProperties::default()
+    };
+    props.to_section(d.structural_damping_s)
+}
+
+/// The main wing's section properties at span fraction x (0 root, 1 tip): membrane from the rod
+/// to the trailing edge, the sleeve around the rod, and the veins that cross this section, glued
+/// on the membrane's side `normal_side` (+1: section axis 3, −1: its opposite).
+pub fn wing_section_properties(d: &Design, x: f64, normal_side: f64) -> SectionProperties {
+    let chord = d.chord_m(x);
+    let rod_r = 0.5e-3 * d.rod_diameter_mm;
+    let t_m = 1e-6 * d.membrane_thickness_um;
+    let membrane = material(
+        d.membrane_modulus_gpa,
+        d.membrane_modulus_gpa / (2.0 * (1.0 + d.membrane_poisson)),
+        d.membrane_density_kg_m3,
+    );
+    let vein = material(
+        d.vein_modulus_gpa,
+        d.vein_shear_modulus_gpa,
+        d.vein_density_kg_m3,
+    );
+    let mut parts = Vec::new();
+    let start = rod_r.min(chord);
+    if chord > start {
+        parts.push(Strip {
+            y_m: 0.5 * (start + chord),
+            z_m: 0.0,
+            width_m: chord - start,
+            thickness_m: t_m,
+            material: membrane,
+        });
+    }
+    let (w_v, t_v) = (1e-3 * d.vein_width_mm, 1e-3 * d.vein_thickness_mm);
+    let span = d.span_m();
+    let c_root = d.root_chord_m();
+    for v in d.veins() {
+        let angle = v.angle_deg.to_radians();
+        let y = v.root_chord_fraction * c_root + x * span * angle.tan();
+        if y <= 0.0 || y >= chord {
+            continue;
+        }
+        // A vein crossing the section obliquely is cut over w/cos θ and, stiff along its fibre
+        // only, carries E cos⁴θ in the spanwise direction.
+        let cos = angle.cos();
+        parts.push(Strip {
+            y_m: y,
+            z_m: normal_side * 0.5 * (t_m + t_v),
+            width_m: w_v / cos,
+            thickness_m: t_v,
+            material: Material {
+                modulus_pa: vein.modulus_pa * cos.powi(4),
+                ..vein
+            },
+        });
+    }
+    let sleeve = Sleeve {
+        radius_m: rod_r + 0.5 * t_m,
+        thickness_m: t_m,
+        material: membrane,
+    };
+    SectionProperties::of(&parts, Some(&sleeve))
+}
+
+fn scaled(mut s: Section, factor: f64) -> Section {
+    s.stiffness *= factor;
+    s
+}
+
+fn revolute(
+    name: String,
+    a: Endpoint,
+    b: Endpoint,
+    point: Vector3<f64>,
+    axis: Vector3<f64>,
+    kind: JointKind,
+) -> Joint {
+    let trial = if axis.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let e1 = (trial - axis * axis.dot(&trial)).normalize();
+    let e2 = axis.cross(&e1);
+    Joint {
+        name,
+        kind,
+        a,
+        b,
+        point,
+        frame: Matrix3::from_columns(&[e1, e2, axis]),
+    }
+}
+
+/// The control twist of each wing (right, left) as a motion, radians.
+fn control_motions(d: &Design) -> [Motion; 2] {
+    let twist = |deg: f64| {
+        let c_root = d.root_chord_m();
+        (1e-3 * d.control_rod_radius_mm * deg.to_radians().sin() / c_root).atan()
+    };
+    let (pitch, yaw, roll) = (
+        twist(d.control_pitch_deg),
+        twist(d.control_yaw_deg),
+        twist(d.control_roll_deg),
+    );
+    let period = 1.0 / d.frequency_hz;
+    [1.0, -1.0].map(|side| Motion {
+        kind: MotionKind::Sinusoid {
+            amplitude_rad: side * roll,
+            frequency_hz: d.frequency_hz,
+            // cos 2πft = sin(2πft + π/2).
+            phase_rad: std::f64::consts::FRAC_PI_2,
+            offset_rad: pitch + side * yaw,
+        },
+        ramp_s: period,
+    })
+}
+
+/// Builds the vehicle model of a validated design.
+pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
+    let err = |e: crate::solver::error::ModelError| VehicleError::Model(e.to_string());
+    let period = 1.0 / d.frequency_hz;
+    let dt = period / d.steps_per_cycle as f64;
+    let mut model = Model::default();
+    let (s, h) = (1e-3 * d.hinge_half_spacing_mm, 1e-3 * d.wing_height_mm);
+    let (r0, r_tip) = (1e-3 * d.root_offset_mm, 1e-3 * d.wing_length_mm);
+    let factor = if d.rigid_wing { RIGID_FACTOR } else { 1.0 };
+    let rod = scaled(rod_section(d), factor);
+    let n = d.elements;
+    // Section axis 3 is −x on the right wing and +x on the left (frames stay right-handed), so the
+    // left wing's veins and upper normal take the opposite sign to mirror the right wing's.
+    let graded = |side: f64| -> Vec<(f64, Section)> {
+        (0..n)
+            .map(|e| {
+                let x = (e as f64 + 0.5) / n as f64;
+                let section =
+                    wing_section_properties(d, x, side).to_section(d.structural_damping_s);
+                ((e as f64 + 1.0) / n as f64, scaled(section, factor))
+            })
+            .collect()
+    };
+    let amplitude = d.stroke_amplitude_deg.to_radians();
+    let controls = control_motions(d);
+    let mut wing_mass = 0.0;
+    let mut handles = Vec::new();
+    let mut surfaces = Vec::new();
+    let tip_speed = 2.0 * std::f64::consts::PI * d.frequency_hz * amplitude * r_tip;
+    let air = Air {
+        density: d.air_density_kg_m3,
+        velocity: Vector3::zeros(),
+        gust_velocity: Vector3::zeros(),
+        gust_time: TimeFunction::Constant,
+    };
+    for (side_index, side) in [1.0f64, -1.0].into_iter().enumerate() {
+        let tag = if side > 0.0 { "right" } else { "left" };
+        let span_axis = Vector3::new(0.0, side, 0.0);
+        let hinge = Vector3::new(0.0, side * s, h);
+        let root = hinge + span_axis * r0;
+        let tip = hinge + span_axis * r_tip;
+        let hub = model.add_body(
+            &format!("{tag} hub"),
+            1e-4,
+            Matrix3::identity() * 1e-10,
+            hinge,
+            hinge,
+            UnitQuaternion::identity(),
+        );
+        model.joints.push(revolute(
+            format!("{tag} flapping"),
+            Endpoint::Ground,
+            Endpoint::Node(hub),
+            hinge,
+            Vector3::z(),
+            JointKind::Revolute {
+                stiffness: 0.0,
+                damping: 0.0,
+                prescribed: Some(Motion {
+                    kind: MotionKind::Sinusoid {
+                        amplitude_rad: side * amplitude,
+                        frequency_hz: d.frequency_hz,
+                        phase_rad: 0.0,
+                        offset_rad: 0.0,
+                    },
+                    ramp_s: period,
+                }),
+                stop: None,
+            },
+        ));
+        let line = ReferenceLine::Polyline(vec![root, tip]);
+        let chord_down = Some(Vector3::new(0.0, 0.0, -1.0));
+        let rod_beam = model
+            .add_beam(&BeamSpec {
+                graded_sections: Vec::new(),
+                name: format!("{tag} rod"),
+                line: line.clone(),
+                elements: n,
+                section_axis2: chord_down,
+                twist_rad: Vec::new(),
+                section: rod.clone(),
+                stations: Vec::new(),
+            })
+            .map_err(err)?;
+        let sections = graded(side);
+        let wing_beam = model
+            .add_beam(&BeamSpec {
+                graded_sections: sections.clone(),
+                name: format!("{tag} wing"),
+                line,
+                elements: n,
+                section_axis2: chord_down,
+                twist_rad: Vec::new(),
+                section: sections[n - 1].1.clone(),
+                stations: Vec::new(),
+            })
+            .map_err(err)?;
+        let rod_nodes = model.beams[rod_beam].nodes.clone();
+        let wing_nodes = model.beams[wing_beam].nodes.clone();
+        wing_mass = rod_nodes
+            .iter()
+            .chain(&wing_nodes)
+            .map(|&i| model.nodes[i].inertia.mass)
+            .sum();
+        model.joints.push(Joint {
+            name: format!("{tag} rod root"),
+            kind: JointKind::Rigid,
+            a: Endpoint::Node(hub),
+            b: Endpoint::Node(rod_nodes[0]),
+            point: root,
+            frame: Matrix3::identity(),
+        });
+        let conrod = model.add_body(
+            &format!("{tag} connecting rod"),
+            1e-5,
+            Matrix3::identity() * 1e-11,
+            root,
+            root,
+            UnitQuaternion::identity(),
+        );
+        model.joints.push(revolute(
+            format!("{tag} control"),
+            Endpoint::Node(hub),
+            Endpoint::Node(conrod),
+            root,
+            span_axis,
+            JointKind::Revolute {
+                stiffness: 0.0,
+                damping: 0.0,
+                prescribed: Some(controls[side_index].clone()),
+                stop: None,
+            },
+        ));
+        model.joints.push(revolute(
+            format!("{tag} root attachment"),
+            Endpoint::Node(conrod),
+            Endpoint::Node(wing_nodes[0]),
+            root,
+            span_axis,
+            JointKind::Revolute {
+                stiffness: 1e-3 * d.root_slack_stiffness_nmm_per_rad,
+                damping: 1e-3 * d.pitch_damping_nmms_per_rad,
+                prescribed: None,
+                stop: Some(HingeStop {
+                    angle_rad: d.wing_incidence_deg.to_radians(),
+                    stiffness: 1e-3 * d.root_stop_stiffness_nmm_per_rad,
+                    smoothing_rad: 0.02,
+                }),
+            },
+        ));
+        for (k, (&a, &b)) in rod_nodes.iter().zip(&wing_nodes).enumerate().skip(1) {
+            model.joints.push(revolute(
+                format!("{tag} pitch hinge {k}"),
+                Endpoint::Node(a),
+                Endpoint::Node(b),
+                model.nodes[a].position,
+                span_axis,
+                JointKind::Revolute {
+                    stiffness: 0.0,
+                    damping: 1e-3 * d.pitch_damping_nmms_per_rad,
+                    prescribed: None,
+                    stop: None,
+                },
+            ));
+        }
+        let chord = |x: f64| d.chord_m(x);
+        let no_twist = |_: f64| 0.0;
+        let stations = strips(
+            &model,
+            &StripLayout {
+                beam: &format!("{tag} wing"),
+                count: d.aero_stations,
+                chord: &chord,
+                twist: &no_twist,
+                reference_chord_fraction: 0.0,
+                normal_sign: side,
+            },
+        )
+        .map_err(VehicleError::Model)?;
+        let spec = SurfaceSpec {
+            name: format!("{tag} wing"),
+            stations,
+            inflow_states: d.inflow_states,
+            // physics.md Gaps 15: u_eff ≥ 0.05 U_tip.
+            wake_speed_floor: 0.05 * tip_speed,
+        };
+        surfaces.push(
+            LiftingSurface::new(spec, air.clone(), Box::new(Dickinson))
+                .map_err(VehicleError::Model)?,
+        );
+        handles.push(WingHandles {
+            hub,
+            rod_nodes,
+            wing_nodes,
+            side,
+        });
+    }
+    let [right, left]: [WingHandles; 2] = handles
+        .try_into()
+        .map_err(|_| VehicleError::Model("two wings expected".into()))?;
+    Ok(VehicleModel {
+        model,
+        surfaces,
+        wings: [right, left],
+        wing_mass_kg: wing_mass,
+        period_s: period,
+        dt_s: dt,
+    })
+}

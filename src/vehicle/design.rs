@@ -1,0 +1,403 @@
+//! The design of a flapping-wing vehicle: every parameter a sweep can vary, with units in the
+//! field names, the seed vehicle's values as defaults (physics.md §1, §2 and its Gaps table), and
+//! validation that names the field, its value and the allowed range.
+//!
+//! `Design::with_overrides` sets any field by its name from a JSON value (what `--set` and the
+//! service's sweep overrides use), so a new field is sweepable as soon as it exists.
+
+use serde::{Deserialize, Serialize};
+
+use crate::vehicle::VehicleError;
+
+/// A vein: where it leaves the root (fraction of the root chord behind the leading edge) and its
+/// angle from the span axis towards the trailing edge.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vein {
+    pub root_chord_fraction: f64,
+    pub angle_deg: f64,
+}
+
+/// The vein layout: a named preset or the veins themselves.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum VeinLayout {
+    Preset(String),
+    Veins { veins: Vec<Vein> },
+}
+
+/// Names accepted as `vein_layout` presets.
+pub const VEIN_PRESETS: [&str; 2] = ["three_region", "none"];
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Design {
+    pub name: String,
+    // Kinematics.
+    pub frequency_hz: f64,
+    /// Half the peak-to-peak stroke angle.
+    pub stroke_amplitude_deg: f64,
+    // Planform.
+    /// Flapping axis to wing tip.
+    pub wing_length_mm: f64,
+    /// Flapping axis to the wing root.
+    pub root_offset_mm: f64,
+    /// R²/S with R = wing_length_mm and S one wing's area.
+    pub aspect_ratio: f64,
+    /// Span fraction (root to tip) where the elliptic tip taper begins.
+    pub tip_taper_start: f64,
+    // Structure.
+    pub vein_layout: VeinLayout,
+    pub vein_width_mm: f64,
+    pub vein_thickness_mm: f64,
+    pub vein_modulus_gpa: f64,
+    pub vein_shear_modulus_gpa: f64,
+    pub vein_density_kg_m3: f64,
+    pub membrane_thickness_um: f64,
+    pub membrane_modulus_gpa: f64,
+    pub membrane_poisson: f64,
+    pub membrane_density_kg_m3: f64,
+    pub rod_diameter_mm: f64,
+    pub rod_modulus_gpa: f64,
+    pub rod_shear_modulus_gpa: f64,
+    pub rod_density_kg_m3: f64,
+    /// Root pitch (from the stroke-plane normal) at which the root membrane goes taut.
+    pub wing_incidence_deg: f64,
+    /// Root attachment: torsional stiffness while slack, and added stiffness once taut.
+    pub root_slack_stiffness_nmm_per_rad: f64,
+    pub root_stop_stiffness_nmm_per_rad: f64,
+    /// Damping of the passive-pitch hinges along the leading edge, per hinge.
+    pub pitch_damping_nmms_per_rad: f64,
+    /// Stiffness-proportional damping of the beams.
+    pub structural_damping_s: f64,
+    // Control.
+    pub control_rod_radius_mm: f64,
+    pub control_roll_deg: f64,
+    pub control_pitch_deg: f64,
+    pub control_yaw_deg: f64,
+    // Vehicle.
+    pub rigid_wing: bool,
+    pub mechanism_mass_g: f64,
+    pub control_mass_g: f64,
+    pub payload_mass_g: f64,
+    /// Height of the flapping axes above the vehicle reference point (its mass centre).
+    pub wing_height_mm: f64,
+    /// Half the distance between the two flapping axes.
+    pub hinge_half_spacing_mm: f64,
+    pub air_density_kg_m3: f64,
+    // Numerics.
+    pub elements: usize,
+    pub aero_stations: usize,
+    pub inflow_states: usize,
+    pub steps_per_cycle: usize,
+    pub min_cycles: usize,
+    pub max_cycles: usize,
+    /// Relative change of the cycle-mean thrust below which the run is periodic.
+    pub periodic_tolerance: f64,
+}
+
+impl Default for Design {
+    /// The paper's vehicle (configs/vehicles/seed.toml documents each value's source).
+    fn default() -> Self {
+        Self {
+            name: "seed".into(),
+            frequency_hz: 10.6,
+            stroke_amplitude_deg: 75.0,
+            wing_length_mm: 120.0,
+            root_offset_mm: 9.0,
+            aspect_ratio: 4.12,
+            tip_taper_start: 0.8,
+            vein_layout: VeinLayout::Preset("three_region".into()),
+            vein_width_mm: 1.0,
+            vein_thickness_mm: 0.2,
+            vein_modulus_gpa: 70.0,
+            vein_shear_modulus_gpa: 5.0,
+            vein_density_kg_m3: 1550.0,
+            membrane_thickness_um: 30.0,
+            membrane_modulus_gpa: 4.0,
+            membrane_poisson: 0.38,
+            membrane_density_kg_m3: 1400.0,
+            rod_diameter_mm: 1.0,
+            rod_modulus_gpa: 200.0,
+            rod_shear_modulus_gpa: 5.0,
+            rod_density_kg_m3: 1550.0,
+            wing_incidence_deg: 20.0,
+            root_slack_stiffness_nmm_per_rad: 0.5,
+            root_stop_stiffness_nmm_per_rad: 50.0,
+            pitch_damping_nmms_per_rad: 1e-4,
+            structural_damping_s: 1e-4,
+            control_rod_radius_mm: 3.0,
+            control_roll_deg: 0.0,
+            control_pitch_deg: 0.0,
+            control_yaw_deg: 0.0,
+            rigid_wing: false,
+            mechanism_mass_g: 10.2,
+            control_mass_g: 9.1,
+            payload_mass_g: 3.1,
+            wing_height_mm: 25.0,
+            hinge_half_spacing_mm: 5.0,
+            air_density_kg_m3: 1.225,
+            elements: 12,
+            aero_stations: 125,
+            inflow_states: 6,
+            steps_per_cycle: 200,
+            min_cycles: 3,
+            max_cycles: 10,
+            periodic_tolerance: 0.005,
+        }
+    }
+}
+
+/// Checks `value` against [lo, hi] (inclusive; use infinities for open ends) and finiteness.
+fn range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), VehicleError> {
+    if !value.is_finite() || value < lo || value > hi {
+        return Err(VehicleError::Field {
+            field: field.into(),
+            value: value.to_string(),
+            allowed: format!("a finite number in [{lo}, {hi}]"),
+        });
+    }
+    Ok(())
+}
+
+fn positive(field: &str, value: f64, hi: f64) -> Result<(), VehicleError> {
+    if !value.is_finite() || value <= 0.0 || value > hi {
+        return Err(VehicleError::Field {
+            field: field.into(),
+            value: value.to_string(),
+            allowed: format!("a finite number in (0, {hi}]"),
+        });
+    }
+    Ok(())
+}
+
+fn count(field: &str, value: usize, lo: usize, hi: usize) -> Result<(), VehicleError> {
+    if value < lo || value > hi {
+        return Err(VehicleError::Field {
+            field: field.into(),
+            value: value.to_string(),
+            allowed: format!("an integer in [{lo}, {hi}]"),
+        });
+    }
+    Ok(())
+}
+
+impl Design {
+    /// Parses a vehicle config (TOML) and validates it.
+    pub fn from_toml(text: &str) -> Result<Self, VehicleError> {
+        let design: Design =
+            toml::from_str(text).map_err(|e| VehicleError::Parse(e.to_string()))?;
+        design.validate()?;
+        Ok(design)
+    }
+
+    /// The design with fields replaced by name (`{"frequency_hz": 14}`), validated.
+    pub fn with_overrides(
+        &self,
+        overrides: &serde_json::Map<String, serde_json::Value>,
+    ) -> Result<Self, VehicleError> {
+        let mut value =
+            serde_json::to_value(self).map_err(|e| VehicleError::Parse(e.to_string()))?;
+        let Some(fields) = value.as_object_mut() else {
+            return Err(VehicleError::Parse(
+                "a design serialises to an object".into(),
+            ));
+        };
+        for (name, v) in overrides {
+            let Some(slot) = fields.get_mut(name) else {
+                return Err(VehicleError::UnknownField(name.clone()));
+            };
+            *slot = v.clone();
+        }
+        let design: Design = serde_json::from_value(value).map_err(|e| {
+            VehicleError::Parse(format!(
+                "overrides {}: {e}",
+                serde_json::Value::Object(overrides.clone())
+            ))
+        })?;
+        design.validate()?;
+        Ok(design)
+    }
+
+    /// Parses `name=value` (value as JSON, else as a string) into an override.
+    pub fn parse_assignment(text: &str) -> Result<(String, serde_json::Value), VehicleError> {
+        let (name, raw) = text.split_once('=').ok_or_else(|| {
+            VehicleError::Parse(format!(
+                "'{text}': expected name=value, e.g. frequency_hz=14"
+            ))
+        })?;
+        let value = serde_json::from_str(raw.trim())
+            .unwrap_or_else(|_| serde_json::Value::String(raw.trim().to_string()));
+        Ok((name.trim().to_string(), value))
+    }
+
+    /// Every range check, naming the field, its value and what is allowed.
+    pub fn validate(&self) -> Result<(), VehicleError> {
+        positive("frequency_hz", self.frequency_hz, 200.0)?;
+        positive("stroke_amplitude_deg", self.stroke_amplitude_deg, 90.0)?;
+        positive("wing_length_mm", self.wing_length_mm, 1000.0)?;
+        range(
+            "root_offset_mm",
+            self.root_offset_mm,
+            0.0,
+            0.5 * self.wing_length_mm,
+        )?;
+        range("aspect_ratio", self.aspect_ratio, 1.0, 20.0)?;
+        range("tip_taper_start", self.tip_taper_start, 0.0, 1.0)?;
+        match &self.vein_layout {
+            VeinLayout::Preset(name) if VEIN_PRESETS.contains(&name.as_str()) => {}
+            VeinLayout::Preset(name) => {
+                return Err(VehicleError::Field {
+                    field: "vein_layout".into(),
+                    value: format!("\"{name}\""),
+                    allowed: format!("one of {VEIN_PRESETS:?} or {{ veins = [...] }}"),
+                })
+            }
+            VeinLayout::Veins { veins } => {
+                for (i, v) in veins.iter().enumerate() {
+                    range(
+                        &format!("vein_layout.veins[{i}].root_chord_fraction"),
+                        v.root_chord_fraction,
+                        0.0,
+                        1.0,
+                    )?;
+                    range(
+                        &format!("vein_layout.veins[{i}].angle_deg"),
+                        v.angle_deg,
+                        -60.0,
+                        60.0,
+                    )?;
+                }
+            }
+        }
+        positive("vein_width_mm", self.vein_width_mm, 20.0)?;
+        positive("vein_thickness_mm", self.vein_thickness_mm, 5.0)?;
+        positive("vein_modulus_gpa", self.vein_modulus_gpa, 1000.0)?;
+        positive("vein_shear_modulus_gpa", self.vein_shear_modulus_gpa, 500.0)?;
+        positive("vein_density_kg_m3", self.vein_density_kg_m3, 20000.0)?;
+        positive("membrane_thickness_um", self.membrane_thickness_um, 1000.0)?;
+        positive("membrane_modulus_gpa", self.membrane_modulus_gpa, 1000.0)?;
+        range("membrane_poisson", self.membrane_poisson, 0.0, 0.5)?;
+        positive(
+            "membrane_density_kg_m3",
+            self.membrane_density_kg_m3,
+            20000.0,
+        )?;
+        positive("rod_diameter_mm", self.rod_diameter_mm, 20.0)?;
+        positive("rod_modulus_gpa", self.rod_modulus_gpa, 1000.0)?;
+        positive("rod_shear_modulus_gpa", self.rod_shear_modulus_gpa, 500.0)?;
+        positive("rod_density_kg_m3", self.rod_density_kg_m3, 20000.0)?;
+        range("wing_incidence_deg", self.wing_incidence_deg, 0.0, 85.0)?;
+        range(
+            "root_slack_stiffness_nmm_per_rad",
+            self.root_slack_stiffness_nmm_per_rad,
+            0.0,
+            1e6,
+        )?;
+        range(
+            "root_stop_stiffness_nmm_per_rad",
+            self.root_stop_stiffness_nmm_per_rad,
+            0.0,
+            1e6,
+        )?;
+        range(
+            "pitch_damping_nmms_per_rad",
+            self.pitch_damping_nmms_per_rad,
+            0.0,
+            1e3,
+        )?;
+        range("structural_damping_s", self.structural_damping_s, 0.0, 1.0)?;
+        positive("control_rod_radius_mm", self.control_rod_radius_mm, 50.0)?;
+        for (field, v) in [
+            ("control_roll_deg", self.control_roll_deg),
+            ("control_pitch_deg", self.control_pitch_deg),
+            ("control_yaw_deg", self.control_yaw_deg),
+        ] {
+            range(field, v, -45.0, 45.0)?;
+        }
+        range("mechanism_mass_g", self.mechanism_mass_g, 0.0, 1e4)?;
+        range("control_mass_g", self.control_mass_g, 0.0, 1e4)?;
+        range("payload_mass_g", self.payload_mass_g, 0.0, 1e4)?;
+        range("wing_height_mm", self.wing_height_mm, -1000.0, 1000.0)?;
+        range(
+            "hinge_half_spacing_mm",
+            self.hinge_half_spacing_mm,
+            0.0,
+            1000.0,
+        )?;
+        positive("air_density_kg_m3", self.air_density_kg_m3, 100.0)?;
+        count("elements", self.elements, 2, 200)?;
+        count("aero_stations", self.aero_stations, 1, 1000)?;
+        count(
+            "inflow_states",
+            self.inflow_states,
+            1,
+            crate::aero::peters::MAX_STATES,
+        )?;
+        // Below about 200 steps per cycle the passive pitch at stroke reversal (the wing turning
+        // over in a few per cent of the period) is not resolved and the run diverges (physics.md
+        // Gaps 18 asks for at least 200).
+        count("steps_per_cycle", self.steps_per_cycle, 200, 100_000)?;
+        count("min_cycles", self.min_cycles, 2, 1000)?;
+        count("max_cycles", self.max_cycles, self.min_cycles, 1000)?;
+        positive("periodic_tolerance", self.periodic_tolerance, 1.0)?;
+        Ok(())
+    }
+
+    /// The veins of the layout.
+    pub fn veins(&self) -> Vec<Vein> {
+        match &self.vein_layout {
+            VeinLayout::Veins { veins } => veins.clone(),
+            VeinLayout::Preset(name) if name == "none" => Vec::new(),
+            // Three radial veins leaving the root at ¼, ½ and ¾ chord and meeting the trailing edge
+            // near ⅓, ⅔ and 0.9 of the span (for the seed planform), so that the root third
+            // crosses three veins, the middle third two and the outer third one (physics.md Gaps 7).
+            VeinLayout::Preset(_) => vec![
+                Vein {
+                    root_chord_fraction: 0.25,
+                    angle_deg: 30.0,
+                },
+                Vein {
+                    root_chord_fraction: 0.5,
+                    angle_deg: 11.0,
+                },
+                Vein {
+                    root_chord_fraction: 0.75,
+                    angle_deg: 2.0,
+                },
+            ],
+        }
+    }
+
+    /// Span of one wing (root to tip), m.
+    pub fn span_m(&self) -> f64 {
+        (self.wing_length_mm - self.root_offset_mm) * 1e-3
+    }
+
+    /// Root chord, m: the wing area S = R²/AR spread over the span with the planform's shape,
+    /// S = c_root · span · (x_t + (1 − x_t) π/4) for a constant chord to x_t and an elliptic tip.
+    pub fn root_chord_m(&self) -> f64 {
+        let r = self.wing_length_mm * 1e-3;
+        let area = r * r / self.aspect_ratio;
+        let shape =
+            self.tip_taper_start + (1.0 - self.tip_taper_start) * std::f64::consts::FRAC_PI_4;
+        area / (self.span_m() * shape)
+    }
+
+    /// Chord at span fraction x (0 root, 1 tip), m: constant, then an elliptic tip.
+    pub fn chord_m(&self, x: f64) -> f64 {
+        let c0 = self.root_chord_m();
+        let start = self.tip_taper_start;
+        if x <= start || start >= 1.0 {
+            return c0;
+        }
+        let u = ((x - start) / (1.0 - start)).min(1.0);
+        // Keep the tip strip's chord positive: blade elements sit at strip centres (u < 1).
+        c0 * (1.0 - u * u).max(0.0).sqrt()
+    }
+
+    /// Mass of the vehicle without its wings, g.
+    pub fn body_mass_g(&self) -> f64 {
+        self.mechanism_mass_g + self.control_mass_g + self.payload_mass_g
+    }
+}

@@ -1,0 +1,390 @@
+//! Hover simulation of a design to periodic steady state, and its cycle-averaged outputs.
+//!
+//! The run advances one flapping cycle at a time and stops when the cycle-mean thrust changes by
+//! less than `periodic_tolerance` (relative) between two cycles, after at least `min_cycles`, or at
+//! `max_cycles` with a warning. Outputs are those of the last cycle:
+//!
+//! - thrust: the z component (stroke-plane normal) of the aerodynamic force on both wings, in gf
+//!   (1 gf = 9.80665e-3 N), physics.md Gaps 21; the load cell's mean is the same, since the wings'
+//!   inertial forces average to zero over a periodic cycle;
+//! - roll, pitch and yaw moments: the aerodynamic moment about the vehicle reference point about
+//!   x (forward), y (right) and z (up), N·mm;
+//! - aerodynamic power: the rate of work of the wings on the air, −Σ (F·v + M·ω) over the air
+//!   stations, mW;
+//! - tip displacement: the largest distance of the rod tip from where the rigid flapping motion
+//!   alone would put it (in the hub's frame), mm;
+//! - passive pitch at 75 % span: half the peak-to-peak rotation of the main-wing chord about the
+//!   span axis in the hub's frame, deg;
+//! - mid-stroke angle of attack: the 75 %-span station's |α| where the stroke angle crosses zero,
+//!   averaged over the cycle's two crossings, deg.
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use crate::solver::analysis::{DynamicSettings, Integrator, NewtonSettings};
+use crate::solver::system::{LoadProvider, State, System};
+use crate::vehicle::builder::{build, VehicleModel};
+use crate::vehicle::design::Design;
+use crate::vehicle::VehicleError;
+
+/// Grams-force per newton.
+pub const GF_PER_N: f64 = 1000.0 / 9.80665;
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Moments {
+    pub roll: f64,
+    pub pitch: f64,
+    pub yaw: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub mean_thrust_gf: f64,
+    pub mean_moment_nmm: Moments,
+    /// Largest magnitude over the cycle, per axis.
+    pub peak_moment_nmm: Moments,
+    pub power_mw: f64,
+    pub tip_displacement_mm: f64,
+    pub pitch_amplitude_deg: f64,
+    pub mid_stroke_aoa_deg: f64,
+    /// Both wings (rod and main wing), and the whole vehicle with them.
+    pub wing_mass_g: f64,
+    pub vehicle_mass_g: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct Diagnostics {
+    pub cycles: usize,
+    pub steps: usize,
+    pub newton_iterations: usize,
+    pub chord_iterations: usize,
+    pub periodic: bool,
+    /// Relative change of the cycle-mean thrust over the last cycle.
+    pub last_change: f64,
+    pub degrees_of_freedom: usize,
+    pub warnings: Vec<String>,
+}
+
+/// Histories of the last cycle (and, with `all_cycles`, of the whole run).
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct History {
+    pub t_s: Vec<f64>,
+    pub stroke_deg: Vec<f64>,
+    pub thrust_gf: Vec<f64>,
+    pub roll_nmm: Vec<f64>,
+    pub pitch_nmm: Vec<f64>,
+    pub yaw_nmm: Vec<f64>,
+    /// Right wing: rod-tip angular velocity about the flapping axis, pitch at 75 % span.
+    pub tip_angular_velocity_rad_s: Vec<f64>,
+    pub pitch_75_deg: Vec<f64>,
+    pub aoa_75_deg: Vec<f64>,
+    pub power_mw: Vec<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VehicleResult {
+    pub design: Design,
+    pub summary: Summary,
+    pub diagnostics: Diagnostics,
+    /// The whole run (every step), for plots and `--history`.
+    pub history: History,
+}
+
+/// Progress of a run, reported once per cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    pub cycle: usize,
+    pub max_cycles: usize,
+    pub mean_thrust_gf: f64,
+    pub steps: usize,
+}
+
+/// What one step adds to the histories.
+struct Sample {
+    stroke: f64,
+    force: Vector3<f64>,
+    moment: Vector3<f64>,
+    power: f64,
+    tip_omega: f64,
+    pitch_75: f64,
+    aoa_75: f64,
+    tip_offset: f64,
+}
+
+fn sample(
+    vm: &VehicleModel,
+    state: &State,
+    outputs: &[Vec<crate::aero::surface::StationOutput>],
+) -> Sample {
+    let mut force = Vector3::zeros();
+    let mut moment = Vector3::zeros();
+    let mut power = 0.0;
+    for out in outputs {
+        for o in out {
+            let f = o.force * o.width;
+            let m = o.moment * o.width;
+            force += f;
+            moment += o.position.cross(&f) + m;
+            power -= f.dot(&o.velocity) + m.dot(&o.angular_velocity);
+        }
+    }
+    let right = &vm.wings[0];
+    let hub = state.rotation[right.hub];
+    let hub0 = vm.model.nodes[right.hub].orientation;
+    // Stroke angle: the hub's rotation about z.
+    let stroke = (hub * hub0.inverse()).scaled_axis().z;
+    let tip = *right.rod_nodes.last().unwrap_or(&right.hub);
+    let omega_body = state.velocity[tip].fixed_rows::<3>(3).into_owned();
+    let tip_omega = (state.rotation[tip] * omega_body).z;
+    // Tip offset from rigid flapping, in the hub frame.
+    let rel = hub * hub0.inverse();
+    let rigid = vm.model.nodes[right.hub].position
+        + rel * (vm.model.nodes[tip].position - vm.model.nodes[right.hub].position);
+    let tip_offset = (state.position[tip] - rigid).norm();
+    let k75 = ((0.75 * (right.wing_nodes.len() - 1) as f64).round() as usize)
+        .min(right.wing_nodes.len() - 1);
+    let node = right.wing_nodes[k75];
+    // Chord direction (section axis 2) in the hub frame, angle from −z about the span axis.
+    let chord = rel.inverse() * (state.rotation[node] * Vector3::y());
+    let pitch_75 = (-chord.x).atan2(-chord.z);
+    let station = outputs
+        .first()
+        .map(|o| o.len() * 3 / 4)
+        .and_then(|k| outputs[0].get(k))
+        .map_or(0.0, |o| o.alpha);
+    Sample {
+        stroke,
+        force,
+        moment,
+        power,
+        tip_omega,
+        pitch_75,
+        aoa_75: station,
+        tip_offset,
+    }
+}
+
+/// Runs a design to periodic steady state. `progress` is called after every cycle; returning
+/// false cancels the run (checked between cycles and, through `cancel`, between steps).
+pub fn simulate(
+    design: &Design,
+    progress: &mut dyn FnMut(Progress) -> bool,
+    cancel: &dyn Fn() -> bool,
+) -> Result<VehicleResult, VehicleError> {
+    design.validate()?;
+    let mut vm = build(design)?;
+    let shared: Vec<_> = vm.surfaces.iter().map(|s| s.shared_outputs()).collect();
+    let providers: Vec<Box<dyn LoadProvider>> = std::mem::take(&mut vm.surfaces)
+        .into_iter()
+        .map(|s| Box::new(s) as Box<dyn LoadProvider>)
+        .collect();
+    let mut system = System::new(vm.model.clone(), providers);
+    let mut state = State::reference(&system.model);
+    let settings = DynamicSettings {
+        t_end: vm.period_s * design.max_cycles as f64,
+        dt: vm.dt_s,
+        rho_inf: 0.7,
+        newton: NewtonSettings {
+            max_iterations: 25,
+            tolerance: 1e-9,
+        },
+    };
+    let mut integrator = Integrator::new(&mut system, &mut state, &settings)?;
+    let mut diag = Diagnostics {
+        degrees_of_freedom: 6 * system.model.nodes.len(),
+        ..Diagnostics::default()
+    };
+    let mut history = History::default();
+    let read = |state: &State| {
+        let outputs: Vec<Vec<_>> = shared
+            .iter()
+            .map(|s| match s.lock() {
+                Ok(g) => g.clone(),
+                Err(p) => p.into_inner().clone(),
+            })
+            .collect();
+        sample(&vm, state, &outputs)
+    };
+    let mut cycle_means: Vec<f64> = Vec::new();
+    let mut last_cycle = (0usize, 0usize);
+    let mut tip_offsets = Vec::new();
+    for cycle in 1..=design.max_cycles {
+        let start = history.t_s.len();
+        for _ in 0..design.steps_per_cycle {
+            if cancel() {
+                return Err(VehicleError::Cancelled { steps: diag.steps });
+            }
+            let report = integrator.step(&mut system, &mut state)?;
+            diag.steps += 1;
+            diag.newton_iterations += report.newton_iterations;
+            diag.chord_iterations += report.chord_iterations;
+            let s = read(&state);
+            if !(s.force.iter().chain(s.moment.iter()).all(|v| v.is_finite())
+                && s.pitch_75.is_finite())
+            {
+                return Err(VehicleError::Diverged {
+                    time_s: integrator.time(),
+                });
+            }
+            history.t_s.push(integrator.time());
+            history.stroke_deg.push(s.stroke.to_degrees());
+            history.thrust_gf.push(s.force.z * GF_PER_N);
+            history.roll_nmm.push(s.moment.x * 1e3);
+            history.pitch_nmm.push(s.moment.y * 1e3);
+            history.yaw_nmm.push(s.moment.z * 1e3);
+            history.power_mw.push(s.power * 1e3);
+            history.tip_angular_velocity_rad_s.push(s.tip_omega);
+            history.pitch_75_deg.push(s.pitch_75.to_degrees());
+            history.aoa_75_deg.push(s.aoa_75.to_degrees());
+            tip_offsets.push(s.tip_offset);
+        }
+        let end = history.t_s.len();
+        let mean = mean(&history.thrust_gf[start..end]);
+        diag.cycles = cycle;
+        last_cycle = (start, end);
+        if let Some(&previous) = cycle_means.last() {
+            diag.last_change = ((mean - previous) / mean.abs().max(1e-12)).abs();
+        }
+        cycle_means.push(mean);
+        let keep_going = progress(Progress {
+            cycle,
+            max_cycles: design.max_cycles,
+            mean_thrust_gf: mean,
+            steps: diag.steps,
+        });
+        if !keep_going {
+            return Err(VehicleError::Cancelled { steps: diag.steps });
+        }
+        // The first cycle carries the fade-in; periodicity is judged from the second on.
+        if cycle >= design.min_cycles
+            && cycle_means.len() >= 3
+            && diag.last_change < design.periodic_tolerance
+        {
+            diag.periodic = true;
+            break;
+        }
+    }
+    if !diag.periodic {
+        diag.warnings.push(format!(
+            "not periodic after {} cycles: the cycle-mean thrust still changed by {:.2} % in the last cycle",
+            diag.cycles,
+            100.0 * diag.last_change
+        ));
+    }
+    let (a, b) = last_cycle;
+    let range = a..b;
+    let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let pitch = &history.pitch_75_deg[range.clone()];
+    let (lo, hi) = pitch
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        });
+    // Mid-stroke: where the stroke angle changes sign.
+    let stroke = &history.stroke_deg[range.clone()];
+    let aoa = &history.aoa_75_deg[range.clone()];
+    let crossings: Vec<f64> = (1..stroke.len())
+        .filter(|&i| stroke[i - 1].signum() != stroke[i].signum())
+        .map(|i| aoa[i].abs())
+        .collect();
+    let body_g = design.body_mass_g();
+    let wing_mass_g = 2.0 * vm.wing_mass_kg * 1e3;
+    let summary = Summary {
+        mean_thrust_gf: mean(&history.thrust_gf[range.clone()]),
+        mean_moment_nmm: Moments {
+            roll: mean(&history.roll_nmm[range.clone()]),
+            pitch: mean(&history.pitch_nmm[range.clone()]),
+            yaw: mean(&history.yaw_nmm[range.clone()]),
+        },
+        peak_moment_nmm: Moments {
+            roll: peak(&history.roll_nmm[range.clone()]),
+            pitch: peak(&history.pitch_nmm[range.clone()]),
+            yaw: peak(&history.yaw_nmm[range.clone()]),
+        },
+        power_mw: mean(&history.power_mw[range.clone()]),
+        tip_displacement_mm: 1e3 * peak(&tip_offsets[range.clone()]),
+        pitch_amplitude_deg: 0.5 * (hi - lo),
+        mid_stroke_aoa_deg: if crossings.is_empty() {
+            f64::NAN
+        } else {
+            mean(&crossings)
+        },
+        wing_mass_g,
+        vehicle_mass_g: body_g + wing_mass_g,
+    };
+    Ok(VehicleResult {
+        design: design.clone(),
+        summary,
+        diagnostics: diag,
+        history,
+    })
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// Zero-phase second-order Butterworth low-pass (forward and backward), as the paper filtered its
+/// load-cell data at 100 Hz. `dt_s` is the sample spacing.
+pub fn low_pass(signal: &[f64], cutoff_hz: f64, dt_s: f64) -> Vec<f64> {
+    if signal.len() < 3 || cutoff_hz <= 0.0 || cutoff_hz * dt_s >= 0.5 {
+        return signal.to_vec();
+    }
+    // Bilinear transform with prewarping.
+    let k = (std::f64::consts::PI * cutoff_hz * dt_s).tan();
+    let q = std::f64::consts::FRAC_1_SQRT_2;
+    let norm = 1.0 / (1.0 + k / q + k * k);
+    let b0 = k * k * norm;
+    let (b1, b2) = (2.0 * b0, b0);
+    let a1 = 2.0 * (k * k - 1.0) * norm;
+    let a2 = (1.0 - k / q + k * k) * norm;
+    let pass = |x: &[f64]| {
+        let mut y = vec![0.0; x.len()];
+        // Start from the steady state of the first sample to avoid a start-up transient.
+        let (mut x1, mut x2, mut y1, mut y2) = (x[0], x[0], x[0], x[0]);
+        for (i, &xi) in x.iter().enumerate() {
+            let yi = b0 * xi + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
+            y[i] = yi;
+            (x2, x1, y2, y1) = (x1, xi, y1, yi);
+        }
+        y
+    };
+    let forward = pass(signal);
+    let mut reversed: Vec<f64> = forward.into_iter().rev().collect();
+    reversed = pass(&reversed);
+    reversed.reverse();
+    reversed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The zero-phase Butterworth passes a constant exactly, leaves a 10 Hz sine within 1e-3 of
+    /// unity gain (|H|² = 1/(1 + (f/fc)⁴) twice: 0.9999 at 10/100 Hz) and cuts 1 kHz by more than
+    /// 40 dB (|H|² = 1e-4 at f = 10 fc) — the closed-form Butterworth response.
+    #[test]
+    fn low_pass_has_the_butterworth_response() {
+        let dt = 1e-4;
+        let n = 20000;
+        let constant = low_pass(&vec![3.0; 100], 100.0, dt);
+        assert!(constant.iter().all(|v| (v - 3.0).abs() < 1e-12));
+        let sine = |f: f64| -> Vec<f64> {
+            (0..n)
+                .map(|i| (2.0 * std::f64::consts::PI * f * i as f64 * dt).sin())
+                .collect()
+        };
+        let amplitude = |x: &[f64]| {
+            x[n / 4..3 * n / 4]
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()))
+        };
+        let low = amplitude(&low_pass(&sine(10.0), 100.0, dt));
+        assert!((low - 1.0).abs() < 1e-3, "{low}");
+        let high = amplitude(&low_pass(&sine(1000.0), 100.0, dt));
+        assert!(high < 1e-2, "{high}");
+    }
+}
