@@ -803,18 +803,6 @@ fn unit(what: &str, v: &[f64; 3]) -> Result<Vector3<f64>, DeckError> {
     Ok(v.normalize())
 }
 
-/// A frame whose third axis is `axis`.
-fn frame_with_axis(axis: &Vector3<f64>) -> Matrix3<f64> {
-    let trial = if axis.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let e1 = (trial - axis * axis.dot(&trial)).normalize();
-    let e2 = axis.cross(&e1);
-    Matrix3::from_columns(&[e1, e2, *axis])
-}
-
 /// A symmetric inertia tensor, positive definite, or positive semi-definite when `allow_zero`.
 fn inertia_tensor(
     what: &str,
@@ -1153,7 +1141,7 @@ impl Deck {
                             prescribed,
                             stop: None,
                         },
-                        frame_with_axis(&axis),
+                        crate::solver::model::frame_with_axis(&axis),
                     )
                 }
                 other => {

@@ -181,6 +181,18 @@ impl HingeStop {
     }
 }
 
+/// A right-handed joint frame whose third axis is the unit vector `axis` (a revolute's axis).
+pub fn frame_with_axis(axis: &Vector3<f64>) -> Matrix3<f64> {
+    let trial = if axis.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let e1 = (trial - axis * axis.dot(&trial)).normalize();
+    let e2 = axis.cross(&e1);
+    Matrix3::from_columns(&[e1, e2, *axis])
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
     pub name: String,

@@ -33,7 +33,7 @@ use crate::aero::coefficients::Dickinson;
 use crate::aero::surface::{strips, Air, LiftingSurface, StripLayout, SurfaceSpec};
 use crate::solver::functions::{Motion, MotionKind, TimeFunction};
 use crate::solver::model::{
-    BeamSpec, Endpoint, HingeStop, Joint, JointKind, Model, ReferenceLine, Section,
+    frame_with_axis, BeamSpec, Endpoint, HingeStop, Joint, JointKind, Model, ReferenceLine, Section,
 };
 use crate::vehicle::design::Design;
 use crate::vehicle::thin_section::{Material, SectionProperties, Sleeve, Strip};
@@ -169,20 +169,13 @@ fn revolute(
     axis: Vector3<f64>,
     kind: JointKind,
 ) -> Joint {
-    let trial = if axis.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let e1 = (trial - axis * axis.dot(&trial)).normalize();
-    let e2 = axis.cross(&e1);
     Joint {
         name,
         kind,
         a,
         b,
         point,
-        frame: Matrix3::from_columns(&[e1, e2, axis]),
+        frame: frame_with_axis(&axis),
     }
 }
 
