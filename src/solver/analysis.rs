@@ -140,12 +140,12 @@ fn reference_length(system: &System) -> f64 {
     }
 }
 
-/// Norm used for convergence: translations relative to `length`, rotations in radians.
 /// A chord iteration is kept when its correction is at most this fraction of the previous one.
 const CHORD_CONTRACTION: f64 = 0.1;
 /// Chord iterations per step before the matrix is rebuilt regardless.
 const MAX_CHORD_ITERATIONS: usize = 6;
 
+/// Norm used for convergence: translations relative to `length`, rotations in radians.
 fn increment_norm(delta: &[f64], nodes: usize, length: f64) -> f64 {
     let mut worst: f64 = 0.0;
     for i in 0..nodes {
@@ -443,7 +443,7 @@ impl Integrator {
         }
     }
 
-    /// Advances `state` by one step; returns the Newton iterations used.
+    /// Advances `state` by one step; reports the full Newton and the chord iterations it took.
     pub fn step(
         &mut self,
         system: &mut System,
