@@ -639,6 +639,7 @@ fn section(what: &str, s: &SectionDeck) -> Result<Section, DeckError> {
         stiffness,
         mass,
         damping_s,
+        wagner: None,
     })
 }
 

@@ -350,3 +350,91 @@ fn static_cut_back_recovers_from_one_load_step() {
         "{tip:?}"
     );
 }
+
+/// Large twist of a thin strip (the trapeze effect): a 30 mm × 30 µm PET strip, 50 mm long,
+/// clamped at one end with its other end free to shorten, under an end torque M about its axis.
+/// The twist rate κ is uniform and solves M = GJκ + (Etb⁵/360)κ³ (Buckley 1914; GJ = Gbt³/3),
+/// which at this torque is 20× stiffer than the linear St-Venant answer. The element strains are
+/// exact for uniform twist, so the tolerance is the Newton tolerance's: 1e-6 relative.
+#[test]
+fn thin_strip_twist_stiffens_cubically() {
+    use flapsweep::solver::analysis::{solve_static, NewtonSettings, StaticSettings};
+    use flapsweep::solver::functions::TimeFunction;
+    use flapsweep::solver::model::{
+        BeamSpec, Endpoint, Joint, JointKind, Model, PointLoad, ReferenceLine,
+    };
+    use flapsweep::solver::system::{State, System};
+    use flapsweep::vehicle::thin_section::{Material, SectionProperties, Strip};
+    use nalgebra::{Matrix3, Vector3};
+
+    let (b, t, length) = (0.03, 30e-6, 0.05);
+    let (e, g) = (4e9, 1.45e9);
+    let props = SectionProperties::of(
+        &[Strip {
+            y_m: 0.0,
+            z_m: 0.0,
+            width_m: b,
+            thickness_m: t,
+            material: Material {
+                modulus_pa: e,
+                shear_modulus_pa: g,
+                density_kg_m3: 1400.0,
+            },
+        }],
+        None,
+    );
+    let gj = g * b * t.powi(3) / 3.0;
+    let cubic = e * t * b.powi(5) / 360.0;
+    let kappa_target: f64 = 1.0;
+    let torque = gj * kappa_target + cubic * kappa_target.powi(3);
+    let mut model = Model::default();
+    let beam = model
+        .add_beam(&BeamSpec {
+            graded_sections: Vec::new(),
+            name: "strip".into(),
+            line: ReferenceLine::Polyline(vec![Vector3::zeros(), Vector3::new(length, 0.0, 0.0)]),
+            elements: 4,
+            section_axis2: Some(Vector3::y()),
+            twist_rad: Vec::new(),
+            section: props.to_section(0.0),
+            stations: Vec::new(),
+        })
+        .expect("beam");
+    let nodes = model.beams[beam].nodes.clone();
+    model.joints.push(Joint {
+        name: "clamp".into(),
+        kind: JointKind::Clamp,
+        a: Endpoint::Ground,
+        b: Endpoint::Node(nodes[0]),
+        point: Vector3::zeros(),
+        frame: Matrix3::identity(),
+    });
+    let tip = *nodes.last().expect("tip");
+    model.point_loads.push(PointLoad {
+        node: tip,
+        force: Vector3::zeros(),
+        moment: Vector3::new(torque, 0.0, 0.0),
+        follower: false,
+        time: TimeFunction::Constant,
+    });
+    let mut system = System::new(model, Vec::new());
+    let mut state = State::reference(&system.model);
+    let settings = StaticSettings {
+        load_steps: 10,
+        max_cutbacks: 8,
+        time: 0.0,
+        newton: NewtonSettings {
+            max_iterations: 30,
+            tolerance: 1e-12,
+        },
+    };
+    solve_static(&mut system, &mut state, &settings, |_, _| {}).expect("static solve");
+    let twist = state.rotation[tip].scaled_axis().x;
+    let kappa = twist / length;
+    assert!(
+        (kappa - kappa_target).abs() < 1e-6 * kappa_target,
+        "κ = {kappa} rad/m, expected {kappa_target}"
+    );
+    // Without the trapeze terms the same torque would twist it 20× further.
+    assert!(torque / gj > 20.0 * kappa_target);
+}

@@ -866,6 +866,7 @@ mod tests {
                     stiffness: Matrix6::identity() * 100.0,
                     mass,
                     damping_s: Vector6::zeros(),
+                    wagner: None,
                 },
                 stations: vec![],
             })

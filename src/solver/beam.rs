@@ -7,9 +7,11 @@
 //! the current nodal frames), and rotations of any size are handled because the nodal rotations are
 //! quaternions and only the element-relative rotation (well below π) goes through a logarithm.
 //!
-//! Internal forces follow from the strain energy L/2 (ε−ε₀)ᵀC(ε−ε₀): f = Pᵀσ with
-//! P = [−T⁻¹(−d), T⁻¹(d)] and σ = C(ε−ε₀) + μ C ε̇ (stiffness-proportional damping). The tangent is
-//! exact: PᵀCP/L + [Z(−d,σ); Z(d,σ)] P, plus the rotation of the global-frame force components.
+//! Internal forces follow from the strain energy L/2 (ε−ε₀)ᵀC(ε−ε₀) (+ L·U_w, the trapeze terms of
+//! wide sections, `WagnerTerms`): f = Pᵀσ with P = [−T⁻¹(−d), T⁻¹(d)] and
+//! σ = C(ε−ε₀) + ∂U_w/∂ε + μ C ε̇ (stiffness-proportional damping). The tangent is exact:
+//! PᵀC_tP/L + [Z(−d,σ); Z(d,σ)] P with C_t = C + ∂²U_w/∂ε², plus the rotation of the global-frame
+//! force components.
 
 use nalgebra::{Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
 
@@ -42,7 +44,8 @@ pub fn strains(e: &BeamElement, a: &NodeView, b: &NodeView) -> Vector6<f64> {
 
 pub fn strain_energy(e: &BeamElement, a: &NodeView, b: &NodeView) -> f64 {
     let de = strains(e, a, b) - e.reference_strain;
-    0.5 * e.length * (de.transpose() * e.stiffness * de)[0]
+    let wagner = e.wagner.map_or(0.0, |w| w.energy(&de));
+    e.length * (0.5 * (de.transpose() * e.stiffness * de)[0] + wagner)
 }
 
 /// Internal forces and, if `tangent`, their derivatives.
@@ -58,7 +61,15 @@ pub fn evaluate(e: &BeamElement, a: &NodeView, b: &NodeView, tangent: bool) -> B
 
     let ra = a.r.to_rotation_matrix().into_inner();
     let rb = b.r.to_rotation_matrix().into_inner();
-    let mut sigma = e.stiffness * (d * inv_len - e.reference_strain);
+    let de = d * inv_len - e.reference_strain;
+    let mut sigma = e.stiffness * de;
+    // The constitutive tangent: C, plus the trapeze terms where the section has them.
+    let mut c_t = e.stiffness;
+    if let Some(w) = &e.wagner {
+        let (extra, tangent) = w.stress_and_tangent(&de);
+        sigma += extra;
+        c_t += tangent;
+    }
     let damped = e.damping_s.iter().any(|&m| m != 0.0);
     // μ C, used for both the damping stress and its tangent.
     let mut mu_c = Matrix6::zeros();
@@ -92,7 +103,7 @@ pub fn evaluate(e: &BeamElement, a: &NodeView, b: &NodeView, tangent: bool) -> B
         };
     }
     let (z_even, z_odd) = it.stress_derivative(&sigma);
-    let cp = e.stiffness * p * inv_len;
+    let cp = c_t * p * inv_len;
     let mut k_se3 = p.transpose() * cp;
     let za = (z_even - z_odd) * p;
     let zb = (z_even + z_odd) * p;
@@ -155,6 +166,14 @@ mod tests {
             stiffness: c,
             damping_s: Vector6::from_element(0.01),
             reference_strain: Vector6::new(1.0, 0.0, 0.0, 0.1, 0.0, 0.05),
+            // Trapeze terms large enough to matter at the test's strains, so the tangent test
+            // covers them.
+            wagner: Some(crate::solver::model::WagnerTerms {
+                b: 300.0,
+                b_z: 20.0,
+                b_y: -35.0,
+                d: 900.0,
+            }),
         }
     }
 

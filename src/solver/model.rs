@@ -55,6 +55,58 @@ pub struct Section {
     pub stiffness: Matrix6<f64>,
     pub mass: Matrix6<f64>,
     pub damping_s: Vector6<f64>,
+    /// The trapeze (Wagner) effect of wide thin sections, if modelled.
+    pub wagner: Option<WagnerTerms>,
+}
+
+/// The trapeze effect: under a twist κ₁ about the reference line a fibre at distance r from it
+/// runs on a helix and stretches by ½r²κ₁², so the axial strain is ε₁ + zκ₂ − yκ₃ + ½r²κ₁². With
+/// the section integrals below, the strain energy per length gains
+/// U_w = ½κ₁²(B ε₁ + B_z κ₂ − B_y κ₃) + ⅛Dκ₁⁴. It makes a wide strip stiffen in twist (a thin strip
+/// twisted with free ends: M = GJκ + Etb⁵κ³/360) and is what keeps a membrane wing hinged at its
+/// leading edge from twisting freely; a linear 6×6 section misses it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WagnerTerms {
+    /// ∫E r² dA.
+    pub b: f64,
+    /// ∫E r² z dA and ∫E r² y dA.
+    pub b_z: f64,
+    pub b_y: f64,
+    /// ∫E r⁴ dA.
+    pub d: f64,
+}
+
+impl WagnerTerms {
+    fn axial(&self, eps: &Vector6<f64>) -> f64 {
+        self.b * eps[0] + self.b_z * eps[4] - self.b_y * eps[5]
+    }
+
+    /// U_w at strains `eps` (relative to the reference).
+    pub fn energy(&self, eps: &Vector6<f64>) -> f64 {
+        let k = eps[3];
+        0.5 * k * k * self.axial(eps) + 0.125 * self.d * k.powi(4)
+    }
+
+    /// ∂U_w/∂ε and ∂²U_w/∂ε².
+    pub fn stress_and_tangent(&self, eps: &Vector6<f64>) -> (Vector6<f64>, Matrix6<f64>) {
+        let k = eps[3];
+        let half = 0.5 * k * k;
+        let stress = Vector6::new(
+            half * self.b,
+            0.0,
+            0.0,
+            k * self.axial(eps) + 0.5 * self.d * k.powi(3),
+            half * self.b_z,
+            -half * self.b_y,
+        );
+        let mut t = Matrix6::zeros();
+        t[(3, 3)] = self.axial(eps) + 1.5 * self.d * k * k;
+        for (i, v) in [(0, self.b), (4, self.b_z), (5, -self.b_y)] {
+            t[(3, i)] = k * v;
+            t[(i, 3)] = k * v;
+        }
+        (stress, t)
+    }
 }
 
 impl Section {
@@ -109,6 +161,7 @@ pub struct BeamElement {
     pub damping_s: Vector6<f64>,
     /// Reference strains (unit axial stretch, initial twist and curvature): log(H_A⁰⁻¹H_B⁰)/L.
     pub reference_strain: Vector6<f64>,
+    pub wagner: Option<WagnerTerms>,
 }
 
 /// A named beam: its nodes in order along the reference line, with their arc lengths.
@@ -573,6 +626,7 @@ impl Model {
                 length,
                 stiffness: section.stiffness,
                 damping_s: section.damping_s,
+                wagner: section.wagner,
                 reference_strain: d0 / length,
             });
             element_ids.push(self.elements.len() - 1);

@@ -717,6 +717,7 @@ mod tests {
                     stiffness: c,
                     mass: m,
                     damping_s: Vector6::from_element(0.01),
+                    wagner: None,
                 },
                 stations: vec![],
             })

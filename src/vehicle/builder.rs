@@ -33,7 +33,8 @@ use crate::aero::coefficients::Dickinson;
 use crate::aero::surface::{strips, Air, LiftingSurface, StripLayout, SurfaceSpec};
 use crate::solver::functions::{Motion, MotionKind, TimeFunction};
 use crate::solver::model::{
-    frame_with_axis, BeamSpec, Endpoint, HingeStop, Joint, JointKind, Model, ReferenceLine, Section,
+    frame_with_axis, BeamSpec, Endpoint, HingeStop, Joint, JointKind, Model, ReferenceLine,
+    Section, WagnerTerms,
 };
 use crate::vehicle::design::Design;
 use crate::vehicle::thin_section::{Material, SectionProperties, Sleeve, Strip};
@@ -153,7 +154,16 @@ pub fn wing_section_properties(d: &Design, x: f64, normal_side: f64) -> SectionP
         thickness_m: t_m,
         material: membrane,
     };
-    SectionProperties::of(&parts, Some(&sleeve))
+    let mut props = SectionProperties::of(&parts, Some(&sleeve));
+    // Of the trapeze terms only the quartic one is kept: the fibres' stretching ½y²κ₁² about the
+    // rod, which resists twist whatever the load. The couplings to axial strain and bending would
+    // make the twist stiffness fall, and turn negative, wherever in-plane bending compresses the
+    // trailing edge; a membrane wrinkles instead of carrying that compression, so they are dropped.
+    props.wagner = WagnerTerms {
+        d: props.wagner.d,
+        ..WagnerTerms::default()
+    };
+    props
 }
 
 fn scaled(mut s: Section, factor: f64) -> Section {

@@ -140,7 +140,7 @@ impl Default for Design {
             elements: 12,
             aero_stations: 125,
             inflow_states: 6,
-            steps_per_cycle: 200,
+            steps_per_cycle: 400,
             min_cycles: 3,
             max_cycles: 10,
             periodic_tolerance: 0.005,

@@ -14,13 +14,17 @@
 //! GJ = Σ G w t³/3 (open strips) + G 4A²t/perimeter (closed sleeve)
 //! ```
 //!
+//! The trapeze terms (`WagnerTerms`: ∫E r², ∫E r² y, ∫E r² z, ∫E r⁴ about the rod axis) come from
+//! the same parts; for a membrane hinged at its leading edge they, not GJ, set how far the wing
+//! twists under load (r reaches the whole chord).
+//!
 //! Shear stiffnesses are G A with the thin-strip factor 5/6. This is the closed-form replacement
 //! for VABS the paper used (physics.md §8): exact for the idealised thin parts, blind to warping
 //! coupling and to the membrane's wrinkling.
 
 use nalgebra::{Matrix3, Matrix6, Vector6};
 
-use crate::solver::model::Section;
+use crate::solver::model::{Section, WagnerTerms};
 
 /// An isotropic (or, for veins, along-the-fibre) material in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,6 +76,7 @@ pub struct SectionProperties {
     pub inertia_zz: f64,
     pub inertia_yy: f64,
     pub inertia_yz: f64,
+    pub wagner: WagnerTerms,
 }
 
 const SHEAR_FACTOR: f64 = 5.0 / 6.0;
@@ -105,6 +110,18 @@ impl SectionProperties {
             p.inertia_zz += rho * (own_zz + area * s.z_m * s.z_m);
             p.inertia_yy += rho * (own_yy + area * s.y_m * s.y_m);
             p.inertia_yz += rho * area * s.y_m * s.z_m;
+            // Exact integrals along the strip's width (thin in z): r² = u² + z², u the chordwise
+            // coordinate.
+            let z2 = s.z_m * s.z_m;
+            let (lo, hi) = (s.y_m - 0.5 * s.width_m, s.y_m + 0.5 * s.width_m);
+            let span = |f: &dyn Fn(f64) -> f64| f(hi) - f(lo);
+            let r2 = s.thickness_m * span(&|u| u.powi(3) / 3.0 + z2 * u);
+            p.wagner.b += e * r2;
+            p.wagner.b_z += e * r2 * s.z_m;
+            p.wagner.b_y += e * s.thickness_m * span(&|u| u.powi(4) / 4.0 + 0.5 * z2 * u * u);
+            p.wagner.d += e
+                * s.thickness_m
+                * span(&|u| u.powi(5) / 5.0 + 2.0 * z2 * u.powi(3) / 3.0 + z2 * z2 * u);
         }
         if let Some(s) = sleeve {
             let (e, g, rho) = (
@@ -126,6 +143,8 @@ impl SectionProperties {
             p.mass_per_length += rho * area;
             p.inertia_zz += rho * own;
             p.inertia_yy += rho * own;
+            p.wagner.b += e * area * r * r;
+            p.wagner.d += e * area * r.powi(4);
         }
         if p.mass_per_length > 0.0 {
             p.mass_centre_y = mass_y / p.mass_per_length;
@@ -177,6 +196,7 @@ impl SectionProperties {
             stiffness: k,
             mass,
             damping_s: Vector6::repeat(damping_s),
+            wagner: (self.wagner.d > 0.0).then_some(self.wagner),
         }
     }
 }
@@ -304,6 +324,33 @@ mod tests {
         assert!(close(p.mass_per_length, 1400.0 * 2.0 * pi * r * t, 1e-12));
         let open = 1.45e9 * (2.0 * pi * r) * t.powi(3) / 3.0;
         assert!(close(p.gj / open, 3.0 * (r / t).powi(2), 1e-12));
+    }
+
+    /// Trapeze terms of a strip centred on the reference line: ∫E r² = Etb³/12, ∫E r⁴ = Etb⁵/80,
+    /// and twisting it with free ends (axial force zero, ε₁ = −κ²B/2EA) gives the classical
+    /// cubic torque Etb⁵κ³/360 (the classical thin-strip result, Buckley 1914: with N = 0,
+    /// M = κ³(D/2 − B²/2EA) = Etb⁵κ³(1/160 − 1/288)), exact. Hinged at one edge instead (u from 0 to b) the same strip has ∫E r⁴ = Etb⁵/5,
+    /// 16× more.
+    #[test]
+    fn wagner_terms_give_the_thin_strip_cubic_torque() {
+        let (b, t) = (0.03, 30e-6);
+        let strip = |y: f64| Strip {
+            y_m: y,
+            z_m: 0.0,
+            width_m: b,
+            thickness_m: t,
+            material: PET,
+        };
+        let e = 4e9;
+        let p = SectionProperties::of(&[strip(0.0)], None);
+        assert!(close(p.wagner.b, e * t * b.powi(3) / 12.0, 1e-12));
+        assert!(close(p.wagner.d, e * t * b.powi(5) / 80.0, 1e-12));
+        assert!(p.wagner.b_y.abs() < 1e-12 * e * t * b.powi(4));
+        let cubic = 0.5 * p.wagner.d - p.wagner.b * p.wagner.b / (2.0 * p.ea);
+        assert!(close(cubic, e * t * b.powi(5) / 360.0, 1e-12), "{cubic}");
+        let hinged = SectionProperties::of(&[strip(0.5 * b)], None);
+        assert!(close(hinged.wagner.d, e * t * b.powi(5) / 5.0, 1e-12));
+        assert!(close(hinged.wagner.b_y, e * t * b.powi(4) / 4.0, 1e-12));
     }
 
     /// The 6×6 matrices carry the sums where the beam expects them: the mass matrix passes the
