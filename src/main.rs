@@ -76,6 +76,20 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run the seed vehicle through the paper's validation cases (the 9–13.5 Hz sweep, flexible and
+    /// rigid; the 12.5–15.5 Hz climb study; 14 Hz histories), print the table and draw the
+    /// figures of docs/validation.md.
+    Validate {
+        /// The vehicle config.
+        #[arg(long, default_value = "configs/vehicles/seed.toml")]
+        config: PathBuf,
+        /// Where the SVG figures go.
+        #[arg(long, default_value = "docs/figures")]
+        out_dir: PathBuf,
+        /// Worker threads for the independent runs.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+    },
 }
 
 fn main() {
@@ -117,7 +131,199 @@ fn run() -> Result<()> {
             filter_hz,
             quiet,
         ),
+        Command::Validate {
+            config,
+            out_dir,
+            threads,
+        } => validate(&config, &out_dir, threads),
     }
+}
+
+/// The paper's validation cases for a vehicle config (docs/validation.md).
+fn validate(config: &std::path::Path, out_dir: &std::path::Path, threads: usize) -> Result<()> {
+    use flapsweep::vehicle::design::Design;
+    use flapsweep::vehicle::simulate::{low_pass, simulate, VehicleResult};
+    let text = read_deck(config)?;
+    let base = Design::from_toml(&text).with_context(|| format!("in {}", config.display()))?;
+    // physics.md Gaps 13: the 12 sweep frequencies; §12: the climb study.
+    let sweep: Vec<f64> = (0..12).map(|i| 9.0 + 4.5 * i as f64 / 11.0).collect();
+    let climb: Vec<f64> = (0..7).map(|i| 12.5 + 0.5 * i as f64).collect();
+    let mut jobs: Vec<(f64, bool)> = sweep
+        .iter()
+        .flat_map(|&f| [(f, false), (f, true)])
+        .collect();
+    jobs.extend(climb.iter().map(|&f| (f, false)));
+    jobs.push((14.0, false));
+    jobs.push((14.0, true));
+    jobs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    jobs.dedup();
+    let design_for = |(f, rigid): (f64, bool)| -> Result<Design> {
+        let mut o = serde_json::Map::new();
+        o.insert("frequency_hz".into(), f.into());
+        o.insert("rigid_wing".into(), rigid.into());
+        base.with_overrides(&o).context("validation design")
+    };
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results = std::sync::Mutex::new(Vec::<((f64, bool), Result<VehicleResult, String>)>::new());
+    std::thread::scope(|scope| {
+        for _ in 0..threads.max(1) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(&job) = jobs.get(i) else { break };
+                let outcome = design_for(job).map_err(|e| format!("{e:#}")).and_then(|d| {
+                    simulate(&d, &mut |_| true, &|| false).map_err(|e| e.to_string())
+                });
+                eprintln!(
+                    "{:>5.2} Hz {:<8} {}",
+                    job.0,
+                    if job.1 { "rigid" } else { "flexible" },
+                    match &outcome {
+                        Ok(r) => format!("{:.3} gf", r.summary.mean_thrust_gf),
+                        Err(e) => format!("failed: {e}"),
+                    }
+                );
+                if let Ok(mut all) = results.lock() {
+                    all.push((job, outcome));
+                }
+            });
+        }
+    });
+    let results = results
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("a validation worker panicked"))?;
+    let find = |f: f64, rigid: bool| {
+        results
+            .iter()
+            .find(|((g, r), _)| (g - f).abs() < 1e-9 && *r == rigid)
+            .and_then(|(_, o)| o.as_ref().ok())
+    };
+    let thrust = |freqs: &[f64], rigid: bool| -> Vec<(f64, f64)> {
+        freqs
+            .iter()
+            .filter_map(|&f| find(f, rigid).map(|r| (f, r.summary.mean_thrust_gf)))
+            .collect()
+    };
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "| f (Hz) | flexible (gf) | rigid (gf) | flexible/rigid | periodic (flex, rigid) |"
+    )?;
+    writeln!(out, "|---|---|---|---|---|")?;
+    let mut all_freqs: Vec<f64> = jobs.iter().map(|j| j.0).collect();
+    all_freqs.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    for &f in &all_freqs {
+        let cell = |r: Option<&VehicleResult>| {
+            r.map_or("–".to_string(), |r| {
+                format!("{:.2}", r.summary.mean_thrust_gf)
+            })
+        };
+        let (fl, ri) = (find(f, false), find(f, true));
+        let ratio = match (fl, ri) {
+            (Some(a), Some(b)) => {
+                format!("{:.3}", a.summary.mean_thrust_gf / b.summary.mean_thrust_gf)
+            }
+            _ => "–".into(),
+        };
+        let periodic = |r: Option<&VehicleResult>| {
+            r.map_or("–", |r| if r.diagnostics.periodic { "yes" } else { "no" })
+        };
+        writeln!(
+            out,
+            "| {f:.2} | {} | {} | {ratio} | {}, {} |",
+            cell(fl),
+            cell(ri),
+            periodic(fl),
+            periodic(ri)
+        )?;
+    }
+    std::fs::create_dir_all(out_dir)
+        .with_context(|| format!("cannot create {}", out_dir.display()))?;
+    let weight = base.body_mass_g() + find(14.0, false).map_or(0.0, |r| r.summary.wing_mass_g);
+    let proxy: Vec<(f64, f64)> = (0..=40)
+        .map(|i| {
+            let f = 9.0 + 6.5 * i as f64 / 40.0;
+            (f, 12.8 * (f / 10.6).powi(2))
+        })
+        .collect();
+    let svg = flapsweep::plot::render_chart(
+        "Mean thrust against flapping frequency",
+        "flapping frequency (Hz)",
+        "mean thrust (gf)",
+        &[
+            ("flexible (sweep and climb)".into(), {
+                let mut v = thrust(&all_freqs, false);
+                v.sort_by(|a, b| a.0.total_cmp(&b.0));
+                v
+            }),
+            ("rigid".into(), thrust(&sweep, true)),
+            ("12.8 gf·(f/10.6)², the paper's proxy".into(), proxy),
+            (
+                format!("vehicle weight {weight:.1} g"),
+                vec![(9.0, weight), (15.5, weight)],
+            ),
+        ],
+        &[
+            ("paper, measured (10.6 Hz)".into(), vec![(10.6, 12.8)]),
+            (
+                "paper, computed flexible".into(),
+                vec![(10.6, 12.5), (14.0, 23.05)],
+            ),
+            ("paper, computed rigid".into(), vec![(14.0, 18.69)]),
+        ],
+    );
+    write_plot(&out_dir.join("validation-thrust.svg"), svg)?;
+    let history = |rigid: bool,
+                   column: fn(&flapsweep::vehicle::simulate::History) -> &Vec<f64>,
+                   filter: bool| {
+        find(14.0, rigid).map_or(Vec::new(), |r| {
+            let h = &r.history;
+            let n = r.design.steps_per_cycle;
+            let len = h.t_s.len();
+            let dt = 1.0 / (r.design.frequency_hz * n as f64);
+            let values = if filter {
+                low_pass(column(h), 100.0, dt)
+            } else {
+                column(h).clone()
+            };
+            let t0 = h.t_s[len - n];
+            (len - n..len)
+                .map(|i| ((h.t_s[i] - t0) * r.design.frequency_hz, values[i]))
+                .collect()
+        })
+    };
+    let svg = flapsweep::plot::render_chart(
+        "14 Hz: thrust over the last cycle, low-passed at 100 Hz",
+        "t/T",
+        "thrust (gf)",
+        &[
+            ("flexible".into(), history(false, |h| &h.thrust_gf, true)),
+            ("rigid".into(), history(true, |h| &h.thrust_gf, true)),
+        ],
+        &[],
+    );
+    write_plot(&out_dir.join("validation-thrust-14hz.svg"), svg)?;
+    let svg = flapsweep::plot::render_chart(
+        "14 Hz: rod-tip angular velocity about the flapping axis",
+        "t/T",
+        "angular velocity (rad/s)",
+        &[
+            (
+                "flexible".into(),
+                history(false, |h| &h.tip_angular_velocity_rad_s, false),
+            ),
+            (
+                "rigid".into(),
+                history(true, |h| &h.tip_angular_velocity_rad_s, false),
+            ),
+        ],
+        &[],
+    );
+    write_plot(&out_dir.join("validation-tip-omega-14hz.svg"), svg)?;
+    let failed = results.iter().filter(|(_, o)| o.is_err()).count();
+    if failed > 0 {
+        anyhow::bail!("{failed} validation runs failed");
+    }
+    Ok(())
 }
 
 fn simulate(

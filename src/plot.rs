@@ -1,5 +1,6 @@
-//! SVG plots of run results (plotters, rendered to a string): probe displacement histories for
-//! static and dynamic runs, the frequency spectrum for modal runs. The caller writes the file.
+//! SVG plots (plotters, rendered to a string): probe displacement histories for static and
+//! dynamic runs, the frequency spectrum for modal runs, section load histories, and general
+//! line-and-marker charts (the vehicle validation figures). The caller writes the file.
 
 use plotters::prelude::*;
 
@@ -177,4 +178,66 @@ fn lines(
         .border_style(BLACK)
         .draw()
         .map_err(|e| e.to_string())
+}
+
+/// One chart of lines and, drawn over them, marker series (measured or published points).
+pub fn render_chart(
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+    markers: &[(String, Vec<(f64, f64)>)],
+) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let all = || series.iter().chain(markers).flat_map(|(_, p)| p.iter());
+        let (x0, x1) = bounds(all().map(|q| q.0));
+        let (y0, y1) = bounds(all().map(|q| q.1).chain([0.0]));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(16)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (i, (name, points)) in series.iter().enumerate() {
+            let c = COLOURS[i % COLOURS.len()];
+            chart
+                .draw_series(LineSeries::new(points.iter().copied(), c.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(name)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                });
+        }
+        const MARKERS: [RGBColor; 3] = [
+            RGBColor(0, 0, 0),
+            RGBColor(255, 127, 14),
+            RGBColor(127, 127, 127),
+        ];
+        for (i, (name, points)) in markers.iter().enumerate() {
+            let c = MARKERS[i % MARKERS.len()];
+            chart
+                .draw_series(points.iter().map(|&p| Circle::new(p, 5, c.filled())))
+                .map_err(|e| e.to_string())?
+                .label(name)
+                .legend(move |(x, y)| Circle::new((x + 9, y), 5, c.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
 }

@@ -1,0 +1,162 @@
+//! The seed vehicle against the paper's numbers (physics.md §12; docs/validation.md). Bands the
+//! model does not reach yet are `#[ignore]`d with the reason, as the issue asks, not forced by
+//! tuning.
+
+use flapsweep::vehicle::design::Design;
+use flapsweep::vehicle::simulate::{simulate, VehicleResult};
+
+fn seed_at(frequency_hz: f64, rigid: bool) -> VehicleResult {
+    let mut overrides = serde_json::Map::new();
+    overrides.insert("frequency_hz".into(), frequency_hz.into());
+    overrides.insert("rigid_wing".into(), rigid.into());
+    let design = Design::default()
+        .with_overrides(&overrides)
+        .expect("valid design");
+    simulate(&design, &mut |_| true, &|| false).expect("simulation")
+}
+
+/// Maxima of |ω_tip| above 20 % of the cycle's peak in each half stroke of the last cycle (half
+/// strokes split where the stroke angle turns).
+fn maxima_per_half_stroke(r: &VehicleResult) -> Vec<usize> {
+    let n = r.design.steps_per_cycle;
+    let h = &r.history;
+    let len = h.t_s.len();
+    let stroke = &h.stroke_deg[len - n..];
+    let w: Vec<f64> = h.tip_angular_velocity_rad_s[len - n..]
+        .iter()
+        .map(|v| v.abs())
+        .collect();
+    let peak = w.iter().fold(0.0f64, |m, v| m.max(*v));
+    let mut counts = Vec::new();
+    let mut current = 0;
+    for i in 1..n - 1 {
+        let turning = (stroke[i] - stroke[i - 1]) * (stroke[i + 1] - stroke[i]) < 0.0;
+        if turning {
+            counts.push(current);
+            current = 0;
+        }
+        if w[i] > w[i - 1] && w[i] >= w[i + 1] && w[i] > 0.2 * peak {
+            current += 1;
+        }
+    }
+    counts
+}
+
+/// 14 Hz: the flexible wing out-lifts the rigid one by the paper's 23.05/18.69 = 1.23 ± 0.08; the
+/// flexible tip deflects by millimetres while the rigid one stays within 1e-2 mm of rigid flapping;
+/// the flexible tip's angular velocity has at least two maxima per half stroke, the rigid wing's
+/// one (physics.md §12, items 2 and 5).
+#[test]
+fn flexible_and_rigid_wings_at_14_hz() {
+    let flexible = seed_at(14.0, false);
+    let rigid = seed_at(14.0, true);
+    let (tf, tr) = (
+        flexible.summary.mean_thrust_gf,
+        rigid.summary.mean_thrust_gf,
+    );
+    assert!(tr < tf, "rigid {tr} gf must be below flexible {tf} gf");
+    let ratio = tf / tr;
+    assert!(
+        (1.15..=1.31).contains(&ratio),
+        "flexible/rigid = {ratio:.3} ({tf:.2} / {tr:.2} gf), paper 1.23 ± 0.08"
+    );
+    assert!(flexible.summary.tip_displacement_mm > 1.0);
+    assert!(rigid.summary.tip_displacement_mm < 1e-2);
+    let flexible_maxima = maxima_per_half_stroke(&flexible);
+    let rigid_maxima = maxima_per_half_stroke(&rigid);
+    assert!(
+        flexible_maxima.iter().all(|&c| c >= 2),
+        "flexible: {flexible_maxima:?}"
+    );
+    assert!(
+        rigid_maxima.iter().all(|&c| c <= 1),
+        "rigid: {rigid_maxima:?}"
+    );
+}
+
+/// 10.6 Hz flexible: 12.5 gf ± 5 % (the paper's computation; 12.8 gf measured).
+#[test]
+#[ignore = "the model gives 6.4 gf, about half: docs/validation.md, 'Why the thrust is low'"]
+fn hover_thrust_at_10_6_hz() {
+    let t = seed_at(10.6, false).summary.mean_thrust_gf;
+    assert!((t - 12.5).abs() <= 0.05 * 12.5, "{t} gf");
+}
+
+/// 14 Hz: flexible 23.05 gf and rigid 18.69 gf, each ± 10 %.
+#[test]
+#[ignore = "the model gives 12.7 and 10.1 gf, about 55 % of the paper's: docs/validation.md"]
+fn thrust_at_14_hz() {
+    let tf = seed_at(14.0, false).summary.mean_thrust_gf;
+    let tr = seed_at(14.0, true).summary.mean_thrust_gf;
+    assert!((tf - 23.05).abs() <= 0.1 * 23.05, "{tf} gf");
+    assert!((tr - 18.69).abs() <= 0.1 * 18.69, "{tr} gf");
+}
+
+/// Runs the seed at each (frequency, rigid) on two threads.
+fn seed_runs(cases: &[(f64, bool)]) -> Vec<VehicleResult> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results = std::sync::Mutex::new(vec![None; cases.len()]);
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(&(f, rigid)) = cases.get(i) else {
+                    break;
+                };
+                let r = seed_at(f, rigid);
+                results.lock().expect("results")[i] = Some(r);
+            });
+        }
+    });
+    results
+        .into_inner()
+        .expect("results")
+        .into_iter()
+        .map(|r| r.expect("every case ran"))
+        .collect()
+}
+
+/// The 9–13.5 Hz sweep, 12 points (physics.md Gaps 13): flexible thrust rises monotonically, the
+/// rigid wing is below the flexible one at every frequency, and the gap grows with frequency (the
+/// last point's gap larger than the first's; physics.md §12 item 3).
+#[test]
+fn frequency_sweep_flexible_above_rigid() {
+    let freqs: Vec<f64> = (0..12).map(|i| 9.0 + 4.5 * i as f64 / 11.0).collect();
+    let cases: Vec<(f64, bool)> = freqs
+        .iter()
+        .flat_map(|&f| [(f, false), (f, true)])
+        .collect();
+    let runs = seed_runs(&cases);
+    let thrust: Vec<(f64, f64)> = runs
+        .chunks(2)
+        .map(|p| (p[0].summary.mean_thrust_gf, p[1].summary.mean_thrust_gf))
+        .collect();
+    for w in thrust.windows(2) {
+        assert!(w[1].0 > w[0].0, "flexible thrust must rise: {thrust:?}");
+    }
+    assert!(
+        thrust.iter().all(|(f, r)| r < f),
+        "rigid below flexible: {thrust:?}"
+    );
+    let gap = |i: usize| thrust[i].0 - thrust[i].1;
+    assert!(gap(11) > gap(0), "the gap grows: {thrust:?}");
+}
+
+/// Climb: over 12.5–15.5 Hz in 0.5 Hz steps thrust crosses the vehicle's 23.2 g between 13.5 and
+/// 14.5 Hz (physics.md §12 item 4).
+#[test]
+#[ignore = "thrust reaches only 16.4 gf at 15.5 Hz, below the 23.1 g weight: docs/validation.md"]
+fn climb_crosses_the_weight_near_14_hz() {
+    let freqs: Vec<f64> = (0..7).map(|i| 12.5 + 0.5 * i as f64).collect();
+    let cases: Vec<(f64, bool)> = freqs.iter().map(|&f| (f, false)).collect();
+    let runs = seed_runs(&cases);
+    let weight = runs[0].summary.vehicle_mass_g;
+    let crossing = runs
+        .windows(2)
+        .position(|w| w[0].summary.mean_thrust_gf < weight && w[1].summary.mean_thrust_gf >= weight)
+        .map(|i| freqs[i]);
+    assert!(
+        crossing.is_some_and(|f| (13.5..14.5).contains(&f)),
+        "crossing after {crossing:?} Hz"
+    );
+}
