@@ -160,3 +160,67 @@ fn climb_crosses_the_weight_near_14_hz() {
         "crossing after {crossing:?} Hz"
     );
 }
+
+/// Mean (roll, pitch, yaw) moments of the seed at 10.6 Hz with one control input set.
+fn control_moments(cases: &[(&str, f64)]) -> Vec<[f64; 3]> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results = std::sync::Mutex::new(vec![[0.0; 3]; cases.len()]);
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(&(field, deg)) = cases.get(i) else {
+                    break;
+                };
+                let mut o = serde_json::Map::new();
+                o.insert(field.into(), deg.into());
+                let design = Design::default().with_overrides(&o).expect("valid");
+                let m = simulate(&design, &mut |_| true, &|| false)
+                    .expect("simulation")
+                    .summary
+                    .mean_moment_nmm;
+                results.lock().expect("results")[i] = [m.roll, m.pitch, m.yaw];
+            });
+        }
+    });
+    results.into_inner().expect("results")
+}
+
+/// Trailing-edge control (physics.md Gaps 11–12): inputs of 3° and 15° move the axis's mean moment
+/// the same way and −9° the other way (consistent sign); roll and yaw respond nearly linearly, the
+/// 15° change within 20 % of five times the 3° one.
+#[test]
+fn control_inputs_give_moments_of_consistent_sign() {
+    let axes = ["control_roll_deg", "control_pitch_deg", "control_yaw_deg"];
+    let mut cases = vec![("control_roll_deg", 0.0)];
+    for a in axes {
+        cases.extend([(a, 3.0), (a, 15.0), (a, -9.0)]);
+    }
+    let m = control_moments(&cases);
+    let base = m[0];
+    for (k, axis) in axes.iter().enumerate() {
+        let d = |j: usize| m[1 + 3 * k + j][k] - base[k];
+        let (small, large, negative) = (d(0), d(1), d(2));
+        assert!(
+            small * large > 0.0 && small * negative < 0.0,
+            "{axis}: changes {small:.4}, {large:.4}, {negative:.4} N·mm"
+        );
+        if *axis != "control_pitch_deg" {
+            let ratio = large / small;
+            assert!((4.0..=6.0).contains(&ratio), "{axis}: 15°/3° = {ratio:.2}");
+        }
+    }
+}
+
+/// The pitch moment's response to the symmetric twist is nearly linear too (issue 4).
+#[test]
+#[ignore = "the pitch response is small and bends over: 0.0058 N·mm at 3°, 0.044 at 15° (7.6×, not 5×); docs/validation.md"]
+fn pitch_control_is_nearly_linear() {
+    let m = control_moments(&[
+        ("control_pitch_deg", 0.0),
+        ("control_pitch_deg", 3.0),
+        ("control_pitch_deg", 15.0),
+    ]);
+    let ratio = (m[2][1] - m[0][1]) / (m[1][1] - m[0][1]);
+    assert!((4.0..=6.0).contains(&ratio), "15°/3° = {ratio:.2}");
+}

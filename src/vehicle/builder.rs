@@ -201,13 +201,17 @@ fn control_motions(d: &Design) -> [Motion; 2] {
         twist(d.control_roll_deg),
     );
     let period = 1.0 / d.frequency_hz;
+    // Each control revolute turns about its own wing's span axis, ±y. The mirror image of a turn
+    // β about +y (right wing) is the same turn about +y, i.e. −β about the left wing's −y: so a
+    // symmetric input (pitch) takes opposite signs on the two wings and an antisymmetric one
+    // (yaw, roll) the same sign.
     [1.0, -1.0].map(|side| Motion {
         kind: MotionKind::Sinusoid {
-            amplitude_rad: side * roll,
+            amplitude_rad: roll,
             frequency_hz: d.frequency_hz,
             // cos 2πft = sin(2πft + π/2).
             phase_rad: std::f64::consts::FRAC_PI_2,
-            offset_rad: pitch + side * yaw,
+            offset_rad: side * pitch + yaw,
         },
         ramp_s: period,
     })
