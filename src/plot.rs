@@ -96,7 +96,7 @@ pub fn render(output: &RunOutput) -> Result<String, String> {
                     .chain([0.0]),
             );
             series.retain(|(_, p)| p.iter().any(|(_, v)| v.abs() >= 1e-12 * (y1 - y0)));
-            lines(&root, &title, x_desc, "probe displacement", &series)?;
+            lines(&root, &title, x_desc, "probe displacement", &series, &[])?;
         }
         root.present().map_err(|e| e.to_string())?;
     }
@@ -125,32 +125,26 @@ pub fn render_section(title: &str, h: &SectionHistory) -> Result<String, String>
             "time",
             "per unit span",
             &series,
+            &[],
         )?;
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)
 }
 
-/// Named (x, y) series as lines with a legend, axes fitted to the data (and to y = 0).
+/// Named (x, y) series as lines and marker series as dots, with a legend, axes fitted to the data
+/// (and to y = 0).
 fn lines(
     root: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
     title: &str,
     x_desc: &str,
     y_desc: &str,
     series: &[(String, Vec<(f64, f64)>)],
+    markers: &[(String, Vec<(f64, f64)>)],
 ) -> Result<(), String> {
-    let (x0, x1) = bounds(
-        series
-            .iter()
-            .flat_map(|(_, p)| p.iter().map(|q| q.0))
-            .chain([0.0]),
-    );
-    let (y0, y1) = bounds(
-        series
-            .iter()
-            .flat_map(|(_, p)| p.iter().map(|q| q.1))
-            .chain([0.0]),
-    );
+    let all = || series.iter().chain(markers).flat_map(|(_, p)| p.iter());
+    let (x0, x1) = bounds(all().map(|q| q.0));
+    let (y0, y1) = bounds(all().map(|q| q.1).chain([0.0]));
     let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 20))
         .margin(16)
@@ -172,6 +166,19 @@ fn lines(
             .label(name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
     }
+    const MARKERS: [RGBColor; 3] = [
+        RGBColor(0, 0, 0),
+        RGBColor(255, 127, 14),
+        RGBColor(127, 127, 127),
+    ];
+    for (i, (name, points)) in markers.iter().enumerate() {
+        let c = MARKERS[i % MARKERS.len()];
+        chart
+            .draw_series(points.iter().map(|&p| Circle::new(p, 5, c.filled())))
+            .map_err(|e| e.to_string())?
+            .label(name)
+            .legend(move |(x, y)| Circle::new((x + 9, y), 5, c.filled()));
+    }
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
@@ -192,51 +199,7 @@ pub fn render_chart(
     {
         let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let all = || series.iter().chain(markers).flat_map(|(_, p)| p.iter());
-        let (x0, x1) = bounds(all().map(|q| q.0));
-        let (y0, y1) = bounds(all().map(|q| q.1).chain([0.0]));
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 20))
-            .margin(16)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc(x_desc)
-            .y_desc(y_desc)
-            .draw()
-            .map_err(|e| e.to_string())?;
-        for (i, (name, points)) in series.iter().enumerate() {
-            let c = COLOURS[i % COLOURS.len()];
-            chart
-                .draw_series(LineSeries::new(points.iter().copied(), c.stroke_width(2)))
-                .map_err(|e| e.to_string())?
-                .label(name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-                });
-        }
-        const MARKERS: [RGBColor; 3] = [
-            RGBColor(0, 0, 0),
-            RGBColor(255, 127, 14),
-            RGBColor(127, 127, 127),
-        ];
-        for (i, (name, points)) in markers.iter().enumerate() {
-            let c = MARKERS[i % MARKERS.len()];
-            chart
-                .draw_series(points.iter().map(|&p| Circle::new(p, 5, c.filled())))
-                .map_err(|e| e.to_string())?
-                .label(name)
-                .legend(move |(x, y)| Circle::new((x + 9, y), 5, c.filled()));
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
+        lines(&root, title, x_desc, y_desc, series, markers)?;
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)

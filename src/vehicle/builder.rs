@@ -21,11 +21,11 @@
 //! so the geometric angle of attack is 90° minus the pitch about the leading edge.
 //!
 //! Control (physics.md Gaps 11–12): a rod turned by δ moves the root trailing edge by r_op sin δ,
-//! a root twist β = atan(r_op sin δ / c_root). Pitch turns both rods the same way (a constant β,
-//! same sign on both wings); yaw turns them oppositely (constant β of opposite signs); roll
-//! modulates the twist with the stroke, β(t) = ±β_roll cos 2πft (the trailing edge tightens in
-//! both half strokes on one side and loosens on the other), which changes the two wings' thrust
-//! in opposite senses.
+//! a root twist β = atan(r_op sin δ / c_root). Pitch turns the two rods as mirror images (a
+//! constant β, the left wing's the mirror of the right's); yaw turns them oppositely (constant β,
+//! anti-mirrored); roll modulates an anti-mirrored twist with the stroke, β(t) = β_roll cos 2πft
+//! (the trailing edge tightens in both half strokes on one side and loosens on the other), which
+//! changes the two wings' thrust in opposite senses.
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
