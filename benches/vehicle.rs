@@ -7,32 +7,19 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use flapsweep::solver::analysis::{DynamicSettings, Integrator, NewtonSettings};
+use flapsweep::solver::analysis::Integrator;
 use flapsweep::solver::sparse::SparseLu;
 use flapsweep::solver::system::{AppliedLoads, Coefficients, LoadProvider, State, System};
 use flapsweep::vehicle::builder::build;
 use flapsweep::vehicle::design::Design;
-use flapsweep::vehicle::simulate::simulate;
+use flapsweep::vehicle::simulate::{dynamic_settings, simulate, system_of};
 
 fn step_and_parts(c: &mut Criterion) {
     let design = Design::default();
     let mut vm = build(&design).expect("seed model");
-    let surfaces = std::mem::take(&mut vm.surfaces);
-    let providers: Vec<Box<dyn LoadProvider>> = surfaces
-        .into_iter()
-        .map(|s| Box::new(s) as Box<dyn LoadProvider>)
-        .collect();
-    let mut system = System::new(vm.model.clone(), providers);
+    let (mut system, _) = system_of(&mut vm);
     let mut state = State::reference(&system.model);
-    let settings = DynamicSettings {
-        t_end: 1.0,
-        dt: vm.dt_s,
-        rho_inf: 0.7,
-        newton: NewtonSettings {
-            max_iterations: 25,
-            tolerance: 1e-9,
-        },
-    };
+    let settings = dynamic_settings(&design);
     let mut integrator = Integrator::new(&mut system, &mut state, &settings).expect("start");
     // Two cycles in: past the fade-in, wings bent and pitching.
     for _ in 0..2 * design.steps_per_cycle {
@@ -50,14 +37,14 @@ fn step_and_parts(c: &mut Criterion) {
     let tangents = vec![nalgebra::Matrix3::identity(); system.node_count()];
     let coeffs = Coefficients {
         row_scale: 1e-6,
-        mass: 1.0 / (0.25 * vm.dt_s * vm.dt_s),
-        damping: 1.0 / (0.5 * vm.dt_s),
+        mass: 1.0 / (0.25 * design.time_step_s() * design.time_step_s()),
+        damping: 1.0 / (0.5 * design.time_step_s()),
         stiffness: 1.0,
         rotation_tangent: Some(&tangents),
         time,
         load_factor: 1.0,
         inertia: true,
-        first_order_rate: 1.0 / vm.dt_s,
+        first_order_rate: 1.0 / design.time_step_s(),
     };
     let mut structure = System::new(vm.model.clone(), Vec::new());
     c.bench_function("vehicle_parts/structure_assemble_matrix", |b| {

@@ -279,7 +279,7 @@ fn validate(config: &std::path::Path, out_dir: &std::path::Path, threads: usize)
             let h = &r.history;
             let n = r.design.steps_per_cycle;
             let len = h.t_s.len();
-            let dt = 1.0 / (r.design.frequency_hz * n as f64);
+            let dt = r.design.time_step_s();
             let values = if filter {
                 low_pass(column(h), 100.0, dt)
             } else {
@@ -365,7 +365,7 @@ fn simulate(
     }
     if let Some(p) = history_path {
         let h = &result.history;
-        let dt = design_dt(&design);
+        let dt = design.time_step_s();
         let f = |v: &[f64]| match filter_hz {
             Some(fc) => flapsweep::vehicle::simulate::low_pass(v, fc, dt),
             None => v.to_vec(),
@@ -479,10 +479,6 @@ fn simulate(
         writeln!(out, "  {k:<40} {v}")?;
     }
     Ok(())
-}
-
-fn design_dt(d: &flapsweep::vehicle::design::Design) -> f64 {
-    1.0 / (d.frequency_hz * d.steps_per_cycle as f64)
 }
 
 fn solve(

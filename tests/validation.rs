@@ -92,18 +92,16 @@ fn thrust_at_14_hz() {
     assert!((tr - 18.69).abs() <= 0.1 * 18.69, "{tr} gf");
 }
 
-/// Runs the seed at each (frequency, rigid) on two threads.
-fn seed_runs(cases: &[(f64, bool)]) -> Vec<VehicleResult> {
+/// `run` over `cases` on two threads, results in the order of the cases.
+fn on_two_threads<C: Sync, R: Send + Clone>(cases: &[C], run: impl Fn(&C) -> R + Sync) -> Vec<R> {
     let next = std::sync::atomic::AtomicUsize::new(0);
     let results = std::sync::Mutex::new(vec![None; cases.len()]);
     std::thread::scope(|scope| {
         for _ in 0..2 {
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(&(f, rigid)) = cases.get(i) else {
-                    break;
-                };
-                let r = seed_at(f, rigid);
+                let Some(case) = cases.get(i) else { break };
+                let r = run(case);
                 results.lock().expect("results")[i] = Some(r);
             });
         }
@@ -114,6 +112,11 @@ fn seed_runs(cases: &[(f64, bool)]) -> Vec<VehicleResult> {
         .into_iter()
         .map(|r| r.expect("every case ran"))
         .collect()
+}
+
+/// Runs the seed at each (frequency, rigid).
+fn seed_runs(cases: &[(f64, bool)]) -> Vec<VehicleResult> {
+    on_two_threads(cases, |&(f, rigid)| seed_at(f, rigid))
 }
 
 /// The 9–13.5 Hz sweep, 12 points (physics.md Gaps 13): flexible thrust rises monotonically, the
@@ -163,27 +166,16 @@ fn climb_crosses_the_weight_near_14_hz() {
 
 /// Mean (roll, pitch, yaw) moments of the seed at 10.6 Hz with one control input set.
 fn control_moments(cases: &[(&str, f64)]) -> Vec<[f64; 3]> {
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results = std::sync::Mutex::new(vec![[0.0; 3]; cases.len()]);
-    std::thread::scope(|scope| {
-        for _ in 0..2 {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(&(field, deg)) = cases.get(i) else {
-                    break;
-                };
-                let mut o = serde_json::Map::new();
-                o.insert(field.into(), deg.into());
-                let design = Design::default().with_overrides(&o).expect("valid");
-                let m = simulate(&design, &mut |_| true, &|| false)
-                    .expect("simulation")
-                    .summary
-                    .mean_moment_nmm;
-                results.lock().expect("results")[i] = [m.roll, m.pitch, m.yaw];
-            });
-        }
-    });
-    results.into_inner().expect("results")
+    on_two_threads(cases, |&(field, deg)| {
+        let mut o = serde_json::Map::new();
+        o.insert(field.into(), deg.into());
+        let design = Design::default().with_overrides(&o).expect("valid");
+        let m = simulate(&design, &mut |_| true, &|| false)
+            .expect("simulation")
+            .summary
+            .mean_moment_nmm;
+        [m.roll, m.pitch, m.yaw]
+    })
 }
 
 /// Trailing-edge control (physics.md Gaps 11–12): inputs of 3° and 15° move the axis's mean moment

@@ -293,8 +293,8 @@ mod tests {
         }
     }
 
-    /// The modal form reproduces A = W B W⁻¹, b and A⁻¹c for every N, to round-off amplified by
-    /// cond(W) (below 3e5 at N = 10): relative tolerance 1e-9.
+    /// The modal form reproduces A = W B W⁻¹ and A⁻¹c for every N, to round-off amplified by
+    /// cond(W): relative tolerance 1e-9.
     #[test]
     fn modal_form_reconstructs_the_model() {
         for n in 1..=MAX_STATES {

@@ -61,8 +61,6 @@ pub struct VehicleModel {
     pub wings: [WingHandles; 2],
     /// Mass of one wing (rod and main wing), kg.
     pub wing_mass_kg: f64,
-    pub period_s: f64,
-    pub dt_s: f64,
 }
 
 fn material(modulus_gpa: f64, shear_gpa: f64, density: f64) -> Material {
@@ -200,7 +198,7 @@ fn control_motions(d: &Design) -> [Motion; 2] {
         twist(d.control_yaw_deg),
         twist(d.control_roll_deg),
     );
-    let period = 1.0 / d.frequency_hz;
+    let period = d.period_s();
     // Each control revolute turns about its own wing's span axis, ±y. The mirror image of a turn
     // β about +y (right wing) is the same turn about +y, i.e. −β about the left wing's −y: so a
     // symmetric input (pitch) takes opposite signs on the two wings and an antisymmetric one
@@ -220,8 +218,7 @@ fn control_motions(d: &Design) -> [Motion; 2] {
 /// Builds the vehicle model of a validated design.
 pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
     let err = |e: crate::solver::error::ModelError| VehicleError::Model(e.to_string());
-    let period = 1.0 / d.frequency_hz;
-    let dt = period / d.steps_per_cycle as f64;
+    let period = d.period_s();
     let mut model = Model::default();
     let (s, h) = (1e-3 * d.hinge_half_spacing_mm, 1e-3 * d.wing_height_mm);
     let (r0, r_tip) = (1e-3 * d.root_offset_mm, 1e-3 * d.wing_length_mm);
@@ -422,7 +419,5 @@ pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
         surfaces,
         wings: [right, left],
         wing_mass_kg: wing_mass,
-        period_s: period,
-        dt_s: dt,
     })
 }

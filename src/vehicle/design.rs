@@ -369,6 +369,15 @@ impl Design {
         }
     }
 
+    /// Flapping period and time step, s.
+    pub fn period_s(&self) -> f64 {
+        1.0 / self.frequency_hz
+    }
+
+    pub fn time_step_s(&self) -> f64 {
+        self.period_s() / self.steps_per_cycle as f64
+    }
+
     /// Span of one wing (root to tip), m.
     pub fn span_m(&self) -> f64 {
         (self.wing_length_mm - self.root_offset_mm) * 1e-3

@@ -164,6 +164,32 @@ fn sample(
     }
 }
 
+/// The system of a built vehicle, its lifting surfaces moved in as load providers, and handles
+/// on their station outputs.
+pub fn system_of(vm: &mut VehicleModel) -> (System, Vec<SharedOutputs>) {
+    let shared = vm.surfaces.iter().map(|s| s.shared_outputs()).collect();
+    let providers: Vec<Box<dyn LoadProvider>> = std::mem::take(&mut vm.surfaces)
+        .into_iter()
+        .map(|s| Box::new(s) as Box<dyn LoadProvider>)
+        .collect();
+    (System::new(vm.model.clone(), providers), shared)
+}
+
+/// The time integration of a design: Δt = T/steps_per_cycle, ρ∞ = 0.7 (physics.md Gaps 17).
+pub fn dynamic_settings(design: &Design) -> DynamicSettings {
+    DynamicSettings {
+        t_end: design.period_s() * design.max_cycles as f64,
+        dt: design.time_step_s(),
+        rho_inf: 0.7,
+        newton: NewtonSettings {
+            max_iterations: 25,
+            tolerance: 1e-9,
+        },
+    }
+}
+
+type SharedOutputs = std::sync::Arc<std::sync::Mutex<Vec<crate::aero::surface::StationOutput>>>;
+
 /// Runs a design to periodic steady state. `progress` is called after every cycle; returning
 /// false cancels the run (checked between cycles and, through `cancel`, between steps).
 pub fn simulate(
@@ -173,22 +199,9 @@ pub fn simulate(
 ) -> Result<VehicleResult, VehicleError> {
     design.validate()?;
     let mut vm = build(design)?;
-    let shared: Vec<_> = vm.surfaces.iter().map(|s| s.shared_outputs()).collect();
-    let providers: Vec<Box<dyn LoadProvider>> = std::mem::take(&mut vm.surfaces)
-        .into_iter()
-        .map(|s| Box::new(s) as Box<dyn LoadProvider>)
-        .collect();
-    let mut system = System::new(vm.model.clone(), providers);
+    let (mut system, shared) = system_of(&mut vm);
     let mut state = State::reference(&system.model);
-    let settings = DynamicSettings {
-        t_end: vm.period_s * design.max_cycles as f64,
-        dt: vm.dt_s,
-        rho_inf: 0.7,
-        newton: NewtonSettings {
-            max_iterations: 25,
-            tolerance: 1e-9,
-        },
-    };
+    let settings = dynamic_settings(design);
     let mut integrator = Integrator::new(&mut system, &mut state, &settings)?;
     let mut diag = Diagnostics {
         degrees_of_freedom: 6 * system.model.nodes.len(),
