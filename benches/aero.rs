@@ -9,7 +9,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 
 use flapsweep::aero::coefficients::Dickinson;
 use flapsweep::aero::peters::PetersInflow;
-use flapsweep::aero::section::{loads, SectionData, SectionMotion};
+use flapsweep::aero::section::{loads, SectionData, SectionMotion, WakeForcing};
 use flapsweep::aero::surface::LiftingSurface;
 use flapsweep::deck::{Analysis, Deck, ModelDeck};
 use flapsweep::solver::analysis::Integrator;
@@ -39,6 +39,7 @@ fn section(c: &mut Criterion) {
     let data = SectionData {
         semichord: 0.0145,
         air_density: 1.225,
+        wake_forcing: WakeForcing::Circulation,
     };
     let m = SectionMotion {
         u0: 5.0,

@@ -120,6 +120,9 @@ pub struct AeroDeck {
     #[serde(default = "default_inflow_states")]
     pub inflow_states: usize,
     pub wake_speed_floor: Option<f64>,
+    /// What drives the inflow states: `kinematic` (Peters' w₃/₄) or `circulation`.
+    #[serde(default)]
+    pub wake_forcing: crate::aero::section::WakeForcing,
     /// +1: the aerofoil's upper normal is section axis 3; −1: the opposite (chord = axis 2).
     #[serde(default = "default_normal_sign")]
     pub normal_sign: i32,
@@ -1348,6 +1351,7 @@ impl Deck {
                     stations,
                     inflow_states: a.inflow_states,
                     wake_speed_floor: floor,
+                    wake_forcing: a.wake_forcing,
                 },
                 coefficients: a.coefficients.clone(),
             });

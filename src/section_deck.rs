@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::aero::coefficients::{CoefficientModel, Dickinson, TableModel, ThinAirfoil};
 use crate::aero::peters::MAX_STATES;
-use crate::aero::section::SectionData;
+use crate::aero::section::{SectionData, WakeForcing};
 use crate::aero::simulate::{SectionCase, Signal};
 use crate::deck::{finite, invalid, non_negative, positive, DeckError};
 use crate::solver::functions::Table;
@@ -54,6 +54,8 @@ pub struct SectionBlock {
     #[serde(default = "default_states")]
     pub inflow_states: usize,
     pub wake_speed_floor: Option<f64>,
+    #[serde(default)]
+    pub wake_forcing: WakeForcing,
 }
 
 fn default_states() -> usize {
@@ -243,6 +245,7 @@ impl SectionDeck {
             data: SectionData {
                 semichord: positive("section.semichord", s.semichord)?,
                 air_density: positive("section.air_density", s.air_density)?,
+                wake_forcing: s.wake_forcing,
             },
             freestream,
             pivot: finite("section.pivot", s.pivot)?,

@@ -5,7 +5,7 @@ use std::f64::consts::{PI, TAU};
 
 use flapsweep::aero::coefficients::{CoefficientModel, Dickinson, ThinAirfoil};
 use flapsweep::aero::peters::PetersInflow;
-use flapsweep::aero::section::SectionData;
+use flapsweep::aero::section::{SectionData, WakeForcing};
 use flapsweep::aero::simulate::{run, SectionCase, SectionHistory, Signal};
 
 /// Theodorsen's function C(k) = F + iG, from physics.md §4 (Hankel functions, scipy), which agrees
@@ -25,6 +25,7 @@ fn case(states: usize, k: f64, pitch: Signal, plunge: Signal) -> SectionCase {
         data: SectionData {
             semichord: 1.0,
             air_density: 1.0,
+            wake_forcing: WakeForcing::Kinematic,
         },
         freestream: 1.0,
         pivot: 0.0,

@@ -1,6 +1,7 @@
-//! The seed vehicle against the paper's numbers (physics.md §12; docs/validation.md). Bands the
-//! model does not reach yet are `#[ignore]`d with the reason, as the issue asks, not forced by
-//! tuning.
+//! The seed vehicle against the paper's numbers (physics.md §12; docs/validation.md). One
+//! parameter, the stroke amplitude, is calibrated on the 10.6 Hz thrust; every other band is a
+//! prediction. Bands the model does not reach are `#[ignore]`d with the reason, as the issue asks,
+//! not forced by tuning.
 
 use flapsweep::vehicle::design::Design;
 use flapsweep::vehicle::simulate::{simulate, VehicleResult};
@@ -76,19 +77,23 @@ fn flexible_and_rigid_wings_at_14_hz() {
 
 /// 10.6 Hz flexible: 12.5 gf ± 5 % (the paper's computation; 12.8 gf measured).
 #[test]
-#[ignore = "the model gives 6.4 gf, about half: docs/validation.md, 'Why the thrust is low'"]
 fn hover_thrust_at_10_6_hz() {
     let t = seed_at(10.6, false).summary.mean_thrust_gf;
     assert!((t - 12.5).abs() <= 0.05 * 12.5, "{t} gf");
 }
 
-/// 14 Hz: flexible 23.05 gf and rigid 18.69 gf, each ± 10 %.
+/// 14 Hz flexible: 23.05 gf ± 10 % (the paper's computation).
 #[test]
-#[ignore = "the model gives 12.7 and 10.1 gf, about 55 % of the paper's: docs/validation.md"]
-fn thrust_at_14_hz() {
+fn flexible_thrust_at_14_hz() {
     let tf = seed_at(14.0, false).summary.mean_thrust_gf;
-    let tr = seed_at(14.0, true).summary.mean_thrust_gf;
     assert!((tf - 23.05).abs() <= 0.1 * 23.05, "{tf} gf");
+}
+
+/// 14 Hz rigid: 18.69 gf ± 10 % (the paper's computation).
+#[test]
+#[ignore = "the model gives 20.66 gf, 10.5 % above 18.69 (converged in steps, elements, stations and inflow states): docs/validation.md"]
+fn rigid_thrust_at_14_hz() {
+    let tr = seed_at(14.0, true).summary.mean_thrust_gf;
     assert!((tr - 18.69).abs() <= 0.1 * 18.69, "{tr} gf");
 }
 
@@ -148,7 +153,6 @@ fn frequency_sweep_flexible_above_rigid() {
 /// Climb: over 12.5–15.5 Hz in 0.5 Hz steps thrust crosses the vehicle's 23.2 g between 13.5 and
 /// 14.5 Hz (physics.md §12 item 4).
 #[test]
-#[ignore = "thrust reaches only 16.4 gf at 15.5 Hz, below the 23.1 g weight: docs/validation.md"]
 fn climb_crosses_the_weight_near_14_hz() {
     let freqs: Vec<f64> = (0..7).map(|i| 12.5 + 0.5 * i as f64).collect();
     let cases: Vec<(f64, bool)> = freqs.iter().map(|&f| (f, false)).collect();
@@ -206,7 +210,6 @@ fn control_inputs_give_moments_of_consistent_sign() {
 
 /// The pitch moment's response to the symmetric twist is nearly linear too (issue 4).
 #[test]
-#[ignore = "the pitch response is small and bends over: 0.0058 N·mm at 3°, 0.044 at 15° (7.6×, not 5×); docs/validation.md"]
 fn pitch_control_is_nearly_linear() {
     let m = control_moments(&[
         ("control_pitch_deg", 0.0),

@@ -54,8 +54,48 @@ pub struct SectionLoads {
     pub alpha: f64,
     /// ∂(force_t, force_n, moment)/∂(u0, w_qc, rate, w0_dot, rate_dot).
     pub d_motion: [[f64; 5]; 3],
-    /// ∂(force_t, force_n, moment)/∂λ0 (the states enter only through λ0 = ½bᵀμ + D w₃/₄).
+    /// ∂(force_t, force_n, moment)/∂λ0 (the states enter only through λ0 = ½bᵀμ + D w_f).
     pub d_lambda0: [f64; 3],
+    /// The wake forcing velocity w_f and its derivatives by u0 and w₃/₄ (`WakeForcing::velocity`).
+    pub forcing: (f64, f64, f64),
+}
+
+/// What drives the Peters wake states (docs/aero.md, "Wake forcing").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WakeForcing {
+    /// Peters' linear theory: the 3/4-chord normal velocity w₃/₄, i.e. the bound circulation of a
+    /// thin airfoil, Γ = 2πb w₃/₄, at any angle.
+    #[default]
+    Kinematic,
+    /// The bound circulation the coefficient model actually produces, from Kutta–Joukowski:
+    /// Γ = L/(ρV) = bV C_L(α_qs) with α_qs = atan2(w₃/₄, u0) and V² = u0² + w₃/₄², fed to the
+    /// states as w_f = Γ/(2πb) = V C_L(α_qs)/(2π). Equal to w₃/₄ for a thin airfoil at small
+    /// angles; far below it at the post-stall angles of flapping wings, where the linear forcing
+    /// would shed a wake for a circulation the section does not have.
+    Circulation,
+}
+
+impl WakeForcing {
+    /// The forcing velocity w_f and its derivatives with respect to u0 and w₃/₄.
+    pub fn velocity(self, model: &dyn CoefficientModel, u0: f64, w34: f64) -> (f64, f64, f64) {
+        match self {
+            WakeForcing::Kinematic => (w34, 0.0, 1.0),
+            WakeForcing::Circulation => {
+                let v = u0.hypot(w34);
+                if v == 0.0 {
+                    return (0.0, 0.0, 0.0);
+                }
+                let c = model.coefficients(w34.atan2(u0));
+                let k = 0.5 / PI;
+                (
+                    k * v * c.lift,
+                    k * (u0 * c.lift - w34 * c.dlift) / v,
+                    k * (w34 * c.lift + u0 * c.dlift) / v,
+                )
+            }
+        }
+    }
 }
 
 /// Physical data of a section.
@@ -63,6 +103,7 @@ pub struct SectionLoads {
 pub struct SectionData {
     pub semichord: f64,
     pub air_density: f64,
+    pub wake_forcing: WakeForcing,
 }
 
 /// The section's loads for motion `m` and the inflow states' part of λ0, `induced` = ½bᵀμ
@@ -77,7 +118,8 @@ pub fn loads(
     let b = data.semichord;
     let rho = data.air_density;
     let w34 = m.w_qc + b * m.rate;
-    let lambda0 = inflow.lambda0(induced, w34);
+    let forcing = data.wake_forcing.velocity(model, m.u0, w34);
+    let lambda0 = inflow.lambda0(induced, forcing.0);
     let we = w34 - lambda0;
     let v2 = m.u0 * m.u0 + we * we;
     let v = v2.sqrt();
@@ -116,8 +158,9 @@ pub fn loads(
             + v * (c.dlift * aw * m.u0 + c.ddrag * aw * we + c.drag));
     let dmc_du = 2.0 * rho * b * b * (2.0 * m.u0 * c.moment + v2 * c.dmoment * au);
     let dmc_dw = 2.0 * rho * b * b * (2.0 * we * c.moment + v2 * c.dmoment * aw);
-    // we = (1 − D) w34 − ½bᵀμ, w34 = w_qc + b·rate.
-    let dwe_dw34 = 1.0 - inflow.direct;
+    // we = w34 − D w_f(u0, w34) − ½bᵀμ, w34 = w_qc + b·rate.
+    let dwe_du0 = -inflow.direct * forcing.1;
+    let dwe_dw34 = 1.0 - inflow.direct * forcing.2;
     // Non-circulatory terms, moved to the quarter chord.
     let l_nc = PI * rho * b * b * m.w0_dot;
     let w1 = b * m.rate;
@@ -129,7 +172,7 @@ pub fn loads(
     let mut d = [[0.0; 5]; 3];
     let circ = [(dft_du, dft_dw), (dfn_du, dfn_dw), (dmc_du, dmc_dw)];
     for (row, (du, dw)) in circ.iter().enumerate() {
-        d[row][U0] = *du;
+        d[row][U0] = du + dw * dwe_du0;
         d[row][W_QC] = dw * dwe_dw34;
         d[row][RATE] = dw * dwe_dw34 * b;
     }
@@ -146,6 +189,7 @@ pub fn loads(
         alpha,
         d_motion: d,
         d_lambda0: [-circ[0].1, -circ[1].1, -circ[2].1],
+        forcing,
     }
 }
 
@@ -170,13 +214,17 @@ mod tests {
     #[test]
     fn load_derivatives_match_finite_differences() {
         let inflow = PetersInflow::new(6).unwrap();
-        let data = SectionData {
-            semichord: 0.015,
-            air_density: 1.225,
-        };
         let induced = 0.37;
         let models: [&dyn CoefficientModel; 2] = [&ThinAirfoil, &Dickinson];
-        for model in models {
+        for (model, wake_forcing) in models
+            .into_iter()
+            .flat_map(|m| [(m, WakeForcing::Kinematic), (m, WakeForcing::Circulation)])
+        {
+            let data = SectionData {
+                semichord: 0.015,
+                air_density: 1.225,
+                wake_forcing,
+            };
             for m in [
                 SectionMotion {
                     u0: 3.0,
@@ -214,7 +262,7 @@ mod tests {
                         let scale = 1e-6 * (1.0 + fd.abs());
                         assert!(
                             (fd - base.d_motion[row][k]).abs() < scale,
-                            "{model:?} row {row} input {k}: {fd} vs {}",
+                            "{model:?} {wake_forcing:?} row {row} input {k}: {fd} vs {}",
                             base.d_motion[row][k]
                         );
                     }
@@ -233,6 +281,38 @@ mod tests {
                         "row {row}: {fd} vs {exact}"
                     );
                 }
+            }
+        }
+    }
+
+    /// The circulation forcing is Kutta–Joukowski's Γ/(2πb): for the thin airfoil
+    /// (C_L = π sin 2α) it is u0 w/V exactly, which tends to w₃/₄ at small angles (relative error
+    /// α², here 1e-6 at α = 1e-3), and its derivatives match central differences to 1e-7.
+    #[test]
+    fn circulation_forcing_is_the_bound_circulation() {
+        let (u0, w) = (2.0, 2e-3);
+        let (wf, _, _) = WakeForcing::Circulation.velocity(&ThinAirfoil, u0, w);
+        assert!((wf - u0 * w / u0.hypot(w)).abs() < 1e-15);
+        assert!((wf / w - 1.0).abs() < 2e-6, "{wf} vs {w}");
+        // At 55° with Dickinson's C_L ≈ 1.7, the linear forcing overstates Γ about threefold.
+        let (u0, w) = (1.0, 55f64.to_radians().tan());
+        let (wf, _, _) = WakeForcing::Circulation.velocity(&Dickinson, u0, w);
+        assert!(w / wf > 2.5 && w / wf < 3.5, "{w} / {wf}");
+        for model in [&ThinAirfoil as &dyn CoefficientModel, &Dickinson] {
+            for (u0, w) in [(3.0, 1.2), (-0.7, 2.5), (0.4, -3.0)] {
+                let (_, du, dw) = WakeForcing::Circulation.velocity(model, u0, w);
+                let h = 1e-6;
+                let f = |u: f64, v: f64| WakeForcing::Circulation.velocity(model, u, v).0;
+                let fd_u = (f(u0 + h, w) - f(u0 - h, w)) / (2.0 * h);
+                let fd_w = (f(u0, w + h) - f(u0, w - h)) / (2.0 * h);
+                assert!(
+                    (fd_u - du).abs() < 1e-7 * (1.0 + du.abs()),
+                    "{fd_u} vs {du}"
+                );
+                assert!(
+                    (fd_w - dw).abs() < 1e-7 * (1.0 + dw.abs()),
+                    "{fd_w} vs {dw}"
+                );
             }
         }
     }

@@ -182,7 +182,7 @@ pub fn run(
         let (m, _) = motion(case, t);
         let w34 = m.w_qc + b * m.rate;
         let (u, _, _) = wake_speed(m.u0, w34, case.wake_speed_floor);
-        (u / b, w34)
+        (u / b, case.data.wake_forcing.velocity(model, m.u0, w34).0)
     };
     record(&mut out, 0.0, &nu);
     let (mut k0, mut w0) = drive(0.0);

@@ -18,7 +18,7 @@ use nalgebra::{Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
 
 use crate::aero::coefficients::CoefficientModel;
 use crate::aero::peters::PetersInflow;
-use crate::aero::section::{self, SectionData, SectionMotion};
+use crate::aero::section::{self, SectionData, SectionMotion, WakeForcing};
 use crate::solver::functions::TimeFunction;
 use crate::solver::lie::{skew, so3_exp, so3_log, so3_tangent, so3_tangent_inv};
 use crate::solver::model::Model;
@@ -71,6 +71,8 @@ pub struct SurfaceSpec {
     pub inflow_states: usize,
     /// Floor of the wake convection speed.
     pub wake_speed_floor: f64,
+    /// What drives the inflow states.
+    pub wake_forcing: WakeForcing,
 }
 
 /// A row of derivatives with respect to g = (v_s, ω_s, a_s, α_s, φ_s).
@@ -460,14 +462,14 @@ impl LiftingSurface {
         (m, d, [e_s, e_t, e_n])
     }
 
-    /// Sets station `k`'s states to the steady inflow of a 3/4-chord normal velocity `w34`.
-    fn set_steady(&mut self, k: usize, w34: f64) {
+    /// Sets station `k`'s states to the steady inflow of a wake forcing velocity `wf`.
+    fn set_steady(&mut self, k: usize, wf: f64) {
         let n = self.inflow.len();
         for (v, f) in self.nu[k * n..(k + 1) * n]
             .iter_mut()
             .zip(self.inflow.modal.forcing.iter())
         {
-            *v = -f * w34;
+            *v = -f * wf;
         }
     }
 }
@@ -493,7 +495,11 @@ impl LoadProvider for LiftingSurface {
             let kin = ElementKinematics::new(st.nodes, state).station(st);
             let (m, _, _) = Self::section_inputs(st, &kin, self.air.velocity_at(time), false);
             let w34 = m.w_qc + st.semichord * m.rate;
-            self.set_steady(k, w34);
+            let (wf, _, _) = self
+                .spec
+                .wake_forcing
+                .velocity(self.model.as_ref(), m.u0, w34);
+            self.set_steady(k, wf);
         }
         self.nu_dot.fill(0.0);
         self.aux.fill(0.0);
@@ -552,17 +558,19 @@ impl LoadProvider for LiftingSurface {
             let b = st.semichord;
             let w34 = m.w_qc + b * m.rate;
             let states = k * n..(k + 1) * n;
-            if rate == 0.0 {
-                // Statics: steady inflow for the current motion.
-                for (v, f) in self.nu[states.clone()].iter_mut().zip(modal.forcing.iter()) {
-                    *v = -f * w34;
-                }
-            }
-            let nu = &self.nu[states.clone()];
             let data = SectionData {
                 semichord: b,
                 air_density: density,
+                wake_forcing: self.spec.wake_forcing,
             };
+            if rate == 0.0 {
+                // Statics: steady inflow for the current motion.
+                let (wf, _, _) = data.wake_forcing.velocity(self.model.as_ref(), m.u0, w34);
+                for (v, f) in self.nu[states.clone()].iter_mut().zip(modal.forcing.iter()) {
+                    *v = -f * wf;
+                }
+            }
+            let nu = &self.nu[states.clone()];
             let l = section::loads(
                 &data,
                 &self.inflow,
@@ -570,16 +578,17 @@ impl LoadProvider for LiftingSurface {
                 &m,
                 modal.induced(nu),
             );
-            // Inflow equation R = B ν̇ + (u/b)(ν + f w₃/₄) and its elimination with J = rB + (u/b)I:
-            // δν = −J⁻¹(R + (v1 du + v2 dw)), v1 = (ν + f w₃/₄)/b, v2 = (u/b) f.
+            // Inflow equation R = B ν̇ + (u/b)(ν + f w_f) and its elimination with J = rB + (u/b)I:
+            // δν = −J⁻¹(R + (v1 du + v2 dw_f)), v1 = (ν + f w_f)/b, v2 = (u/b) f.
             let (u_w, du_du0, du_dw34) = section::wake_speed(m.u0, w34, self.spec.wake_speed_floor);
             let s = u_w / b;
             modal.apply(&self.nu_dot[states.clone()], &mut b_rate[..n]);
             let solved = &mut self.solved[3 * n * k..3 * n * (k + 1)];
             let (jr, rest) = solved.split_at_mut(n);
             let (jv1, jv2) = rest.split_at_mut(n);
+            let (wf, dwf_du0, dwf_dw34) = l.forcing;
             for i in 0..n {
-                let v1 = (nu[i] + modal.forcing[i] * w34) / b;
+                let v1 = (nu[i] + modal.forcing[i] * wf) / b;
                 jr[i] = b_rate[i] + u_w * v1;
                 jv1[i] = v1;
                 jv2[i] = s * modal.forcing[i];
@@ -590,10 +599,11 @@ impl LoadProvider for LiftingSurface {
             }
             let dw34_dg: Row = std::array::from_fn(|c| dinp[1][c] + dinp[2][c] * b);
             let du_dg: Row = std::array::from_fn(|c| dinp[0][c] * du_du0 + dw34_dg[c] * du_dw34);
-            // δλ0 = outputᵀδν = −outputᵀJ⁻¹R − (outputᵀJ⁻¹v1) du − (outputᵀJ⁻¹v2) dw.
+            let dwf_dg: Row = std::array::from_fn(|c| dinp[0][c] * dwf_du0 + dw34_dg[c] * dwf_dw34);
+            // δλ0 = outputᵀδν = −outputᵀJ⁻¹R − (outputᵀJ⁻¹v1) du − (outputᵀJ⁻¹v2) dw_f.
             let dl0_const = -modal.induced(jr);
             let (p1, p2) = (modal.induced(jv1), modal.induced(jv2));
-            let dl0_dg: Row = std::array::from_fn(|c| -(du_dg[c] * p1 + dw34_dg[c] * p2));
+            let dl0_dg: Row = std::array::from_fn(|c| -(du_dg[c] * p1 + dwf_dg[c] * p2));
             let value = [l.force_t, l.force_n, l.moment];
             let eff: [f64; 3] =
                 std::array::from_fn(|row| value[row] + l.d_lambda0[row] * dl0_const);
@@ -693,7 +703,7 @@ impl LoadProvider for LiftingSurface {
             }
             self.lin[k] = Linearization {
                 du_dg,
-                dw_dg: dw34_dg,
+                dw_dg: dwf_dg,
                 rate,
                 frame_rate: kin.frame_rate,
             };
@@ -849,7 +859,7 @@ mod tests {
     use crate::solver::model::{BeamSpec, ReferenceLine, Section};
     use nalgebra::{DMatrix, DVector};
 
-    fn wing() -> (Model, LiftingSurface) {
+    fn wing(wake_forcing: WakeForcing) -> (Model, LiftingSurface) {
         let mut model = Model::default();
         let mut mass = Matrix6::identity() * 0.01;
         mass.fixed_view_mut::<3, 3>(3, 3)
@@ -894,6 +904,7 @@ mod tests {
             stations,
             inflow_states: 4,
             wake_speed_floor: 0.05,
+            wake_forcing,
         };
         let surface = LiftingSurface::new(spec, air, Box::new(Dickinson)).unwrap();
         (model, surface)
@@ -914,11 +925,17 @@ mod tests {
     /// (μ̇ = μ̇₀ + r(μ − μ₀), r = 40; solved here densely in the original coordinates, then handed
     /// to the surface in its modal ones), the node loads are a function of the nodal state alone; the
     /// reported Jacobian matches its central differences in positions/rotations, velocities and
-    /// accelerations, for a twisted, tapered wing moving fast in a skewed stream. Tolerance 1e-6 of
-    /// the largest entry (measured ≈ 1e-8: the linearisation is exact).
+    /// accelerations, for a twisted, tapered wing moving fast in a skewed stream, with either wake
+    /// forcing. Tolerance 1e-6 of the largest entry (measured ≈ 1e-8: the linearisation is exact).
     #[test]
     fn condensed_jacobian_matches_finite_differences() {
-        let (model, mut surface) = wing();
+        for forcing in [WakeForcing::Kinematic, WakeForcing::Circulation] {
+            condensed_jacobian_case(forcing);
+        }
+    }
+
+    fn condensed_jacobian_case(forcing: WakeForcing) {
+        let (model, mut surface) = wing(forcing);
         let base = moving_state(&model);
         let rate = 40.0;
         let n_nodes = model.nodes.len();
@@ -932,8 +949,9 @@ mod tests {
                 LiftingSurface::section_inputs(st, &kin, surface.air.velocity_at(0.0), false);
             let w34 = m.w_qc + st.semichord * m.rate;
             let (u, _, _) = section::wake_speed(m.u0, w34, 0.05);
+            let (wf, _, _) = forcing.velocity(&Dickinson, m.u0, w34);
             let mu = DVector::from_fn(n, |i, _| 0.01 * ((i + k) as f64 + 0.3).sin());
-            let rhs = -((&mu + &surface.inflow.a_inv_c * w34) * (u / st.semichord));
+            let rhs = -((&mu + &surface.inflow.a_inv_c * wf) * (u / st.semichord));
             mu_dot0.push(surface.inflow.a.clone().lu().solve(&rhs).unwrap());
             mu0.push(mu);
         }
@@ -948,11 +966,12 @@ mod tests {
                 );
                 let w34 = m.w_qc + station.semichord * m.rate;
                 let (u, _, _) = section::wake_speed(m.u0, w34, 0.05);
+                let (wf, _, _) = forcing.velocity(&Dickinson, m.u0, w34);
                 let b = station.semichord;
                 let lhs = &surface.inflow.a * rate + DMatrix::identity(n, n) * (u / b);
                 let rhs = &surface.inflow.a * &mu0[k] * rate
                     - &surface.inflow.a * &mu_dot0[k]
-                    - &surface.inflow.a_inv_c * (u / b * w34);
+                    - &surface.inflow.a_inv_c * (u / b * wf);
                 let mu = lhs.lu().solve(&rhs).unwrap();
                 let mu_dot = &mu_dot0[k] + (&mu - &mu0[k]) * rate;
                 // To the surface's modal coordinates, ν = W⁻¹μ.
@@ -1029,7 +1048,7 @@ mod tests {
             }
             assert!(
                 worst.0 < 1e-6 * scale,
-                "{name} derivative: (error, row, col, fd, matrix) = {worst:?}, scale {scale}"
+                "{forcing:?} {name} derivative: (error, row, col, fd, matrix) = {worst:?}, scale {scale}"
             );
         }
     }

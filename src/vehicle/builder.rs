@@ -399,6 +399,7 @@ pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
             inflow_states: d.inflow_states,
             // physics.md Gaps 15: u_eff ≥ 0.05 U_tip.
             wake_speed_floor: 0.05 * tip_speed,
+            wake_forcing: d.wake_forcing,
         };
         surfaces.push(
             LiftingSurface::new(spec, air.clone(), Box::new(Dickinson))

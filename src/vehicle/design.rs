@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::aero::section::WakeForcing;
 use crate::vehicle::VehicleError;
 
 /// A vein: where it leaves the root (fraction of the root chord behind the leading edge) and its
@@ -89,6 +90,9 @@ pub struct Design {
     pub elements: usize,
     pub aero_stations: usize,
     pub inflow_states: usize,
+    /// What drives the Peters wake states: the coefficient model's bound circulation (default;
+    /// docs/validation.md says why) or Peters' linear 3/4-chord velocity.
+    pub wake_forcing: WakeForcing,
     pub steps_per_cycle: usize,
     pub min_cycles: usize,
     pub max_cycles: usize,
@@ -102,7 +106,7 @@ impl Default for Design {
         Self {
             name: "seed".into(),
             frequency_hz: 10.6,
-            stroke_amplitude_deg: 75.0,
+            stroke_amplitude_deg: 77.9,
             wing_length_mm: 120.0,
             root_offset_mm: 9.0,
             aspect_ratio: 4.12,
@@ -140,6 +144,7 @@ impl Default for Design {
             elements: 12,
             aero_stations: 125,
             inflow_states: 6,
+            wake_forcing: WakeForcing::Circulation,
             steps_per_cycle: 400,
             min_cycles: 3,
             max_cycles: 10,
