@@ -1,5 +1,5 @@
-//! The `flapsweep` command line: runs model decks, 2D sections and vehicle designs (and, later,
-//! the sweep service).
+//! The `flapsweep` command line: runs model decks, 2D sections and vehicle designs, and serves
+//! the sweep service.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -90,6 +90,22 @@ enum Command {
         #[arg(long, default_value_t = 2)]
         threads: usize,
     },
+    /// Serve the sweep API and run its worker pool (configs/server.toml, then FLAPSWEEP_*
+    /// variables, then these flags).
+    Serve {
+        /// Address to listen on [default: 127.0.0.1:8080].
+        #[arg(long, env = "FLAPSWEEP_BIND", value_name = "ADDR:PORT")]
+        bind: Option<String>,
+        /// sqlite://PATH (created and migrated at start) or postgres://… [default: sqlite://flapsweep.db].
+        #[arg(long, env = "FLAPSWEEP_DATABASE", value_name = "URL")]
+        database: Option<String>,
+        /// Points solved at once [default: cores − 1].
+        #[arg(long, env = "FLAPSWEEP_WORKERS")]
+        workers: Option<usize>,
+        /// The server configuration file.
+        #[arg(long, env = "FLAPSWEEP_CONFIG", default_value = "configs/server.toml")]
+        config: PathBuf,
+    },
 }
 
 fn main() {
@@ -136,7 +152,61 @@ fn run() -> Result<()> {
             out_dir,
             threads,
         } => validate(&config, &out_dir, threads),
+        Command::Serve {
+            bind,
+            database,
+            workers,
+            config,
+        } => serve(bind, database, workers, &config),
     }
+}
+
+fn serve(
+    bind: Option<String>,
+    database: Option<String>,
+    workers: Option<usize>,
+    config: &std::path::Path,
+) -> Result<()> {
+    use flapsweep::service::{self, worker::FsiSolver, Overrides, ServerConfig};
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| "flapsweep=info,tower_http=warn".into()),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    // The token comes from the file or the environment only: a flag would show in `ps`.
+    let overrides = Overrides {
+        bind,
+        database,
+        workers,
+        api_token: std::env::var("FLAPSWEEP_API_TOKEN").ok(),
+    };
+    let explicit = std::env::var_os("FLAPSWEEP_CONFIG").is_some()
+        || config != std::path::Path::new("configs/server.toml");
+    let settings = ServerConfig::load(config, explicit, &overrides)
+        .with_context(|| format!("loading the server configuration {}", config.display()))?;
+    let evaluator = std::sync::Arc::new(FsiSolver {
+        store_histories: settings.store_histories,
+    });
+    // Two async threads are plenty for the API; the solves run on the workers' rayon pool.
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("starting the async runtime")?;
+    runtime
+        .block_on(service::run(
+            settings,
+            evaluator,
+            |addr| {
+                println!("listening on http://{addr}");
+                let _ = std::io::stdout().flush();
+            },
+            service::shutdown_signal(),
+        ))
+        .context("serving")?;
+    Ok(())
 }
 
 /// The paper's validation cases for a vehicle config (docs/validation.md).

@@ -1,0 +1,254 @@
+//! The sweep service: its configuration (configs/server.toml, then FLAPSWEEP_* variables, then
+//! command-line flags), the HTTP API (`http`), the worker pool (`worker`) and the metrics
+//! (`metrics`). `run` wires them to a store and serves until the shutdown future resolves.
+
+pub mod http;
+pub mod metrics;
+pub mod openapi;
+pub mod worker;
+
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Duration;
+
+use serde::Deserialize;
+use thiserror::Error;
+use tokio::sync::Notify;
+use tracing::info;
+
+use crate::service::worker::{Evaluator, WorkerPool, WorkerSettings};
+use crate::store::{Store, StoreError};
+
+#[derive(Debug, Error)]
+pub enum ServiceError {
+    #[error("reading {path}: {message}")]
+    Config { path: String, message: String },
+    #[error("{field}: {message}")]
+    Setting { field: String, message: String },
+    #[error("refusing to bind {0}, which is not a loopback address, without an API token (set api_token or FLAPSWEEP_API_TOKEN)")]
+    OpenWithoutToken(SocketAddr),
+    #[error("binding {addr}: {source}")]
+    Bind {
+        addr: SocketAddr,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("starting the solver pool: {0}")]
+    Pool(#[from] rayon::ThreadPoolBuildError),
+    #[error("serving HTTP: {0}")]
+    Serve(std::io::Error),
+}
+
+/// Everything the server reads at start.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ServerConfig {
+    pub bind: String,
+    /// `sqlite://PATH` (created and migrated at start), a file path, or `postgres://…`.
+    pub database: String,
+    /// Points solved at once; default: cores − 1 (at least 1).
+    pub workers: Option<usize>,
+    /// Bearer token required by writing endpoints when set.
+    pub api_token: Option<String>,
+    pub max_points_per_sweep: usize,
+    pub body_limit_bytes: usize,
+    pub lease_s: f64,
+    pub max_attempts: i64,
+    pub poll_s: f64,
+    /// How long running points may finish after a shutdown signal before they are released.
+    pub shutdown_grace_s: f64,
+    /// Where named base designs (`"base": "seed"`) are found.
+    pub vehicles_dir: PathBuf,
+    /// Keep each point's last-cycle histories with its result.
+    pub store_histories: bool,
+}
+
+impl Default for ServerConfig {
+    fn default() -> Self {
+        Self {
+            bind: "127.0.0.1:8080".into(),
+            database: "sqlite://flapsweep.db".into(),
+            workers: None,
+            api_token: None,
+            max_points_per_sweep: 10_000,
+            body_limit_bytes: 1 << 20,
+            lease_s: 30.0,
+            max_attempts: 3,
+            poll_s: 1.0,
+            shutdown_grace_s: 30.0,
+            vehicles_dir: PathBuf::from("configs/vehicles"),
+            store_histories: true,
+        }
+    }
+}
+
+/// Values given on the command line or in the environment; `None` keeps the file's value.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    pub bind: Option<String>,
+    pub database: Option<String>,
+    pub workers: Option<usize>,
+    pub api_token: Option<String>,
+}
+
+impl ServerConfig {
+    /// The file (if it exists; a missing default file is not an error), then `overrides`.
+    pub fn load(file: &Path, required: bool, overrides: &Overrides) -> Result<Self, ServiceError> {
+        let mut config = match std::fs::read_to_string(file) {
+            Ok(text) => toml::from_str(&text).map_err(|e| ServiceError::Config {
+                path: file.display().to_string(),
+                message: e.to_string(),
+            })?,
+            Err(e) if !required && e.kind() == std::io::ErrorKind::NotFound => Self::default(),
+            Err(e) => {
+                return Err(ServiceError::Config {
+                    path: file.display().to_string(),
+                    message: e.to_string(),
+                })
+            }
+        };
+        if let Some(v) = &overrides.bind {
+            config.bind = v.clone();
+        }
+        if let Some(v) = &overrides.database {
+            config.database = v.clone();
+        }
+        if let Some(v) = overrides.workers {
+            config.workers = Some(v);
+        }
+        if let Some(v) = &overrides.api_token {
+            config.api_token = Some(v.clone());
+        }
+        if config.api_token.as_deref() == Some("") {
+            config.api_token = None;
+        }
+        config.check()?;
+        Ok(config)
+    }
+
+    fn check(&self) -> Result<(), ServiceError> {
+        let bad = |field: &str, message: String| {
+            Err(ServiceError::Setting {
+                field: field.into(),
+                message,
+            })
+        };
+        if self.bind.parse::<SocketAddr>().is_err() {
+            return bad("bind", format!("'{}' is not ADDR:PORT", self.bind));
+        }
+        if self.workers == Some(0) {
+            return bad("workers", "must be at least 1".into());
+        }
+        if self.max_points_per_sweep == 0 {
+            return bad("max_points_per_sweep", "must be at least 1".into());
+        }
+        for (field, v) in [
+            ("lease_s", self.lease_s),
+            ("poll_s", self.poll_s),
+            ("shutdown_grace_s", self.shutdown_grace_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(field, format!("{v} must be a positive number of seconds"));
+            }
+        }
+        if self.max_attempts < 1 {
+            return bad("max_attempts", "must be at least 1".into());
+        }
+        Ok(())
+    }
+
+    /// Workers to run: the setting, or cores − 1.
+    pub fn worker_count(&self) -> usize {
+        self.workers.unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get().saturating_sub(1))
+                .unwrap_or(1)
+                .max(1)
+        })
+    }
+}
+
+/// Serves `config` until `shutdown` resolves, then drains the workers. `on_listening` receives
+/// the bound address (port 0 picks a free one).
+pub async fn run(
+    config: ServerConfig,
+    evaluator: Arc<dyn Evaluator>,
+    on_listening: impl FnOnce(SocketAddr),
+    shutdown: impl std::future::Future<Output = ()> + Send + 'static,
+) -> Result<(), ServiceError> {
+    let addr: SocketAddr = config.bind.parse().map_err(|_| ServiceError::Setting {
+        field: "bind".into(),
+        message: format!("'{}' is not ADDR:PORT", config.bind),
+    })?;
+    if !addr.ip().is_loopback() && config.api_token.is_none() {
+        return Err(ServiceError::OpenWithoutToken(addr));
+    }
+    let store = Store::connect(&config.database).await?;
+    let workers = config.worker_count();
+    let wake = Arc::new(Notify::new());
+    let metrics = Arc::new(metrics::Metrics::default());
+    let owner = format!(
+        "{}-{}-{:x}",
+        std::env::var("HOSTNAME").unwrap_or_else(|_| "host".into()),
+        std::process::id(),
+        (crate::store::now_s() * 1e3) as u64
+    );
+    let pool = WorkerPool::start(
+        store.clone(),
+        evaluator,
+        WorkerSettings {
+            workers,
+            lease_s: config.lease_s,
+            max_attempts: config.max_attempts,
+            poll_s: config.poll_s,
+            owner: owner.clone(),
+        },
+        wake.clone(),
+        metrics.clone(),
+    )?;
+    let grace = Duration::from_secs_f64(config.shutdown_grace_s);
+    let state = http::AppState {
+        store: store.clone(),
+        config: Arc::new(config),
+        wake,
+        metrics,
+        workers,
+    };
+    let listener = tokio::net::TcpListener::bind(addr)
+        .await
+        .map_err(|source| ServiceError::Bind { addr, source })?;
+    let local = listener.local_addr().map_err(ServiceError::Serve)?;
+    info!(%local, workers, backend = ?store.backend(), owner, "listening");
+    on_listening(local);
+    let served = axum::serve(listener, http::router(state))
+        .with_graceful_shutdown(shutdown)
+        .await;
+    info!("stopping: draining the workers");
+    pool.shutdown(grace).await;
+    store.close().await;
+    served.map_err(ServiceError::Serve)
+}
+
+/// Resolves on SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {}
+        _ = terminate => {}
+    }
+}

@@ -1,0 +1,344 @@
+//! The worker pool: claims queued points from the store under leases, solves them on a dedicated
+//! rayon pool (never on tokio's threads), renews the leases while they run, and stores results or
+//! errors. A lost lease (the sweep was cancelled or deleted, or the point was reaped) cancels the
+//! running solve at its next time step; shutdown stops claiming, lets running points finish up to
+//! a deadline, then cancels and releases the rest.
+
+use std::panic::AssertUnwindSafe;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use tokio::sync::{oneshot, watch, Notify, Semaphore};
+use tokio::task::JoinSet;
+use tracing::{info, info_span, warn, Instrument};
+
+use crate::service::metrics::Metrics;
+use crate::store::{Claimed, ResultRecord, Store};
+use crate::sweep::solver_version;
+use crate::vehicle::design::Design;
+use crate::vehicle::simulate::simulate;
+use crate::vehicle::VehicleError;
+
+/// What the pool runs on a design point. The service uses [`FsiSolver`]; benchmarks of the
+/// service's own overhead use an evaluator that costs nothing.
+pub trait Evaluator: Send + Sync + 'static {
+    /// Solves one design, polling `cancel` between time steps.
+    fn evaluate(&self, design: &Design, cancel: &AtomicBool) -> Result<ResultRecord, VehicleError>;
+}
+
+/// The flexible FSI solver of `vehicle::simulate`, storing the last cycle's histories.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FsiSolver {
+    pub store_histories: bool,
+}
+
+impl Evaluator for FsiSolver {
+    fn evaluate(&self, design: &Design, cancel: &AtomicBool) -> Result<ResultRecord, VehicleError> {
+        let started = Instant::now();
+        let r = simulate(design, &mut |_| true, &|| cancel.load(Ordering::Relaxed))?;
+        let s = &r.summary;
+        let history_json = if self.store_histories {
+            let h = &r.history;
+            let n = h.t_s.len();
+            let from = n.saturating_sub(design.steps_per_cycle);
+            let last = |v: &Vec<f64>| v.get(from..).unwrap_or_default().to_vec();
+            Some(
+                serde_json::json!({
+                    "t_s": last(&h.t_s),
+                    "stroke_deg": last(&h.stroke_deg),
+                    "thrust_gf": last(&h.thrust_gf),
+                    "roll_nmm": last(&h.roll_nmm),
+                    "pitch_nmm": last(&h.pitch_nmm),
+                    "yaw_nmm": last(&h.yaw_nmm),
+                })
+                .to_string(),
+            )
+        } else {
+            None
+        };
+        Ok(ResultRecord {
+            solver_version: solver_version(),
+            mean_thrust_gf: s.mean_thrust_gf,
+            mean_roll_nmm: s.mean_moment_nmm.roll,
+            mean_pitch_nmm: s.mean_moment_nmm.pitch,
+            mean_yaw_nmm: s.mean_moment_nmm.yaw,
+            peak_roll_nmm: s.peak_moment_nmm.roll,
+            peak_pitch_nmm: s.peak_moment_nmm.pitch,
+            peak_yaw_nmm: s.peak_moment_nmm.yaw,
+            power_mw: s.power_mw,
+            tip_displacement_mm: s.tip_displacement_mm,
+            pitch_amplitude_deg: s.pitch_amplitude_deg,
+            mid_stroke_aoa_deg: s.mid_stroke_aoa_deg,
+            wing_mass_g: s.wing_mass_g,
+            vehicle_mass_g: s.vehicle_mass_g,
+            cycles: r.diagnostics.cycles as i64,
+            steps: r.diagnostics.steps as i64,
+            newton_iterations: r.diagnostics.newton_iterations as i64,
+            periodic: r.diagnostics.periodic,
+            solve_s: started.elapsed().as_secs_f64(),
+            warnings: r.diagnostics.warnings.join("; "),
+            history_json,
+        })
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct WorkerSettings {
+    /// Points solved at once (the rayon pool's size).
+    pub workers: usize,
+    /// Lease length; heartbeats renew it every third of it.
+    pub lease_s: f64,
+    /// Attempts before a point whose worker keeps dying is failed.
+    pub max_attempts: i64,
+    /// How often the queue is polled when nobody wakes the pool.
+    pub poll_s: f64,
+    /// This process's lease owner name.
+    pub owner: String,
+}
+
+/// A running pool; [`WorkerPool::shutdown`] stops it.
+pub struct WorkerPool {
+    stop_claiming: watch::Sender<bool>,
+    hard_stop: watch::Sender<bool>,
+    task: tokio::task::JoinHandle<()>,
+    store: Store,
+    owner: String,
+}
+
+struct Context {
+    store: Store,
+    evaluator: Arc<dyn Evaluator>,
+    pool: rayon::ThreadPool,
+    settings: WorkerSettings,
+    metrics: Arc<Metrics>,
+    hard_stop: watch::Receiver<bool>,
+}
+
+impl WorkerPool {
+    /// Starts claiming. `wake` is notified when new points are queued.
+    pub fn start(
+        store: Store,
+        evaluator: Arc<dyn Evaluator>,
+        settings: WorkerSettings,
+        wake: Arc<Notify>,
+        metrics: Arc<Metrics>,
+    ) -> Result<Self, rayon::ThreadPoolBuildError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(settings.workers.max(1))
+            .thread_name(|i| format!("solver-{i}"))
+            .build()?;
+        let (stop_claiming, stop_rx) = watch::channel(false);
+        let (hard_stop, hard_rx) = watch::channel(false);
+        let owner = settings.owner.clone();
+        let ctx = Arc::new(Context {
+            store: store.clone(),
+            evaluator,
+            pool,
+            settings,
+            metrics,
+            hard_stop: hard_rx,
+        });
+        let task = tokio::spawn(claim_loop(ctx, wake, stop_rx));
+        Ok(Self {
+            stop_claiming,
+            hard_stop,
+            task,
+            store,
+            owner,
+        })
+    }
+
+    /// Stops claiming, waits up to `grace` for running points, then cancels what still runs and
+    /// gives its points back to the queue.
+    pub async fn shutdown(self, grace: Duration) {
+        let _ = self.stop_claiming.send(true);
+        let mut task = self.task;
+        if tokio::time::timeout(grace, &mut task).await.is_err() {
+            info!("shutdown deadline reached: cancelling running points");
+            let _ = self.hard_stop.send(true);
+            let _ = task.await;
+        }
+        match self.store.release(&self.owner).await {
+            Ok(0) => {}
+            Ok(n) => info!(points = n, "released unfinished points to the queue"),
+            Err(e) => warn!(error = %e, "releasing points at shutdown"),
+        }
+    }
+}
+
+async fn claim_loop(ctx: Arc<Context>, wake: Arc<Notify>, mut stop: watch::Receiver<bool>) {
+    let workers = ctx.settings.workers.max(1);
+    let permits = Arc::new(Semaphore::new(workers));
+    let mut running = JoinSet::new();
+    let reap_every = Duration::from_secs_f64((ctx.settings.lease_s / 2.0).max(0.05));
+    let mut last_reap: Option<Instant> = None;
+    let poll = Duration::from_secs_f64(ctx.settings.poll_s.max(0.01));
+    loop {
+        if *stop.borrow() {
+            break;
+        }
+        if last_reap.is_none_or(|t| t.elapsed() >= reap_every) {
+            match ctx.store.reap(ctx.settings.max_attempts).await {
+                Ok(0) => {}
+                Ok(n) => info!(points = n, "reaped expired leases"),
+                Err(e) => warn!(error = %e, "reaping leases"),
+            }
+            last_reap = Some(Instant::now());
+        }
+        let free = permits.available_permits();
+        let claimed = if free > 0 {
+            match ctx
+                .store
+                .claim(&ctx.settings.owner, free, ctx.settings.lease_s)
+                .await
+            {
+                Ok(c) => c,
+                Err(e) => {
+                    warn!(error = %e, "claiming points");
+                    Vec::new()
+                }
+            }
+        } else {
+            Vec::new()
+        };
+        let claimed_any = !claimed.is_empty();
+        for point in claimed {
+            let Ok(permit) = permits.clone().acquire_owned().await else {
+                break;
+            };
+            let ctx = ctx.clone();
+            let span = info_span!("point", point_id = point.point_id, sweep_id = point.sweep_id,
+                                  hash = %&point.hash[..12.min(point.hash.len())]);
+            running.spawn(
+                async move {
+                    run_point(&ctx, point).await;
+                    drop(permit);
+                }
+                .instrument(span),
+            );
+        }
+        if claimed_any && permits.available_permits() > 0 {
+            // More may be queued: claim again at once.
+            continue;
+        }
+        tokio::select! {
+            _ = wake.notified() => {}
+            Some(_) = running.join_next(), if !running.is_empty() => {}
+            _ = stop.changed() => {}
+            _ = tokio::time::sleep(poll) => {}
+        }
+    }
+    while running.join_next().await.is_some() {}
+}
+
+/// Outcome of one solve on the rayon pool.
+type Solved = (std::thread::Result<Result<ResultRecord, VehicleError>>, f64);
+
+async fn run_point(ctx: &Context, point: Claimed) {
+    let store = &ctx.store;
+    let owner = &ctx.settings.owner;
+    let version = solver_version();
+    match store.has_result(&point.hash, &version).await {
+        Ok(true) => {
+            if let Err(e) = store.complete_cached(point.point_id, owner, &version).await {
+                warn!(error = %e, "marking a cached point done");
+            }
+            return;
+        }
+        Ok(false) => {}
+        Err(e) => warn!(error = %e, "checking the cache"),
+    }
+    let design: Design = match serde_json::from_str(&point.design_json) {
+        Ok(d) => d,
+        Err(e) => {
+            let message = format!("stored design is unreadable: {e}");
+            if let Err(e) = store.fail(point.point_id, owner, &message, false, 0).await {
+                warn!(error = %e, "recording a failure");
+            }
+            return;
+        }
+    };
+    let cancel = Arc::new(AtomicBool::new(false));
+    let (tx, mut rx) = oneshot::channel::<Solved>();
+    {
+        let cancel = cancel.clone();
+        let evaluator = ctx.evaluator.clone();
+        ctx.pool.spawn(move || {
+            let started = Instant::now();
+            let r =
+                std::panic::catch_unwind(AssertUnwindSafe(|| evaluator.evaluate(&design, &cancel)));
+            let _ = tx.send((r, started.elapsed().as_secs_f64()));
+        });
+    }
+    let beat = Duration::from_secs_f64((ctx.settings.lease_s / 3.0).max(0.02));
+    let mut heartbeat = tokio::time::interval_at(tokio::time::Instant::now() + beat, beat);
+    let mut hard_stop = ctx.hard_stop.clone();
+    let outcome = loop {
+        tokio::select! {
+            r = &mut rx => break r,
+            _ = heartbeat.tick() => {
+                match store.heartbeat(point.point_id, owner, ctx.settings.lease_s).await {
+                    Ok(true) => {}
+                    Ok(false) => cancel.store(true, Ordering::Relaxed),
+                    Err(e) => warn!(error = %e, "renewing a lease"),
+                }
+            }
+            Ok(()) = hard_stop.changed() => cancel.store(true, Ordering::Relaxed),
+        }
+    };
+    let result = match outcome {
+        Ok((Ok(Ok(record)), elapsed)) => {
+            ctx.metrics.observe_solve(elapsed, true);
+            store
+                .complete(point.point_id, owner, &point.hash, &record)
+                .await
+        }
+        Ok((Ok(Err(VehicleError::Cancelled { steps })), _)) => {
+            // Cancelled in the store, or shutting down (the point is released afterwards).
+            info!(steps, "solve cancelled");
+            return;
+        }
+        Ok((Ok(Err(e)), elapsed)) => {
+            // The solver is deterministic: the same design fails the same way again.
+            ctx.metrics.observe_solve(elapsed, false);
+            warn!(error = %e, "point failed");
+            store
+                .fail(point.point_id, owner, &e.to_string(), false, 0)
+                .await
+        }
+        Ok((Err(panic), elapsed)) => {
+            ctx.metrics.observe_solve(elapsed, false);
+            let what = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".into());
+            warn!(panic = %what, "solver panicked");
+            store
+                .fail(
+                    point.point_id,
+                    owner,
+                    &format!("the solver panicked: {what}"),
+                    true,
+                    ctx.settings.max_attempts,
+                )
+                .await
+        }
+        Err(_) => {
+            store
+                .fail(
+                    point.point_id,
+                    owner,
+                    "the solver thread was lost",
+                    true,
+                    ctx.settings.max_attempts,
+                )
+                .await
+        }
+    };
+    if let Err(e) = result {
+        // The lease runs out and the reaper requeues the point; a result already stored stays.
+        warn!(error = %e, "recording the outcome");
+    }
+}

@@ -1,0 +1,531 @@
+//! Sweeps, independent of how they are run or stored: the request (a base design, the parameters to
+//! vary and a design of experiments), its expansion into validated design points, the canonical
+//! hash that identifies a point's result, and feasibility against a vehicle weight. Pure: no I/O,
+//! no clock; the service resolves the base design and picks seeds.
+
+pub mod feasibility;
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use rand::seq::SliceRandom;
+use rand::{RngExt, SeedableRng};
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+use sha2::{Digest, Sha256};
+use thiserror::Error;
+
+use crate::vehicle::design::Design;
+use crate::vehicle::VehicleError;
+
+/// The version results are cached under, with the point hash. Bump `SOLVER_REVISION` whenever a
+/// change alters what a design computes, so stale results are not reused.
+pub const SOLVER_REVISION: &str = "2026-12-12.circulation-wake";
+
+/// `CARGO_PKG_VERSION+SOLVER_REVISION`.
+pub fn solver_version() -> String {
+    format!("{}+{}", env!("CARGO_PKG_VERSION"), SOLVER_REVISION)
+}
+
+/// A problem with a sweep request, naming the field (a JSON path such as `vary.frequency_hz.count`).
+#[derive(Debug, Clone, Error, PartialEq)]
+#[error("{field}: {message}")]
+pub struct SweepError {
+    pub field: String,
+    pub message: String,
+}
+
+impl SweepError {
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    fn from_design(field: &str, e: VehicleError) -> Self {
+        match e {
+            VehicleError::Field { field: ref f, .. } => {
+                Self::new(format!("{field}.{f}"), e.to_string())
+            }
+            VehicleError::UnknownField(name) => Self::new(
+                format!("{field}.{name}"),
+                format!("'{name}' is not a design field"),
+            ),
+            other => Self::new(field, other.to_string()),
+        }
+    }
+}
+
+/// The base design: a vehicle config by name (configs/vehicles/NAME.toml) or an inline design.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum BaseDesign {
+    Named(String),
+    Inline(Box<Map<String, Value>>),
+}
+
+impl Default for BaseDesign {
+    fn default() -> Self {
+        BaseDesign::Named("seed".into())
+    }
+}
+
+/// The values one parameter takes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Levels {
+    List(Vec<Value>),
+    Count { start: f64, stop: f64, count: usize },
+    Step { start: f64, stop: f64, step: f64 },
+}
+
+/// How the levels are combined.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Doe {
+    /// Every combination of every parameter's levels.
+    #[default]
+    FullFactorial,
+    /// The base design, then each parameter through its levels with the others at the base.
+    OneAtATime,
+    /// `samples` points, one per stratum of every parameter's [start, stop] range (seeded).
+    LatinHypercube,
+}
+
+/// A sweep as submitted (`POST /api/sweeps`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepRequest {
+    pub name: String,
+    #[serde(default)]
+    pub base: BaseDesign,
+    /// Design fields set on the base before varying.
+    #[serde(default)]
+    pub overrides: Map<String, Value>,
+    #[serde(default)]
+    pub vary: BTreeMap<String, Levels>,
+    #[serde(default)]
+    pub doe: Doe,
+    /// Number of Latin-hypercube samples.
+    pub samples: Option<usize>,
+    /// Latin-hypercube seed; the service picks and stores one when absent.
+    pub seed: Option<u64>,
+    #[serde(default)]
+    pub tags: Vec<String>,
+    /// Higher runs first.
+    #[serde(default)]
+    pub priority: i64,
+}
+
+/// One design point of a sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    /// The varied parameters' values at this point.
+    pub params: BTreeMap<String, Value>,
+    pub design: Design,
+    pub hash: String,
+}
+
+/// The levels of `field` as JSON values, checked for emptiness and finiteness.
+fn levels_of(field: &str, levels: &Levels) -> Result<Vec<Value>, SweepError> {
+    let path = format!("vary.{field}");
+    let finite = |name: &str, v: f64| {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(SweepError::new(format!("{path}.{name}"), "must be finite"))
+        }
+    };
+    let values: Vec<Value> = match levels {
+        Levels::List(list) => list.clone(),
+        Levels::Count { start, stop, count } => {
+            let (a, b) = (finite("start", *start)?, finite("stop", *stop)?);
+            match count {
+                0 => {
+                    return Err(SweepError::new(
+                        format!("{path}.count"),
+                        "must be at least 1",
+                    ))
+                }
+                1 => vec![a.into()],
+                n => (0..*n)
+                    .map(|i| {
+                        let t = i as f64 / (n - 1) as f64;
+                        // Exact end points: a + (b − a)·1 can miss b by an ulp.
+                        let v = if i == n - 1 { b } else { a + (b - a) * t };
+                        v.into()
+                    })
+                    .collect(),
+            }
+        }
+        Levels::Step { start, stop, step } => {
+            let (a, b, h) = (
+                finite("start", *start)?,
+                finite("stop", *stop)?,
+                finite("step", *step)?,
+            );
+            if h == 0.0 || (b - a) * h < 0.0 {
+                return Err(SweepError::new(
+                    format!("{path}.step"),
+                    format!("{h} does not lead from {a} to {b}"),
+                ));
+            }
+            let n = ((b - a) / h + 1e-9).floor() as usize + 1;
+            (0..n).map(|i| (a + h * i as f64).into()).collect()
+        }
+    };
+    if values.is_empty() {
+        return Err(SweepError::new(path, "the list of values is empty"));
+    }
+    Ok(values)
+}
+
+/// The canonical text of a design: JSON with keys sorted at every level, the name left out (it
+/// does not change what is computed), numbers in serde_json's shortest round-trip form.
+pub fn canonical_design(design: &Design) -> String {
+    fn write(v: &Value, out: &mut String) {
+        match v {
+            Value::Object(map) => {
+                out.push('{');
+                let keys: BTreeSet<&String> = map.keys().collect();
+                for (i, k) in keys.into_iter().enumerate() {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    out.push_str(&Value::String(k.clone()).to_string());
+                    out.push(':');
+                    write(&map[k], out);
+                }
+                out.push('}');
+            }
+            Value::Array(items) => {
+                out.push('[');
+                for (i, item) in items.iter().enumerate() {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    write(item, out);
+                }
+                out.push(']');
+            }
+            other => out.push_str(&other.to_string()),
+        }
+    }
+    let mut value = serde_json::to_value(design).unwrap_or(Value::Null);
+    if let Some(map) = value.as_object_mut() {
+        map.remove("name");
+    }
+    let mut out = String::new();
+    write(&value, &mut out);
+    out
+}
+
+/// SHA-256 (hex) of the canonical design: with the solver version, the key of a cached result.
+pub fn point_hash(design: &Design) -> String {
+    let digest = Sha256::digest(canonical_design(design).as_bytes());
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Expands a request on its resolved base design into at most `max_points` validated points.
+/// Points with identical designs are kept once. `seed` is the Latin-hypercube seed to use.
+pub fn expand(
+    request: &SweepRequest,
+    base: &Design,
+    seed: u64,
+    max_points: usize,
+) -> Result<Vec<Point>, SweepError> {
+    if request.name.trim().is_empty() {
+        return Err(SweepError::new("name", "must not be empty"));
+    }
+    let base = base
+        .with_overrides(&request.overrides)
+        .map_err(|e| SweepError::from_design("overrides", e))?;
+    let base_value = serde_json::to_value(&base).unwrap_or(Value::Null);
+    for name in request.vary.keys() {
+        if base_value.get(name).is_none() {
+            return Err(SweepError::new(
+                format!("vary.{name}"),
+                format!("'{name}' is not a design field"),
+            ));
+        }
+    }
+    let combos: Vec<BTreeMap<String, Value>> = match request.doe {
+        Doe::FullFactorial => {
+            let mut levels = Vec::new();
+            let mut count: usize = 1;
+            for (name, l) in &request.vary {
+                let values = levels_of(name, l)?;
+                count = count.saturating_mul(values.len());
+                if count > max_points {
+                    return Err(too_many(max_points, "the full factorial"));
+                }
+                levels.push((name.clone(), values));
+            }
+            let mut combos = vec![BTreeMap::new()];
+            for (name, values) in &levels {
+                combos = combos
+                    .into_iter()
+                    .flat_map(|c| {
+                        values.iter().map(move |v| {
+                            let mut c = c.clone();
+                            c.insert(name.clone(), v.clone());
+                            c
+                        })
+                    })
+                    .collect();
+            }
+            combos
+        }
+        Doe::OneAtATime => {
+            let mut combos = vec![BTreeMap::new()];
+            for (name, l) in &request.vary {
+                for v in levels_of(name, l)? {
+                    combos.push(BTreeMap::from([(name.clone(), v)]));
+                    if combos.len() > max_points {
+                        return Err(too_many(max_points, "one-at-a-time"));
+                    }
+                }
+            }
+            combos
+        }
+        Doe::LatinHypercube => latin_hypercube(request, seed, max_points)?,
+    };
+    let mut seen = BTreeSet::new();
+    let mut points = Vec::with_capacity(combos.len());
+    for params in combos {
+        let overrides: Map<String, Value> = params.clone().into_iter().collect();
+        let design = base.with_overrides(&overrides).map_err(|e| {
+            let at = Value::Object(overrides.clone());
+            let e = SweepError::from_design("vary", e);
+            SweepError::new(e.field, format!("{} (at {at})", e.message))
+        })?;
+        let hash = point_hash(&design);
+        if seen.insert(hash.clone()) {
+            points.push(Point {
+                params,
+                design,
+                hash,
+            });
+        }
+    }
+    Ok(points)
+}
+
+fn too_many(max_points: usize, what: &str) -> SweepError {
+    SweepError::new(
+        "vary",
+        format!("{what} has more than the limit of {max_points} points"),
+    )
+}
+
+/// Latin hypercube on the parameters' [start, stop] ranges: each range cut into `samples` equal
+/// strata, one sample per stratum, strata matched across parameters by seeded permutations.
+/// ChaCha8 keeps a stored seed reproducing the same points on every platform and version.
+fn latin_hypercube(
+    request: &SweepRequest,
+    seed: u64,
+    max_points: usize,
+) -> Result<Vec<BTreeMap<String, Value>>, SweepError> {
+    let samples = request
+        .samples
+        .ok_or_else(|| SweepError::new("samples", "latin_hypercube needs the number of samples"))?;
+    if samples == 0 {
+        return Err(SweepError::new("samples", "must be at least 1"));
+    }
+    if samples > max_points {
+        return Err(too_many(max_points, "the Latin hypercube"));
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut columns = Vec::new();
+    for (name, l) in &request.vary {
+        let (lo, hi) = match l {
+            Levels::Count { start, stop, .. } | Levels::Step { start, stop, .. } => (*start, *stop),
+            Levels::List(_) => {
+                return Err(SweepError::new(
+                    format!("vary.{name}"),
+                    "latin_hypercube needs a {start, stop, count} or {start, stop, step} range",
+                ))
+            }
+        };
+        if !lo.is_finite() || !hi.is_finite() {
+            return Err(SweepError::new(format!("vary.{name}"), "must be finite"));
+        }
+        let mut strata: Vec<usize> = (0..samples).collect();
+        strata.shuffle(&mut rng);
+        let column: Vec<f64> = strata
+            .into_iter()
+            .map(|k| {
+                let u: f64 = rng.random();
+                lo + (hi - lo) * (k as f64 + u) / samples as f64
+            })
+            .collect();
+        columns.push((name.clone(), column));
+    }
+    Ok((0..samples)
+        .map(|i| {
+            columns
+                .iter()
+                .map(|(name, c)| (name.clone(), Value::from(c[i])))
+                .collect()
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request(json: Value) -> SweepRequest {
+        serde_json::from_value(json).expect("request")
+    }
+
+    /// Full factorial: ∏ levels points, in order, `count` ranges hitting both end points exactly.
+    #[test]
+    fn full_factorial_has_the_product_of_levels() {
+        let r = request(serde_json::json!({
+            "name": "t",
+            "vary": {
+                "frequency_hz": {"start": 9, "stop": 13.5, "count": 12},
+                "control_roll_deg": [0, 3, 6],
+            }
+        }));
+        let points = expand(&r, &Design::default(), 0, 1000).unwrap();
+        assert_eq!(points.len(), 36);
+        let f: BTreeSet<String> = points
+            .iter()
+            .map(|p| p.params["frequency_hz"].to_string())
+            .collect();
+        assert_eq!(f.len(), 12);
+        assert!(f.contains("9.0") && f.contains("13.5"), "{f:?}");
+        assert_eq!(points[1].design.frequency_hz, 9.0 + 4.5 / 11.0);
+    }
+
+    /// `{start, stop, step}` includes the stop when the step divides the range (0.5 Hz steps over
+    /// 12.5–15.5 Hz: 7 points, the climb sweep of the paper).
+    #[test]
+    fn step_ranges_include_the_stop() {
+        let values = levels_of(
+            "f",
+            &Levels::Step {
+                start: 12.5,
+                stop: 15.5,
+                step: 0.5,
+            },
+        )
+        .unwrap();
+        assert_eq!(values.len(), 7);
+        assert_eq!(values[6], Value::from(15.5));
+        for bad in [
+            Levels::Step {
+                start: 1.0,
+                stop: 2.0,
+                step: 0.0,
+            },
+            Levels::Step {
+                start: 2.0,
+                stop: 1.0,
+                step: 0.5,
+            },
+            Levels::Count {
+                start: 1.0,
+                stop: 2.0,
+                count: 0,
+            },
+            Levels::List(vec![]),
+        ] {
+            assert!(levels_of("f", &bad).is_err(), "{bad:?}");
+        }
+    }
+
+    /// One-at-a-time: the base plus each level of each parameter alone; a level equal to the base
+    /// value is the base point again and is kept once.
+    #[test]
+    fn one_at_a_time_varies_one_parameter() {
+        let r = request(serde_json::json!({
+            "name": "t", "doe": "one_at_a_time",
+            "vary": {"frequency_hz": [10.6, 12.0], "aspect_ratio": [3.5, 5.0]}
+        }));
+        let points = expand(&r, &Design::default(), 0, 100).unwrap();
+        assert_eq!(points.len(), 4);
+        for p in &points[1..] {
+            assert_eq!(p.params.len(), 1);
+        }
+    }
+
+    /// Latin hypercube: exactly one sample per stratum of every parameter, and the same seed gives
+    /// the same points.
+    #[test]
+    fn latin_hypercube_fills_every_stratum_once() {
+        let r = request(serde_json::json!({
+            "name": "t", "doe": "latin_hypercube", "samples": 10, "seed": 7,
+            "vary": {"frequency_hz": {"start": 9, "stop": 14, "count": 2},
+                     "aspect_ratio": {"start": 3, "stop": 5, "step": 1}}
+        }));
+        let points = expand(&r, &Design::default(), 7, 100).unwrap();
+        assert_eq!(points.len(), 10);
+        for (name, lo, hi) in [("frequency_hz", 9.0, 14.0), ("aspect_ratio", 3.0, 5.0)] {
+            let mut strata: Vec<usize> = points
+                .iter()
+                .map(|p| {
+                    let v = p.params[name].as_f64().unwrap();
+                    ((v - lo) / (hi - lo) * 10.0).floor() as usize
+                })
+                .collect();
+            strata.sort_unstable();
+            assert_eq!(strata, (0..10).collect::<Vec<_>>(), "{name}");
+        }
+        let again = expand(&r, &Design::default(), 7, 100).unwrap();
+        assert_eq!(points, again);
+        let other = expand(&r, &Design::default(), 8, 100).unwrap();
+        assert_ne!(points, other);
+    }
+
+    /// The hash ignores the name and key order and changes with any design value.
+    #[test]
+    fn point_hash_is_canonical() {
+        let a = Design::default();
+        let mut b = a.clone();
+        b.name = "other".into();
+        assert_eq!(point_hash(&a), point_hash(&b));
+        let text = serde_json::to_string(&a).unwrap();
+        let round: Design = serde_json::from_str(&text).unwrap();
+        assert_eq!(point_hash(&a), point_hash(&round));
+        b.frequency_hz = f64::from_bits(a.frequency_hz.to_bits() + 1);
+        assert_ne!(point_hash(&a), point_hash(&b));
+        assert_eq!(point_hash(&a).len(), 64);
+    }
+
+    /// Errors name the field: unknown parameters, out-of-range values, limits.
+    #[test]
+    fn errors_name_the_field() {
+        let cases = [
+            (
+                serde_json::json!({"name": "t", "vary": {"wing_colour": [1]}}),
+                "vary.wing_colour",
+            ),
+            (
+                serde_json::json!({"name": "t", "vary": {"frequency_hz": [-1.0]}}),
+                "vary.frequency_hz",
+            ),
+            (
+                serde_json::json!({"name": "t", "overrides": {"aspect_ratio": 0}}),
+                "overrides.aspect_ratio",
+            ),
+            (
+                serde_json::json!({"name": "t", "vary": {"frequency_hz": {"start": 1, "stop": 20, "count": 50},
+                                             "aspect_ratio": {"start": 3, "stop": 5, "count": 50}}}),
+                "vary",
+            ),
+            (serde_json::json!({"name": " "}), "name"),
+            (
+                serde_json::json!({"name": "t", "doe": "latin_hypercube", "vary": {"frequency_hz": [9]}}),
+                "samples",
+            ),
+        ];
+        for (json, field) in cases {
+            let r = request(json.clone());
+            let e = expand(&r, &Design::default(), 0, 1000).expect_err(&json.to_string());
+            assert_eq!(e.field, field, "{json}: {e}");
+        }
+    }
+}
