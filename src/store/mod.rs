@@ -7,7 +7,10 @@
 //! `Any` driver with runtime queries: the SQL is written once with `$n` placeholders, which both
 //! accept. Only the claim differs (`FOR UPDATE SKIP LOCKED` on PostgreSQL; SQLite serialises
 //! writers, so its single `UPDATE … RETURNING` is already atomic), and each backend has its own
-//! migrations folder because they generate row ids differently.
+//! migrations folder because they generate row ids differently. Nullable columns are written
+//! through `CASE WHEN flag THEN $n END` with a non-null bind: the `Any` driver types a bound NULL
+//! differently from a bound value, and PostgreSQL rejects a cached statement whose parameter type
+//! changes between executions.
 
 use std::collections::BTreeMap;
 use std::str::FromStr;
@@ -379,7 +382,8 @@ impl Store {
             let point_id: i64 = sqlx::query(
                 "INSERT INTO points (sweep_id, idx, point_hash, params_json, design_json, status, \
                  priority, solver_version, finished_at) \
-                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) RETURNING id",
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, CASE WHEN $6 = 'done' THEN $9 END) \
+                 RETURNING id",
             )
             .bind(id)
             .bind(idx as i64)
@@ -389,7 +393,7 @@ impl Store {
             .bind(if cached { "done" } else { "queued" })
             .bind(sweep.priority)
             .bind(&sweep.solver_version)
-            .bind(if cached { Some(now) } else { None })
+            .bind(now)
             .fetch_one(&mut *tx)
             .await?
             .try_get("id")?;
@@ -402,12 +406,14 @@ impl Store {
                 };
                 sqlx::query(
                     "INSERT INTO point_params (point_id, name, value, text_value) \
-                     VALUES ($1, $2, $3, $4)",
+                     VALUES ($1, $2, CASE WHEN $5 = 1 THEN $3 END, CASE WHEN $6 = 1 THEN $4 END)",
                 )
                 .bind(point_id)
                 .bind(name)
-                .bind(number)
-                .bind(text)
+                .bind(number.unwrap_or(0.0))
+                .bind(text.clone().unwrap_or_default())
+                .bind(i64::from(number.is_some()))
+                .bind(i64::from(text.is_some()))
                 .execute(&mut *tx)
                 .await?;
             }
@@ -649,7 +655,7 @@ impl Store {
              tip_displacement_mm, pitch_amplitude_deg, mid_stroke_aoa_deg, wing_mass_g, \
              vehicle_mass_g, cycles, steps, newton_iterations, periodic, solve_s, warnings, \
              history_json, created_at) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, \
-             $13, $14, $15, $16, $17, $18, $19, $20, $21, $22, $23) \
+             $13, $14, $15, $16, $17, $18, $19, $20, $21, CASE WHEN $24 = 1 THEN $22 END, $23) \
              ON CONFLICT (point_hash, solver_version) DO NOTHING",
         )
         .bind(hash)
@@ -673,8 +679,9 @@ impl Store {
         .bind(i64::from(result.periodic))
         .bind(result.solve_s)
         .bind(&result.warnings)
-        .bind(&result.history_json)
+        .bind(result.history_json.clone().unwrap_or_default())
         .bind(now)
+        .bind(i64::from(result.history_json.is_some()))
         .execute(&mut *tx)
         .await?;
         let ours = sqlx::query(

@@ -1,0 +1,166 @@
+//! The queue survives its server: kill -9 in the middle of a sweep and start again, and the sweep
+//! completes with no point lost and none stored twice; a graceful stop gives running points back.
+
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use flapsweep::store::Store;
+use serde_json::Value;
+
+use crate::common::{databases, frequency_sweep, start};
+
+/// `flapsweep serve` as a child process on a random port.
+struct Process {
+    child: Child,
+    base: String,
+}
+
+fn spawn(database: &str, config: &std::path::Path) -> Process {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_flapsweep"))
+        .args(["serve", "--bind", "127.0.0.1:0", "--workers", "1"])
+        .arg("--database")
+        .arg(database)
+        .arg("--config")
+        .arg(config)
+        .env_remove("FLAPSWEEP_BIND")
+        .env_remove("FLAPSWEEP_DATABASE")
+        .env_remove("FLAPSWEEP_WORKERS")
+        .env_remove("FLAPSWEEP_API_TOKEN")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("flapsweep serve starts");
+    let stdout = child.stdout.take().expect("stdout");
+    let mut line = String::new();
+    BufReader::new(stdout)
+        .read_line(&mut line)
+        .expect("the server prints its address");
+    let base = line
+        .trim()
+        .strip_prefix("listening on ")
+        .unwrap_or_else(|| panic!("unexpected first line: {line}"))
+        .to_string();
+    Process { child, base }
+}
+
+async fn sweep(client: &reqwest::Client, base: &str, id: i64) -> Value {
+    client
+        .get(format!("{base}/api/sweeps/{id}"))
+        .send()
+        .await
+        .expect("GET")
+        .json()
+        .await
+        .expect("json")
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn killed_server_resumes_without_loss_or_duplicates() {
+    for db in databases("kill").await {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let config = dir.path().join("server.toml");
+        // Short leases so the restarted server reaps the dead one's claim within a second.
+        std::fs::write(
+            &config,
+            format!(
+                "lease_s = 1.0\npoll_s = 0.1\nmax_attempts = 5\nvehicles_dir = \"{}/configs/vehicles\"\n",
+                env!("CARGO_MANIFEST_DIR")
+            ),
+        )
+        .expect("config");
+        let client = reqwest::Client::new();
+        let freqs: Vec<f64> = (0..10).map(|i| 9.0 + 0.5 * i as f64).collect();
+        let mut first = spawn(&db.url, &config);
+        let r = client
+            .post(format!("{}/api/sweeps", first.base))
+            .json(&frequency_sweep("durable", &freqs))
+            .send()
+            .await
+            .expect("POST");
+        assert_eq!(r.status().as_u16(), 201);
+        let id = r.json::<Value>().await.expect("json")["id"]
+            .as_i64()
+            .expect("id");
+        // Wait for some points to finish, then kill -9 while one is running.
+        loop {
+            let v = sweep(&client, &first.base, id).await;
+            if v["counts"]["done"].as_i64() >= Some(3) && v["counts"]["running"] == 1 {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        first.child.kill().expect("SIGKILL");
+        let _ = first.child.wait();
+
+        let store = Store::connect(&db.url).await.expect("store");
+        let before = store.sweep(id).await.expect("read").expect("sweep");
+        assert!(
+            before.counts.done >= 3 && before.counts.done < 10,
+            "{before:?}"
+        );
+        let mut second = spawn(&db.url, &config);
+        let mut done = Value::Null;
+        for _ in 0..600 {
+            done = sweep(&client, &second.base, id).await;
+            if done["status"] == "completed" {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        second.child.kill().expect("stop");
+        let _ = second.child.wait();
+        assert_eq!(done["status"], "completed", "{}: {done}", db.name);
+        assert_eq!(done["counts"]["done"], 10, "{}: {done}", db.name);
+        assert_eq!(done["counts"]["failed"], 0, "{}: {done}", db.name);
+        let points = store.points(id).await.expect("points");
+        assert_eq!(points.len(), 10);
+        for p in &points {
+            assert_eq!(p.status, "done");
+            assert_eq!(
+                store.result_rows(&p.hash).await.expect("count"),
+                1,
+                "{}",
+                p.hash
+            );
+        }
+        assert_eq!(store.totals().await.expect("totals").results, 10);
+        store.close().await;
+    }
+}
+
+/// A graceful stop with a short deadline cancels the running point and gives it back to the
+/// queue with its attempt uncounted; the next server finishes the sweep.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn graceful_stop_releases_running_points() {
+    let db = databases("graceful").await.remove(0);
+    let server = start(&db.url, |c| c.shutdown_grace_s = 0.01).await;
+    let id = server
+        .submit(&frequency_sweep("stop", &[9.0, 10.0, 11.0, 12.0]))
+        .await;
+    loop {
+        let (_, v) = server.get(&format!("/api/sweeps/{id}")).await;
+        if v["counts"]["running"] == 1 {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    server.stop().await;
+    let store = Store::connect(&db.url).await.expect("store");
+    let points = store.points(id).await.expect("points");
+    assert!(
+        points
+            .iter()
+            .all(|p| p.status == "queued" || p.status == "done"),
+        "{points:?}"
+    );
+    assert!(points
+        .iter()
+        .filter(|p| p.status == "queued")
+        .all(|p| p.attempts == 0));
+    store.close().await;
+    let server = start(&db.url, |_| {}).await;
+    let v = server.wait(id, Duration::from_secs(60)).await;
+    assert_eq!(v["counts"]["done"], 4);
+    server.stop().await;
+}
