@@ -3,7 +3,7 @@
 //! Every rejected request gets a 4xx whose JSON body names the field and the problem; store
 //! failures are logged and answered with a 500 that does not echo them.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::convert::Infallible;
 use std::sync::Arc;
 use std::time::Duration;
@@ -17,17 +17,20 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use serde::de::DeserializeOwned;
+use serde::Serialize;
 use serde_json::{json, Value};
 use tokio::sync::Notify;
 use tower_http::trace::TraceLayer;
 use tracing::{error, info, info_span};
+use utoipa::ToSchema;
 
 use crate::service::metrics::Metrics;
 use crate::service::ServerConfig;
 use crate::store::{
-    Counts, NewPoint, NewSweep, PointRecord, Store, StoreError, SweepRecord, OUTPUT_FIELDS,
+    Counts, NewPoint, NewSweep, PointRecord, ResultRecord, Store, StoreError, SweepRecord,
+    OUTPUT_FIELDS,
 };
-use crate::sweep::feasibility::{self, PointThrust};
+use crate::sweep::feasibility::{self, PointFeasibility, PointThrust, Threshold};
 use crate::sweep::{expand, solver_version, BaseDesign, Doe, SweepRequest};
 use crate::vehicle::design::Design;
 use crate::vehicle::VehicleError;
@@ -85,15 +88,139 @@ impl From<StoreError> for ApiError {
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        let body = json!({
-            "error": {
-                "status": self.status.as_u16(),
-                "field": self.field,
-                "message": self.message,
-            }
-        });
+        let body = ErrorBody {
+            error: ErrorDetail {
+                status: self.status.as_u16(),
+                field: self.field,
+                message: self.message,
+            },
+        };
         (self.status, Json(body)).into_response()
     }
+}
+
+/// The body of every error answer.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ErrorBody {
+    pub error: ErrorDetail,
+}
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ErrorDetail {
+    /// The HTTP status again.
+    pub status: u16,
+    /// The offending field: a JSON path into the body (`vary.frequency_hz.count`), a query
+    /// parameter, or `id`, `hash`, `body`, `authorization`, `path`; null for server errors.
+    pub field: Option<String>,
+    pub message: String,
+}
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct SweepLinks {
+    #[serde(rename = "self")]
+    pub this: String,
+    pub events: String,
+    pub results: String,
+    pub feasibility: String,
+}
+
+/// A sweep with its progress.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct SweepView {
+    pub id: i64,
+    pub name: String,
+    /// `queued`, `running`, `completed` or `cancelled`.
+    pub status: String,
+    /// `full_factorial`, `one_at_a_time` or `latin_hypercube`.
+    pub doe: String,
+    /// The Latin-hypercube seed (stored for every sweep, so the points can be regenerated).
+    pub seed: u64,
+    pub solver_version: String,
+    pub priority: i64,
+    pub tags: Vec<String>,
+    /// Unix seconds.
+    pub created_at: f64,
+    pub points: i64,
+    pub counts: Counts,
+    /// Finished (done, failed or cancelled) points over all points.
+    pub progress: f64,
+    /// Seconds to completion: mean solve time × remaining points / workers; null before the
+    /// first solve of the sweep.
+    pub eta_s: Option<f64>,
+    /// The varied parameters as submitted.
+    #[schema(value_type = Object)]
+    pub vary: Value,
+    pub links: SweepLinks,
+    /// On submission only: points already done from the cache.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cached: Option<i64>,
+}
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct SweepList {
+    pub sweeps: Vec<SweepView>,
+}
+
+/// One point of a sweep.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ResultRow {
+    pub point_id: i64,
+    /// Position in the sweep's expansion.
+    pub index: i64,
+    pub hash: String,
+    /// `queued`, `running`, `done`, `failed` or `cancelled`.
+    pub status: String,
+    pub attempts: i64,
+    /// The varied parameters' values.
+    #[schema(value_type = Object)]
+    pub params: BTreeMap<String, Value>,
+    /// The outputs once done.
+    pub outputs: Option<ResultRecord>,
+    pub error: Option<String>,
+}
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ResultsPage {
+    pub sweep_id: i64,
+    /// Rows after filtering, before paging.
+    pub total: usize,
+    pub offset: usize,
+    pub limit: usize,
+    pub rows: Vec<ResultRow>,
+}
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct FeasibilityReport {
+    pub sweep_id: i64,
+    /// The weight asked for; null when each design's own mass model was used.
+    pub weight_g: Option<f64>,
+    pub weight_source: String,
+    pub margin_pct: f64,
+    pub points_done: usize,
+    pub points_total: i64,
+    pub climbing_points: usize,
+    pub points: Vec<PointFeasibility>,
+    pub thresholds: Vec<Threshold>,
+}
+
+/// One design point in full.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct PointView {
+    pub hash: String,
+    #[schema(value_type = Object)]
+    pub design: Value,
+    pub result: Option<ResultRecord>,
+    /// The last cycle's histories (`t_s`, `stroke_deg`, `thrust_gf`, `roll_nmm`, `pitch_nmm`,
+    /// `yaw_nmm`), when stored.
+    #[schema(value_type = Object)]
+    pub history: Value,
+}
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct Health {
+    pub status: String,
+    pub database: String,
+    pub solver_version: String,
 }
 
 type ApiResult<T> = Result<T, ApiError>;
@@ -252,7 +379,7 @@ fn sweep_status(s: &SweepRecord) -> &'static str {
     }
 }
 
-fn sweep_view(s: &SweepRecord, workers: usize) -> Value {
+fn sweep_view(s: &SweepRecord, workers: usize) -> SweepView {
     let c: &Counts = &s.counts;
     let total = c.total().max(1) as f64;
     let finished = (c.done + c.failed + c.cancelled) as f64;
@@ -263,33 +390,43 @@ fn sweep_view(s: &SweepRecord, workers: usize) -> Value {
         (None, _) => None,
     };
     let request: Value = serde_json::from_str(&s.request_json).unwrap_or(Value::Null);
-    json!({
-        "id": s.id,
-        "name": s.name,
-        "status": sweep_status(s),
-        "doe": s.doe,
-        "seed": s.seed,
-        "solver_version": s.solver_version,
-        "priority": s.priority,
-        "tags": s.tags,
-        "created_at": s.created_at,
-        "points": s.point_count,
-        "counts": c,
-        "progress": finished / total,
-        "eta_s": eta_s,
-        "vary": request.get("vary"),
-        "links": {
-            "self": format!("/api/sweeps/{}", s.id),
-            "events": format!("/api/sweeps/{}/events", s.id),
-            "results": format!("/api/sweeps/{}/results", s.id),
-            "feasibility": format!("/api/sweeps/{}/feasibility", s.id),
+    SweepView {
+        id: s.id,
+        name: s.name.clone(),
+        status: sweep_status(s).into(),
+        doe: s.doe.clone(),
+        seed: s.seed,
+        solver_version: s.solver_version.clone(),
+        priority: s.priority,
+        tags: s.tags.clone(),
+        created_at: s.created_at,
+        points: s.point_count,
+        counts: *c,
+        progress: finished / total,
+        eta_s,
+        vary: request.get("vary").cloned().unwrap_or(Value::Null),
+        links: SweepLinks {
+            this: format!("/api/sweeps/{}", s.id),
+            events: format!("/api/sweeps/{}/events", s.id),
+            results: format!("/api/sweeps/{}/results", s.id),
+            feasibility: format!("/api/sweeps/{}/feasibility", s.id),
         },
-    })
+        cached: None,
+    }
 }
 
-async fn healthz(State(state): State<AppState>) -> Response {
+/// The service and its database answer.
+#[utoipa::path(get, path = "/healthz", tag = "service",
+    responses((status = 200, description = "Healthy", body = Health),
+              (status = 503, description = "The database does not answer")))]
+pub(crate) async fn healthz(State(state): State<AppState>) -> Response {
     match state.store.ping().await {
-        Ok(()) => Json(json!({"status": "ok", "database": format!("{:?}", state.store.backend()).to_lowercase(), "solver_version": solver_version()})).into_response(),
+        Ok(()) => Json(Health {
+            status: "ok".into(),
+            database: format!("{:?}", state.store.backend()).to_lowercase(),
+            solver_version: solver_version(),
+        })
+        .into_response(),
         Err(e) => {
             error!(error = %e, "health check");
             (
@@ -301,7 +438,11 @@ async fn healthz(State(state): State<AppState>) -> Response {
     }
 }
 
-async fn metrics(State(state): State<AppState>) -> ApiResult<Response> {
+/// Prometheus metrics: queue depth, points by status, stored results, solves and the solve-time
+/// histogram.
+#[utoipa::path(get, path = "/metrics", tag = "service",
+    responses((status = 200, description = "Prometheus text format 0.0.4", content_type = "text/plain", body = String)))]
+pub(crate) async fn metrics(State(state): State<AppState>) -> ApiResult<Response> {
     let totals = state.store.totals().await?;
     Ok((
         [(header::CONTENT_TYPE, "text/plain; version=0.0.4")],
@@ -310,12 +451,8 @@ async fn metrics(State(state): State<AppState>) -> ApiResult<Response> {
         .into_response())
 }
 
-async fn openapi() -> Response {
-    (
-        [(header::CONTENT_TYPE, "application/json")],
-        crate::service::openapi::DOCUMENT,
-    )
-        .into_response()
+async fn openapi() -> Json<utoipa::openapi::OpenApi> {
+    Json(crate::service::openapi::document())
 }
 
 /// The base design a request names or carries.
@@ -380,7 +517,16 @@ async fn resolve_base(state: &AppState, base: &BaseDesign) -> ApiResult<Design> 
     }
 }
 
-async fn create_sweep(
+/// Submits a sweep: a base design, the parameters to vary and a design of experiments. Points
+/// whose result is already stored start done (a resubmitted sweep resumes).
+#[utoipa::path(post, path = "/api/sweeps", tag = "sweeps", request_body = SweepRequest,
+    security(("bearer" = [])),
+    responses((status = 201, description = "Accepted; `cached` points were already done", body = SweepView),
+              (status = 400, description = "Malformed JSON", body = ErrorBody),
+              (status = 401, description = "Missing or wrong token", body = ErrorBody),
+              (status = 413, description = "Body over the size limit", body = ErrorBody),
+              (status = 422, description = "Unknown field or parameter, value out of range, empty range, too many points", body = ErrorBody)))]
+pub(crate) async fn create_sweep(
     State(state): State<AppState>,
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
@@ -442,7 +588,7 @@ async fn create_sweep(
         info!(name = %sweep.name, points = sweep.point_count, cached = sweep.counts.done, "sweep submitted")
     });
     let mut view = sweep_view(&sweep, state.workers);
-    view["cached"] = json!(sweep.counts.done);
+    view.cached = Some(sweep.counts.done);
     Ok((
         StatusCode::CREATED,
         [(header::LOCATION, format!("/api/sweeps/{id}"))],
@@ -451,10 +597,16 @@ async fn create_sweep(
         .into_response())
 }
 
-async fn list_sweeps(
+/// All sweeps, newest first.
+#[utoipa::path(get, path = "/api/sweeps", tag = "sweeps",
+    params(("status" = Option<String>, Query, description = "queued, running, completed or cancelled"),
+           ("tag" = Option<String>, Query, description = "only sweeps with this tag")),
+    responses((status = 200, description = "The sweeps", body = SweepList),
+              (status = 400, description = "Bad filter", body = ErrorBody)))]
+pub(crate) async fn list_sweeps(
     State(state): State<AppState>,
     RawQuery(raw): RawQuery,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<SweepList>> {
     let pairs = query_pairs(raw, &["status", "tag"])?;
     let status = query_text(&pairs, "status");
     if let Some(s) = status {
@@ -466,27 +618,36 @@ async fn list_sweeps(
         }
     }
     let sweeps = state.store.sweeps(query_text(&pairs, "tag")).await?;
-    let views: Vec<Value> = sweeps
+    let sweeps = sweeps
         .iter()
         .filter(|s| status.is_none_or(|st| sweep_status(s) == st))
         .map(|s| sweep_view(s, state.workers))
         .collect();
-    Ok(Json(json!({ "sweeps": views })))
+    Ok(Json(SweepList { sweeps }))
 }
 
-async fn get_sweep(
+/// One sweep: status, counts, progress and ETA.
+#[utoipa::path(get, path = "/api/sweeps/{id}", tag = "sweeps",
+    params(("id" = i64, Path, description = "Sweep id")),
+    responses((status = 200, description = "The sweep", body = SweepView), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
+pub(crate) async fn get_sweep(
     State(state): State<AppState>,
     Path(id): Path<String>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<SweepView>> {
     let sweep = load_sweep(&state, &id).await?;
     Ok(Json(sweep_view(&sweep, state.workers)))
 }
 
-async fn cancel_sweep(
+/// Cancels a sweep: queued points are cancelled, running ones stop at their next time step.
+#[utoipa::path(post, path = "/api/sweeps/{id}/cancel", tag = "sweeps", security(("bearer" = [])),
+    params(("id" = i64, Path, description = "Sweep id")),
+    responses((status = 200, description = "Cancelled", body = SweepView),
+              (status = 401, description = "Missing or wrong token", body = ErrorBody), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
+pub(crate) async fn cancel_sweep(
     State(state): State<AppState>,
     headers: HeaderMap,
     Path(id): Path<String>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<SweepView>> {
     authorize(&state, &headers)?;
     let id = sweep_id(&id)?;
     if !state.store.cancel_sweep(id).await? {
@@ -497,7 +658,12 @@ async fn cancel_sweep(
     Ok(Json(sweep_view(&sweep, state.workers)))
 }
 
-async fn delete_sweep(
+/// Deletes a sweep and its points; results stay as the cache.
+#[utoipa::path(delete, path = "/api/sweeps/{id}", tag = "sweeps", security(("bearer" = [])),
+    params(("id" = i64, Path, description = "Sweep id")),
+    responses((status = 204, description = "Deleted"),
+              (status = 401, description = "Missing or wrong token", body = ErrorBody), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
+pub(crate) async fn delete_sweep(
     State(state): State<AppState>,
     headers: HeaderMap,
     Path(id): Path<String>,
@@ -513,7 +679,13 @@ async fn delete_sweep(
 
 /// Progress as server-sent events: a `progress` event whenever the counts change, and a last
 /// `end` event with the final state once the sweep is completed, cancelled or deleted.
-async fn events(State(state): State<AppState>, Path(id): Path<String>) -> ApiResult<Response> {
+#[utoipa::path(get, path = "/api/sweeps/{id}/events", tag = "sweeps",
+    params(("id" = i64, Path, description = "Sweep id")),
+    responses((status = 200, description = "Server-sent events: `progress` with a SweepView whenever the counts change, then `end`", content_type = "text/event-stream", body = String), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
+pub(crate) async fn events(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> ApiResult<Response> {
     let id = load_sweep(&state, &id).await?.id;
     let workers = state.workers;
     let store = state.store.clone();
@@ -547,9 +719,9 @@ async fn events(State(state): State<AppState>, Path(id): Path<String>) -> ApiRes
                     let terminal = matches!(sweep_status(&sweep), "completed" | "cancelled");
                     if last != Some(sweep.counts) || terminal {
                         let name = if terminal { "end" } else { "progress" };
-                        let event = Event::default()
-                            .event(name)
-                            .data(sweep_view(&sweep, workers).to_string());
+                        let view =
+                            serde_json::to_string(&sweep_view(&sweep, workers)).unwrap_or_default();
+                        let event = Event::default().event(name).data(view);
                         return Some((Ok(event), (Some(sweep.counts), terminal, false)));
                     }
                 }
@@ -618,24 +790,6 @@ fn field_value(p: &PointRecord, name: &str) -> Option<f64> {
     p.result.as_ref().and_then(|r| r.output(name))
 }
 
-fn outputs_json(p: &PointRecord) -> Value {
-    match &p.result {
-        None => Value::Null,
-        Some(r) => {
-            let mut map = serde_json::Map::new();
-            for name in OUTPUT_FIELDS {
-                map.insert(name.into(), json!(r.output(name)));
-            }
-            map.insert("periodic".into(), json!(r.periodic));
-            map.insert("solver_version".into(), json!(r.solver_version));
-            if !r.warnings.is_empty() {
-                map.insert("warnings".into(), json!(r.warnings));
-            }
-            Value::Object(map)
-        }
-    }
-}
-
 fn csv_field(text: &str) -> String {
     if text.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", text.replace('"', "\"\""))
@@ -644,7 +798,18 @@ fn csv_field(text: &str) -> String {
     }
 }
 
-async fn results(
+/// The sweep's points with their parameters, status, outputs or error.
+#[utoipa::path(get, path = "/api/sweeps/{id}/results", tag = "results",
+    params(("id" = i64, Path, description = "Sweep id"),
+           ("status" = Option<String>, Query, description = "queued, running, done, failed or cancelled"),
+           ("filter" = Option<String>, Query, description = "NAME:OP:VALUE[,…] on a varied parameter or an output; OP is eq, ne, lt, le, gt or ge; repeatable"),
+           ("sort" = Option<String>, Query, description = "a varied parameter, an output, or index"),
+           ("order" = Option<String>, Query, description = "asc (default) or desc"),
+           ("limit" = Option<usize>, Query, description = "rows per page, 1 to 100000 (default 1000)"),
+           ("offset" = Option<usize>, Query, description = "rows to skip"),
+           ("format" = Option<String>, Query, description = "json (default) or csv")),
+    responses((status = 200, description = "A page of rows (JSON or CSV)", body = ResultsPage), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
+pub(crate) async fn results(
     State(state): State<AppState>,
     Path(id): Path<String>,
     RawQuery(raw): RawQuery,
@@ -744,28 +909,26 @@ async fn results(
         .collect();
     match query_text(&pairs, "format").unwrap_or("json") {
         "json" => {
-            let rows: Vec<Value> = page
+            let rows = page
                 .iter()
-                .map(|p| {
-                    json!({
-                        "point_id": p.point_id,
-                        "index": p.idx,
-                        "hash": p.hash,
-                        "status": p.status,
-                        "attempts": p.attempts,
-                        "params": p.params,
-                        "outputs": outputs_json(p),
-                        "error": p.error,
-                    })
+                .map(|p| ResultRow {
+                    point_id: p.point_id,
+                    index: p.idx,
+                    hash: p.hash.clone(),
+                    status: p.status.clone(),
+                    attempts: p.attempts,
+                    params: p.params.clone(),
+                    outputs: p.result.clone(),
+                    error: p.error.clone(),
                 })
                 .collect();
-            Ok(Json(json!({
-                "sweep_id": sweep.id,
-                "total": total,
-                "offset": offset as usize,
-                "limit": limit as usize,
-                "rows": rows,
-            }))
+            Ok(Json(ResultsPage {
+                sweep_id: sweep.id,
+                total,
+                offset: offset as usize,
+                limit: limit as usize,
+                rows,
+            })
             .into_response())
         }
         "csv" => {
@@ -818,11 +981,18 @@ async fn results(
     }
 }
 
-async fn feasibility_of(
+/// Climb-weight feasibility: per point the thrust margin, a verdict and the climb acceleration;
+/// per varied parameter where thrust crosses the weight (plus margin).
+#[utoipa::path(get, path = "/api/sweeps/{id}/feasibility", tag = "results",
+    params(("id" = i64, Path, description = "Sweep id"),
+           ("weight_g" = Option<f64>, Query, description = "vehicle weight; default: each design's mass model (mechanism, control and payload masses plus its wings)"),
+           ("margin_pct" = Option<f64>, Query, description = "thrust reserve required to count as climbing, per cent of the weight (default 0)")),
+    responses((status = 200, description = "Feasibility", body = FeasibilityReport), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
+pub(crate) async fn feasibility_of(
     State(state): State<AppState>,
     Path(id): Path<String>,
     RawQuery(raw): RawQuery,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<FeasibilityReport>> {
     let pairs = query_pairs(raw, &["weight_g", "margin_pct"])?;
     let weight_g = query_number(&pairs, "weight_g")?;
     if weight_g.is_some_and(|w| w <= 0.0) {
@@ -854,20 +1024,34 @@ async fn feasibility_of(
         .iter()
         .filter(|p| p.verdict == feasibility::Verdict::Climb)
         .count();
-    Ok(Json(json!({
-        "sweep_id": sweep.id,
-        "weight_g": weight_g,
-        "weight_source": if weight_g.is_some() { "request" } else { "vehicle mass model of each design" },
-        "margin_pct": margin_pct,
-        "points_done": thrusts.len(),
-        "points_total": sweep.point_count,
-        "climbing_points": climbing,
-        "points": per_point,
-        "thresholds": feasibility::thresholds(&thrusts, margin_pct),
-    })))
+    Ok(Json(FeasibilityReport {
+        sweep_id: sweep.id,
+        weight_g,
+        weight_source: if weight_g.is_some() {
+            "request"
+        } else {
+            "vehicle mass model of each design"
+        }
+        .into(),
+        margin_pct,
+        points_done: thrusts.len(),
+        points_total: sweep.point_count,
+        climbing_points: climbing,
+        thresholds: feasibility::thresholds(&thrusts, margin_pct),
+        points: per_point,
+    }))
 }
 
-async fn point(State(state): State<AppState>, Path(hash): Path<String>) -> ApiResult<Json<Value>> {
+/// One design point in full: its design, newest result and stored histories.
+#[utoipa::path(get, path = "/api/points/{hash}", tag = "results",
+    params(("hash" = String, Path, description = "Point hash (SHA-256 of the canonical design, 64 hex digits)")),
+    responses((status = 200, description = "The point", body = PointView),
+              (status = 400, description = "Not a hash", body = ErrorBody),
+              (status = 404, description = "No such point", body = ErrorBody)))]
+pub(crate) async fn point(
+    State(state): State<AppState>,
+    Path(hash): Path<String>,
+) -> ApiResult<Json<PointView>> {
     if hash.len() != 64 || !hash.bytes().all(|b| b.is_ascii_hexdigit()) {
         return Err(ApiError::bad(
             "hash",
@@ -884,10 +1068,10 @@ async fn point(State(state): State<AppState>, Path(hash): Path<String>) -> ApiRe
         .and_then(|r| r.history_json.as_deref())
         .and_then(|h| serde_json::from_str(h).ok())
         .unwrap_or(Value::Null);
-    Ok(Json(json!({
-        "hash": hash,
-        "design": design,
-        "result": result,
-        "history": history,
-    })))
+    Ok(Json(PointView {
+        hash,
+        design,
+        result,
+        history,
+    }))
 }

@@ -76,7 +76,7 @@ pub struct NewPoint {
 }
 
 /// Points of a sweep by status.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, utoipa::ToSchema)]
 pub struct Counts {
     pub queued: i64,
     pub running: i64,
@@ -131,7 +131,7 @@ pub struct Claimed {
 }
 
 /// What a solve produced, as stored.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, utoipa::ToSchema)]
 pub struct ResultRecord {
     pub solver_version: String,
     pub mean_thrust_gf: f64,

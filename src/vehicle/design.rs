@@ -12,7 +12,7 @@ use crate::vehicle::VehicleError;
 
 /// A vein: where it leaves the root (fraction of the root chord behind the leading edge) and its
 /// angle from the span axis towards the trailing edge.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Vein {
     pub root_chord_fraction: f64,
@@ -20,7 +20,7 @@ pub struct Vein {
 }
 
 /// The vein layout: a named preset or the veins themselves.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(untagged)]
 pub enum VeinLayout {
     Preset(String),
@@ -30,7 +30,7 @@ pub enum VeinLayout {
 /// Names accepted as `vein_layout` presets.
 pub const VEIN_PRESETS: [&str; 2] = ["three_region", "none"];
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct Design {
     pub name: String,

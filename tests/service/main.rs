@@ -171,7 +171,7 @@ async fn cancel_then_resume() {
         assert_eq!(c["queued"], 0, "{}: {v}", db.name);
         assert_eq!(c["running"], 0, "{}: {v}", db.name);
         let done = c["done"].as_i64().expect("done");
-        assert!(done >= 1 && done < 16, "{v}");
+        assert!((1..16).contains(&done), "{v}");
         assert_eq!(c["cancelled"].as_i64(), Some(16 - done), "{v}");
         // Resume: the same sweep again.
         let (status, again) = server.post("/api/sweeps", &body).await;
