@@ -955,7 +955,8 @@ pub(crate) async fn results(
                 for name in OUTPUT_FIELDS {
                     out.push(',');
                     if let Some(v) = p.result.as_ref().and_then(|r| r.output(name)) {
-                        out.push_str(&v.to_string());
+                        // Shortest round-trip form, with an exponent for tiny values.
+                        out.push_str(&Value::from(v).to_string());
                     }
                 }
                 out.push(',');

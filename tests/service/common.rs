@@ -18,8 +18,9 @@ pub struct Database {
     _dir: Option<tempfile::TempDir>,
 }
 
-/// SQLite always; PostgreSQL too when FLAPSWEEP_TEST_POSTGRES_URL is set, each in a schema of
-/// its own so tests running at once do not see each other.
+/// SQLite always; PostgreSQL too when FLAPSWEEP_TEST_POSTGRES_URL is set, each test in a schema
+/// of its own (dropped and created again at its start) so tests running at once do not see each
+/// other and reruns leave nothing behind.
 pub async fn databases(test: &str) -> Vec<Database> {
     let dir = tempfile::tempdir().expect("temporary directory");
     let mut out = vec![Database {
@@ -41,7 +42,7 @@ pub async fn databases(test: &str) -> Vec<Database> {
 
 async fn postgres_schema(base: &str, test: &str) -> String {
     use sqlx::Connection;
-    let schema = format!("t_{test}_{}", std::process::id());
+    let schema = format!("flapsweep_test_{test}");
     let mut conn = sqlx::PgConnection::connect(base)
         .await
         .expect("FLAPSWEEP_TEST_POSTGRES_URL must reach a PostgreSQL server");

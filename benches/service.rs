@@ -1,0 +1,193 @@
+//! Sweep service throughput (docs/performance.md), over real HTTP and a real SQLite file (and
+//! PostgreSQL when FLAPSWEEP_TEST_POSTGRES_URL is set):
+//! - overhead: points per second through submit → claim → store → done, with an evaluator that
+//!   costs nothing (used only here), so only the queue, the store and the HTTP layer are timed;
+//! - the real solver: seed-vehicle design points per minute at full numerics.
+//!
+//! A whole sweep is the unit, seconds long, so this is a plain timing harness rather than
+//! criterion's many-sample loop. `cargo bench --bench service`.
+
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use flapsweep::service::worker::{Evaluator, FsiSolver};
+use flapsweep::service::{self, ServerConfig};
+use flapsweep::store::ResultRecord;
+use flapsweep::sweep::solver_version;
+use flapsweep::vehicle::design::Design;
+use flapsweep::vehicle::VehicleError;
+use serde_json::{json, Value};
+
+/// Returns a fixed result at once.
+struct ZeroCost;
+
+impl Evaluator for ZeroCost {
+    fn evaluate(&self, design: &Design, _: &AtomicBool) -> Result<ResultRecord, VehicleError> {
+        Ok(ResultRecord {
+            solver_version: solver_version(),
+            mean_thrust_gf: design.frequency_hz,
+            mean_roll_nmm: 0.0,
+            mean_pitch_nmm: 0.0,
+            mean_yaw_nmm: 0.0,
+            peak_roll_nmm: 0.0,
+            peak_pitch_nmm: 0.0,
+            peak_yaw_nmm: 0.0,
+            power_mw: 0.0,
+            tip_displacement_mm: 0.0,
+            pitch_amplitude_deg: 0.0,
+            mid_stroke_aoa_deg: 0.0,
+            wing_mass_g: 0.0,
+            vehicle_mass_g: 23.0,
+            cycles: 0,
+            steps: 0,
+            newton_iterations: 0,
+            periodic: true,
+            solve_s: 0.0,
+            warnings: String::new(),
+            history_json: None,
+        })
+    }
+}
+
+/// Runs one sweep through a fresh server and returns its wall time from submission to completion.
+async fn sweep_time(
+    database: &str,
+    evaluator: Arc<dyn Evaluator>,
+    workers: usize,
+    body: Value,
+) -> Duration {
+    let config = ServerConfig {
+        bind: "127.0.0.1:0".into(),
+        database: database.into(),
+        workers: Some(workers),
+        poll_s: 0.05,
+        max_points_per_sweep: 100_000,
+        ..ServerConfig::default()
+    };
+    let (addr_tx, addr_rx) = tokio::sync::oneshot::channel();
+    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let server = tokio::spawn(service::run(
+        config,
+        evaluator,
+        move |a| {
+            let _ = addr_tx.send(a);
+        },
+        async move {
+            let _ = stop_rx.await;
+        },
+    ));
+    let base = format!("http://{}", addr_rx.await.expect("server starts"));
+    let client = reqwest::Client::new();
+    let start = Instant::now();
+    let created: Value = client
+        .post(format!("{base}/api/sweeps"))
+        .json(&body)
+        .send()
+        .await
+        .expect("submit")
+        .json()
+        .await
+        .expect("json");
+    let id = created["id"].as_i64().expect("id");
+    loop {
+        let v: Value = client
+            .get(format!("{base}/api/sweeps/{id}"))
+            .send()
+            .await
+            .expect("poll")
+            .json()
+            .await
+            .expect("json");
+        if v["status"] == "completed" {
+            assert_eq!(v["counts"]["failed"], 0, "{v}");
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let elapsed = start.elapsed();
+    let _ = stop_tx.send(());
+    server.await.expect("task").expect("server");
+    elapsed
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() {
+    // `cargo bench` passes --bench; `cargo test --benches` would pass nothing: run either way.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut databases = vec![("sqlite", None::<String>)];
+    if let Ok(url) = std::env::var("FLAPSWEEP_TEST_POSTGRES_URL") {
+        if !url.is_empty() {
+            databases.push(("postgres", Some(url)));
+        }
+    }
+    let points = 500;
+    let frequencies: Vec<f64> = (0..points)
+        .map(|i| 9.0 + 5.0 * i as f64 / points as f64)
+        .collect();
+    for (name, url) in &databases {
+        let mut rates = Vec::new();
+        for run in 0..3 {
+            let database = match url {
+                Some(u) => {
+                    // A fresh schema per run, so the cache starts empty.
+                    let schema = format!("flapsweep_bench_{run}");
+                    create_schema(u, &schema).await;
+                    format!("{u}?options=-c%20search_path%3D{schema}")
+                }
+                None => format!(
+                    "sqlite://{}",
+                    dir.path().join(format!("bench-{run}.db")).display()
+                ),
+            };
+            let body = json!({"name": "overhead", "vary": {"frequency_hz": frequencies}});
+            let t = sweep_time(&database, Arc::new(ZeroCost), 1, body).await;
+            rates.push(points as f64 / t.as_secs_f64());
+        }
+        println!(
+            "service overhead, {name}: {points} zero-cost points, median of 3 runs: {:.0} points/s \
+             (runs: {:?})",
+            median(rates.clone()),
+            rates.iter().map(|r| r.round()).collect::<Vec<_>>()
+        );
+    }
+    // The real solver: four seed-vehicle points around hover, full numerics.
+    for workers in [1, 2] {
+        let database = format!(
+            "sqlite://{}",
+            dir.path().join(format!("solver-{workers}.db")).display()
+        );
+        let body = json!({"name": "seed", "base": "seed",
+                          "vary": {"frequency_hz": [10.0, 10.6, 11.2, 11.8]}});
+        let t = sweep_time(
+            &database,
+            Arc::new(FsiSolver {
+                store_histories: true,
+            }),
+            workers,
+            body,
+        )
+        .await;
+        println!(
+            "real solver, seed vehicle, {workers} worker(s): 4 points in {:.1} s = {:.1} points/min",
+            t.as_secs_f64(),
+            4.0 * 60.0 / t.as_secs_f64()
+        );
+    }
+}
+
+async fn create_schema(url: &str, schema: &str) {
+    use sqlx::Connection;
+    let mut conn = sqlx::PgConnection::connect(url).await.expect("postgres");
+    sqlx::raw_sql(&format!(
+        "DROP SCHEMA IF EXISTS {schema} CASCADE; CREATE SCHEMA {schema};"
+    ))
+    .execute(&mut conn)
+    .await
+    .expect("schema");
+}
