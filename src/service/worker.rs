@@ -271,7 +271,8 @@ async fn run_point(ctx: &Context, point: Claimed) {
             let _ = tx.send((r, started.elapsed().as_secs_f64()));
         });
     }
-    let beat = Duration::from_secs_f64((ctx.settings.lease_s / 3.0).max(0.02));
+    // At least once a second: the heartbeat is also how a cancel reaches the solve.
+    let beat = Duration::from_secs_f64((ctx.settings.lease_s / 3.0).clamp(0.02, 1.0));
     let mut heartbeat = tokio::time::interval_at(tokio::time::Instant::now() + beat, beat);
     let mut hard_stop = ctx.hard_stop.clone();
     let outcome = loop {

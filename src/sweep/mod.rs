@@ -155,13 +155,13 @@ fn levels_of(field: &str, levels: &Levels) -> Result<Vec<Value>, SweepError> {
                         "must be at least 1",
                     ))
                 }
-                1 => vec![a.into()],
+                1 => vec![integral_as_integer(a.into())],
                 n => (0..*n)
                     .map(|i| {
                         let t = i as f64 / (n - 1) as f64;
                         // Exact end points: a + (b − a)·1 can miss b by an ulp.
                         let v = if i == n - 1 { b } else { a + (b - a) * t };
-                        v.into()
+                        integral_as_integer(v.into())
                     })
                     .collect(),
             }
@@ -179,13 +179,25 @@ fn levels_of(field: &str, levels: &Levels) -> Result<Vec<Value>, SweepError> {
                 ));
             }
             let n = ((b - a) / h + 1e-9).floor() as usize + 1;
-            (0..n).map(|i| (a + h * i as f64).into()).collect()
+            (0..n)
+                .map(|i| integral_as_integer((a + h * i as f64).into()))
+                .collect()
         }
     };
     if values.is_empty() {
         return Err(SweepError::new(path, "the list of values is empty"));
     }
     Ok(values)
+}
+
+/// A level computed from a range that is a whole number becomes a JSON integer, so ranges work for
+/// integer fields (`elements`, `aero_stations`) too; float fields read it back unchanged. Listed
+/// values stay as written.
+fn integral_as_integer(v: Value) -> Value {
+    match v.as_f64() {
+        Some(x) if v.is_f64() && x.fract() == 0.0 && x.abs() < 9.0e15 => Value::from(x as i64),
+        _ => v,
+    }
 }
 
 /// The canonical text of a design: JSON with keys sorted at every level, the name left out (it
@@ -404,7 +416,7 @@ mod tests {
             .map(|p| p.params["frequency_hz"].to_string())
             .collect();
         assert_eq!(f.len(), 12);
-        assert!(f.contains("9.0") && f.contains("13.5"), "{f:?}");
+        assert!(f.contains("9") && f.contains("13.5"), "{f:?}");
         assert_eq!(points[1].design.frequency_hz, 9.0 + 4.5 / 11.0);
     }
 
@@ -423,6 +435,20 @@ mod tests {
         .unwrap();
         assert_eq!(values.len(), 7);
         assert_eq!(values[6], Value::from(15.5));
+        // Whole numbers become integers, so integer fields can be ranged too.
+        let elements = levels_of(
+            "elements",
+            &Levels::Step {
+                start: 4.0,
+                stop: 12.0,
+                step: 4.0,
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            elements,
+            vec![Value::from(4), Value::from(8), Value::from(12)]
+        );
         for bad in [
             Levels::Step {
                 start: 1.0,
