@@ -43,6 +43,8 @@ pub struct AppState {
     pub wake: Arc<Notify>,
     pub metrics: Arc<Metrics>,
     pub workers: usize,
+    /// Turns true when the server is shutting down (event streams end).
+    pub stopping: tokio::sync::watch::Receiver<bool>,
 }
 
 /// A rejected request: status, the offending field (a JSON path or query key) and the problem.
@@ -245,6 +247,13 @@ pub fn router(state: AppState) -> Router {
                 "no such endpoint (see /api/openapi.json)",
             )
         })
+        .method_not_allowed_fallback(|| async {
+            ApiError::new(
+                StatusCode::METHOD_NOT_ALLOWED,
+                Some("method"),
+                "this endpoint does not take that method (see /api/openapi.json)",
+            )
+        })
         .layer(DefaultBodyLimit::max(limit))
         .layer(TraceLayer::new_for_http())
         .with_state(state)
@@ -314,6 +323,24 @@ fn parse_json<T: DeserializeOwned>(body: Result<Bytes, BytesRejection>) -> ApiRe
     de.end()
         .map_err(|e| ApiError::bad("body", format!("trailing characters after the JSON: {e}")))?;
     Ok(value)
+}
+
+/// Text stored as is (names, tags): no control characters (PostgreSQL refuses NUL, and none of
+/// them belongs in a label) and at most `max` bytes.
+fn plain_text(field: &str, text: &str, max: usize) -> ApiResult<()> {
+    if text.chars().any(char::is_control) {
+        return Err(ApiError::unprocessable(
+            field,
+            "must not contain control characters",
+        ));
+    }
+    if text.len() > max {
+        return Err(ApiError::unprocessable(
+            field,
+            format!("is {} bytes long; at most {max}", text.len()),
+        ));
+    }
+    Ok(())
 }
 
 /// Query pairs, every key checked against `allowed`.
@@ -533,6 +560,7 @@ pub(crate) async fn create_sweep(
 ) -> ApiResult<Response> {
     authorize(&state, &headers)?;
     let request: SweepRequest = parse_json(body)?;
+    plain_text("name", &request.name, 200)?;
     for (i, tag) in request.tags.iter().enumerate() {
         if tag.trim().is_empty() || tag.len() > 64 {
             return Err(ApiError::unprocessable(
@@ -540,6 +568,7 @@ pub(crate) async fn create_sweep(
                 "a tag is 1 to 64 characters",
             ));
         }
+        plain_text(&format!("tags[{i}]"), tag, 64)?;
     }
     let base = resolve_base(&state, &request.base).await?;
     let seed = request.seed.unwrap_or_else(rand::random);
@@ -549,7 +578,14 @@ pub(crate) async fn create_sweep(
         // Validating thousands of designs is CPU work; keep it off the async threads.
         tokio::task::spawn_blocking(move || expand(&request, &base, seed, max))
             .await
-            .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, None, e.to_string()))?
+            .map_err(|e| {
+                error!(error = %e, "expanding a sweep");
+                ApiError::new(
+                    StatusCode::INTERNAL_SERVER_ERROR,
+                    None,
+                    "internal error while expanding the sweep (details are in the server log)",
+                )
+            })?
     }
     .map_err(|e| ApiError::unprocessable(&e.field, e.message))?;
     let doe = match request.doe {
@@ -617,7 +653,14 @@ pub(crate) async fn list_sweeps(
             ));
         }
     }
-    let sweeps = state.store.sweeps(query_text(&pairs, "tag")).await?;
+    let tag = query_text(&pairs, "tag");
+    if let Some(tag) = tag {
+        plain_text("tag", tag, 64).map_err(|e| ApiError {
+            status: StatusCode::BAD_REQUEST,
+            ..e
+        })?;
+    }
+    let sweeps = state.store.sweeps(tag).await?;
     let sweeps = sweeps
         .iter()
         .filter(|s| status.is_none_or(|st| sweep_status(s) == st))
@@ -689,18 +732,24 @@ pub(crate) async fn events(
     let id = load_sweep(&state, &id).await?.id;
     let workers = state.workers;
     let store = state.store.clone();
+    let stopping = state.stopping.clone();
     let stream = futures_util::stream::unfold(
         (None::<Counts>, false, true),
         move |(last, finished, first)| {
             let store = store.clone();
+            let mut stopping = stopping.clone();
             async move {
-                if finished {
+                if finished || *stopping.borrow() {
                     return None;
                 }
                 let mut first = first;
                 loop {
                     if !first {
-                        tokio::time::sleep(Duration::from_millis(500)).await;
+                        tokio::select! {
+                            _ = tokio::time::sleep(Duration::from_millis(500)) => {}
+                            // The server is stopping: end the stream so it can.
+                            _ = stopping.wait_for(|s| *s) => return None,
+                        }
                     }
                     first = false;
                     let sweep = match store.sweep(id).await {

@@ -209,12 +209,24 @@ pub async fn run(
         metrics.clone(),
     )?;
     let grace = Duration::from_secs_f64(config.shutdown_grace_s);
+    // One signal fans out to the HTTP server (stop accepting), open event streams (end) and the
+    // workers (stop claiming, drain), all at once: an open stream must not hold the drain back.
+    let (stopping_tx, stopping) = tokio::sync::watch::channel(false);
+    let stopping_tx = Arc::new(stopping_tx);
+    {
+        let stopping_tx = stopping_tx.clone();
+        tokio::spawn(async move {
+            shutdown.await;
+            let _ = stopping_tx.send(true);
+        });
+    }
     let state = http::AppState {
         store: store.clone(),
         config: Arc::new(config),
         wake,
         metrics,
         workers,
+        stopping: stopping.clone(),
     };
     let listener = tokio::net::TcpListener::bind(addr)
         .await
@@ -222,11 +234,23 @@ pub async fn run(
     let local = listener.local_addr().map_err(ServiceError::Serve)?;
     info!(%local, workers, backend = ?store.backend(), owner, "listening");
     on_listening(local);
-    let served = axum::serve(listener, http::router(state))
-        .with_graceful_shutdown(shutdown)
-        .await;
-    info!("stopping: draining the workers");
-    pool.shutdown(grace).await;
+    let mut http_stop = stopping.clone();
+    let served = axum::serve(listener, http::router(state)).with_graceful_shutdown(async move {
+        let _ = http_stop.wait_for(|s| *s).await;
+    });
+    let http = async {
+        let r = served.await;
+        // Should the server fail, the workers stop too.
+        let _ = stopping_tx.send(true);
+        r
+    };
+    let mut pool_stop = stopping.clone();
+    let drain = async move {
+        let _ = pool_stop.wait_for(|s| *s).await;
+        info!("stopping: no more claims; draining the workers");
+        pool.shutdown(grace).await;
+    };
+    let (served, ()) = tokio::join!(http, drain);
     store.close().await;
     served.map_err(ServiceError::Serve)
 }

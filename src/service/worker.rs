@@ -87,7 +87,7 @@ impl Evaluator for FsiSolver {
 pub struct WorkerSettings {
     /// Points solved at once (the rayon pool's size).
     pub workers: usize,
-    /// Lease length; heartbeats renew it every third of it.
+    /// Lease length; heartbeats renew it every third of it, at least once a second.
     pub lease_s: f64,
     /// Attempts before a point whose worker keeps dying is failed.
     pub max_attempts: i64,
@@ -174,6 +174,17 @@ async fn claim_loop(ctx: Arc<Context>, wake: Arc<Notify>, mut stop: watch::Recei
     let reap_every = Duration::from_secs_f64((ctx.settings.lease_s / 2.0).max(0.05));
     let mut last_reap: Option<Instant> = None;
     let poll = Duration::from_secs_f64(ctx.settings.poll_s.max(0.01));
+    let version = solver_version();
+    match ctx.store.queued_for_other_versions(&version).await {
+        Ok(0) => {}
+        Ok(n) => warn!(
+            points = n,
+            solver_version = %version,
+            "queued points were submitted under another solver version; servers of that version \
+             compute them (resubmit their sweeps to compute them with this one)"
+        ),
+        Err(e) => warn!(error = %e, "counting queued points of other versions"),
+    }
     loop {
         if *stop.borrow() {
             break;
@@ -190,7 +201,7 @@ async fn claim_loop(ctx: Arc<Context>, wake: Arc<Notify>, mut stop: watch::Recei
         let claimed = if free > 0 {
             match ctx
                 .store
-                .claim(&ctx.settings.owner, free, ctx.settings.lease_s)
+                .claim(&ctx.settings.owner, &version, free, ctx.settings.lease_s)
                 .await
             {
                 Ok(c) => c,
@@ -241,7 +252,7 @@ async fn run_point(ctx: &Context, point: Claimed) {
     let version = solver_version();
     match store.has_result(&point.hash, &version).await {
         Ok(true) => {
-            if let Err(e) = store.complete_cached(point.point_id, owner, &version).await {
+            if let Err(e) = store.complete_cached(&point, owner).await {
                 warn!(error = %e, "marking a cached point done");
             }
             return;
@@ -253,7 +264,7 @@ async fn run_point(ctx: &Context, point: Claimed) {
         Ok(d) => d,
         Err(e) => {
             let message = format!("stored design is unreadable: {e}");
-            if let Err(e) = store.fail(point.point_id, owner, &message, false, 0).await {
+            if let Err(e) = store.fail(&point, owner, &message, false, 0).await {
                 warn!(error = %e, "recording a failure");
             }
             return;
@@ -279,7 +290,7 @@ async fn run_point(ctx: &Context, point: Claimed) {
         tokio::select! {
             r = &mut rx => break r,
             _ = heartbeat.tick() => {
-                match store.heartbeat(point.point_id, owner, ctx.settings.lease_s).await {
+                match store.heartbeat(&point, owner, ctx.settings.lease_s).await {
                     Ok(true) => {}
                     Ok(false) => cancel.store(true, Ordering::Relaxed),
                     Err(e) => warn!(error = %e, "renewing a lease"),
@@ -291,9 +302,7 @@ async fn run_point(ctx: &Context, point: Claimed) {
     let result = match outcome {
         Ok((Ok(Ok(record)), elapsed)) => {
             ctx.metrics.observe_solve(elapsed, true);
-            store
-                .complete(point.point_id, owner, &point.hash, &record)
-                .await
+            complete_with_retries(store, &point, owner, &record).await
         }
         Ok((Ok(Err(VehicleError::Cancelled { steps })), _)) => {
             // Cancelled in the store, or shutting down (the point is released afterwards).
@@ -304,9 +313,7 @@ async fn run_point(ctx: &Context, point: Claimed) {
             // The solver is deterministic: the same design fails the same way again.
             ctx.metrics.observe_solve(elapsed, false);
             warn!(error = %e, "point failed");
-            store
-                .fail(point.point_id, owner, &e.to_string(), false, 0)
-                .await
+            store.fail(&point, owner, &e.to_string(), false, 0).await
         }
         Ok((Err(panic), elapsed)) => {
             ctx.metrics.observe_solve(elapsed, false);
@@ -318,7 +325,7 @@ async fn run_point(ctx: &Context, point: Claimed) {
             warn!(panic = %what, "solver panicked");
             store
                 .fail(
-                    point.point_id,
+                    &point,
                     owner,
                     &format!("the solver panicked: {what}"),
                     true,
@@ -329,7 +336,7 @@ async fn run_point(ctx: &Context, point: Claimed) {
         Err(_) => {
             store
                 .fail(
-                    point.point_id,
+                    &point,
                     owner,
                     "the solver thread was lost",
                     true,
@@ -342,4 +349,27 @@ async fn run_point(ctx: &Context, point: Claimed) {
         // The lease runs out and the reaper requeues the point; a result already stored stays.
         warn!(error = %e, "recording the outcome");
     }
+}
+
+/// Stores a finished solve, retrying a failing store (a busy SQLite writer, a PostgreSQL
+/// failover) for about 15 s, well inside a default lease, so a good result is not thrown away for
+/// a transient error. If the store stays down the lease runs out and the point is solved again.
+async fn complete_with_retries(
+    store: &Store,
+    point: &Claimed,
+    owner: &str,
+    record: &ResultRecord,
+) -> Result<bool, crate::store::StoreError> {
+    let mut wait = Duration::from_millis(500);
+    for _ in 0..5 {
+        match store.complete(point, owner, record).await {
+            Ok(ours) => return Ok(ours),
+            Err(e) => {
+                warn!(error = %e, retry_in_s = wait.as_secs_f64(), "storing a result");
+                tokio::time::sleep(wait).await;
+                wait *= 2;
+            }
+        }
+    }
+    store.complete(point, owner, record).await
 }

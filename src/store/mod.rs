@@ -563,33 +563,46 @@ impl Store {
         Ok(found)
     }
 
-    /// Leases up to `limit` queued points to `owner` for `lease_s` seconds, highest priority
-    /// first, then oldest.
-    pub async fn claim(&self, owner: &str, limit: usize, lease_s: f64) -> Result<Vec<Claimed>> {
+    /// The database's clock in Unix seconds, as SQL: leases are written and reaped against one
+    /// clock, whatever the skew between the machines sharing the queue.
+    fn now_sql(&self) -> &'static str {
+        match self.backend {
+            Backend::Sqlite => "((julianday('now') - 2440587.5) * 86400.0)",
+            Backend::Postgres => "CAST(EXTRACT(EPOCH FROM clock_timestamp()) AS DOUBLE PRECISION)",
+        }
+    }
+
+    /// Leases up to `limit` queued points of `solver_version` to `owner` for `lease_s` seconds,
+    /// highest priority first, then oldest. Points submitted under another solver version are
+    /// left to servers of that version: a result is always computed by the version it is stored
+    /// under.
+    pub async fn claim(
+        &self,
+        owner: &str,
+        solver_version: &str,
+        limit: usize,
+        lease_s: f64,
+    ) -> Result<Vec<Claimed>> {
         if limit == 0 {
             return Ok(Vec::new());
         }
-        let now = now_s();
-        let sql = match self.backend {
-            Backend::Sqlite => {
-                "UPDATE points SET status = 'running', lease_owner = $1, lease_expires_at = $2, \
-                 attempts = attempts + 1, started_at = $3 \
-                 WHERE id IN (SELECT id FROM points WHERE status = 'queued' \
-                 ORDER BY priority DESC, id LIMIT $4) \
-                 RETURNING id, sweep_id, point_hash, design_json, attempts"
-            }
-            Backend::Postgres => {
-                "UPDATE points SET status = 'running', lease_owner = $1, lease_expires_at = $2, \
-                 attempts = attempts + 1, started_at = $3 \
-                 WHERE id IN (SELECT id FROM points WHERE status = 'queued' \
-                 ORDER BY priority DESC, id LIMIT $4 FOR UPDATE SKIP LOCKED) \
-                 RETURNING id, sweep_id, point_hash, design_json, attempts"
-            }
+        let lock = match self.backend {
+            Backend::Sqlite => "",
+            Backend::Postgres => "FOR UPDATE SKIP LOCKED",
         };
-        let rows = sqlx::query(sql)
+        // Built from constants only (the clock and the lock clause); values are bound.
+        let sql = format!(
+            "UPDATE points SET status = 'running', lease_owner = $1, \
+             lease_expires_at = {now} + $2, attempts = attempts + 1, started_at = {now} \
+             WHERE id IN (SELECT id FROM points WHERE status = 'queued' AND solver_version = $3 \
+             ORDER BY priority DESC, id LIMIT $4 {lock}) \
+             RETURNING id, sweep_id, point_hash, design_json, attempts",
+            now = self.now_sql()
+        );
+        let rows = sqlx::query(&sql)
             .bind(owner)
-            .bind(now + lease_s)
-            .bind(now)
+            .bind(lease_s)
+            .bind(solver_version)
             .bind(limit as i64)
             .fetch_all(&self.pool)
             .await?;
@@ -609,19 +622,35 @@ impl Store {
         Ok(out)
     }
 
-    /// Extends a lease. False when the point is no longer this owner's running point (cancelled,
-    /// deleted, or reaped): the solve should stop.
-    pub async fn heartbeat(&self, point_id: i64, owner: &str, lease_s: f64) -> Result<bool> {
+    /// How many queued points wait for a solver version other than `solver_version`.
+    pub async fn queued_for_other_versions(&self, solver_version: &str) -> Result<i64> {
         Ok(sqlx::query(
-            "UPDATE points SET lease_expires_at = $1 \
-             WHERE id = $2 AND lease_owner = $3 AND status = 'running'",
+            "SELECT COUNT(*) AS n FROM points WHERE status = 'queued' AND solver_version <> $1",
         )
-        .bind(now_s() + lease_s)
-        .bind(point_id)
-        .bind(owner)
-        .execute(&self.pool)
+        .bind(solver_version)
+        .fetch_one(&self.pool)
         .await?
-        .rows_affected()
+        .try_get("n")?)
+    }
+
+    /// Extends a lease. False when the claim is no longer held (the point was cancelled,
+    /// deleted, or reaped and perhaps claimed again): the solve should stop. A claim is the owner
+    /// and the attempt number it was made at, so a stale claim never matches a newer one of the
+    /// same process.
+    pub async fn heartbeat(&self, claim: &Claimed, owner: &str, lease_s: f64) -> Result<bool> {
+        let sql = format!(
+            "UPDATE points SET lease_expires_at = {} + $1 \
+             WHERE id = $2 AND lease_owner = $3 AND attempts = $4 AND status = 'running'",
+            self.now_sql()
+        );
+        Ok(sqlx::query(&sql)
+            .bind(lease_s)
+            .bind(claim.point_id)
+            .bind(owner)
+            .bind(claim.attempts)
+            .execute(&self.pool)
+            .await?
+            .rows_affected()
             > 0)
     }
 
@@ -637,14 +666,13 @@ impl Store {
         .is_some())
     }
 
-    /// Stores a result (once: a second insert of the same key is ignored) and marks the point
-    /// done, with every queued point of the same design. False if the lease was lost meanwhile
-    /// (the result is kept as cache all the same).
+    /// Stores a result (once: a second insert of the same key is ignored) and marks the claimed
+    /// point done, with every queued point of the same design and version. False if the claim was
+    /// lost meanwhile (the result is kept as cache all the same).
     pub async fn complete(
         &self,
-        point_id: i64,
+        claim: &Claimed,
         owner: &str,
-        hash: &str,
         result: &ResultRecord,
     ) -> Result<bool> {
         let now = now_s();
@@ -658,7 +686,7 @@ impl Store {
              $13, $14, $15, $16, $17, $18, $19, $20, $21, CASE WHEN $24 = 1 THEN $22 END, $23) \
              ON CONFLICT (point_hash, solver_version) DO NOTHING",
         )
-        .bind(hash)
+        .bind(&claim.hash)
         .bind(&result.solver_version)
         .bind(result.mean_thrust_gf)
         .bind(result.mean_roll_nmm)
@@ -684,51 +712,49 @@ impl Store {
         .bind(i64::from(result.history_json.is_some()))
         .execute(&mut *tx)
         .await?;
-        let ours = sqlx::query(
-            "UPDATE points SET status = 'done', solver_version = $1, finished_at = $2, \
-             lease_owner = NULL, error = NULL \
-             WHERE id = $3 AND lease_owner = $4 AND status = 'running'",
-        )
-        .bind(&result.solver_version)
-        .bind(now)
-        .bind(point_id)
-        .bind(owner)
-        .execute(&mut *tx)
-        .await?
-        .rows_affected()
+        let sql = format!(
+            "UPDATE points SET status = 'done', finished_at = {}, lease_owner = NULL, \
+             error = NULL \
+             WHERE id = $1 AND lease_owner = $2 AND attempts = $3 AND status = 'running'",
+            self.now_sql()
+        );
+        let ours = sqlx::query(&sql)
+            .bind(claim.point_id)
+            .bind(owner)
+            .bind(claim.attempts)
+            .execute(&mut *tx)
+            .await?
+            .rows_affected()
             > 0;
-        sqlx::query(
-            "UPDATE points SET status = 'done', solver_version = $1, finished_at = $2 \
-             WHERE point_hash = $3 AND status = 'queued'",
-        )
-        .bind(&result.solver_version)
-        .bind(now)
-        .bind(hash)
-        .execute(&mut *tx)
-        .await?;
+        let sql = format!(
+            "UPDATE points SET status = 'done', finished_at = {} \
+             WHERE point_hash = $1 AND solver_version = $2 AND status = 'queued'",
+            self.now_sql()
+        );
+        sqlx::query(&sql)
+            .bind(&claim.hash)
+            .bind(&result.solver_version)
+            .execute(&mut *tx)
+            .await?;
         tx.commit().await?;
         Ok(ours)
     }
 
     /// Marks a claimed point done from an existing result (found at claim time).
-    pub async fn complete_cached(
-        &self,
-        point_id: i64,
-        owner: &str,
-        solver_version: &str,
-    ) -> Result<bool> {
-        Ok(sqlx::query(
-            "UPDATE points SET status = 'done', solver_version = $1, finished_at = $2, \
-             started_at = NULL, lease_owner = NULL \
-             WHERE id = $3 AND lease_owner = $4 AND status = 'running'",
-        )
-        .bind(solver_version)
-        .bind(now_s())
-        .bind(point_id)
-        .bind(owner)
-        .execute(&self.pool)
-        .await?
-        .rows_affected()
+    pub async fn complete_cached(&self, claim: &Claimed, owner: &str) -> Result<bool> {
+        let sql = format!(
+            "UPDATE points SET status = 'done', finished_at = {}, started_at = NULL, \
+             lease_owner = NULL \
+             WHERE id = $1 AND lease_owner = $2 AND attempts = $3 AND status = 'running'",
+            self.now_sql()
+        );
+        Ok(sqlx::query(&sql)
+            .bind(claim.point_id)
+            .bind(owner)
+            .bind(claim.attempts)
+            .execute(&self.pool)
+            .await?
+            .rows_affected()
             > 0)
     }
 
@@ -736,27 +762,29 @@ impl Store {
     /// failed with `error`.
     pub async fn fail(
         &self,
-        point_id: i64,
+        claim: &Claimed,
         owner: &str,
         error: &str,
         retry: bool,
         max_attempts: i64,
     ) -> Result<bool> {
-        Ok(sqlx::query(
+        let sql = format!(
             "UPDATE points SET \
              status = CASE WHEN $1 = 1 AND attempts < $2 THEN 'queued' ELSE 'failed' END, \
-             error = $3, lease_owner = NULL, finished_at = $4 \
-             WHERE id = $5 AND lease_owner = $6 AND status = 'running'",
-        )
-        .bind(i64::from(retry))
-        .bind(max_attempts)
-        .bind(error)
-        .bind(now_s())
-        .bind(point_id)
-        .bind(owner)
-        .execute(&self.pool)
-        .await?
-        .rows_affected()
+             error = $3, lease_owner = NULL, finished_at = {} \
+             WHERE id = $4 AND lease_owner = $5 AND attempts = $6 AND status = 'running'",
+            self.now_sql()
+        );
+        Ok(sqlx::query(&sql)
+            .bind(i64::from(retry))
+            .bind(max_attempts)
+            .bind(error)
+            .bind(claim.point_id)
+            .bind(owner)
+            .bind(claim.attempts)
+            .execute(&self.pool)
+            .await?
+            .rows_affected()
             > 0)
     }
 
@@ -776,19 +804,20 @@ impl Store {
     /// Requeues points whose lease ran out (their worker died), or fails them once they have
     /// used `max_attempts`. Returns how many it touched.
     pub async fn reap(&self, max_attempts: i64) -> Result<u64> {
-        Ok(sqlx::query(
+        let sql = format!(
             "UPDATE points SET \
              status = CASE WHEN attempts < $1 THEN 'queued' ELSE 'failed' END, \
              error = CASE WHEN attempts < $1 THEN error \
                      ELSE 'the worker was lost on every attempt (lease expired)' END, \
              lease_owner = NULL \
-             WHERE status = 'running' AND lease_expires_at < $2",
-        )
-        .bind(max_attempts)
-        .bind(now_s())
-        .execute(&self.pool)
-        .await?
-        .rows_affected())
+             WHERE status = 'running' AND lease_expires_at < {}",
+            self.now_sql()
+        );
+        Ok(sqlx::query(&sql)
+            .bind(max_attempts)
+            .execute(&self.pool)
+            .await?
+            .rows_affected())
     }
 
     /// The points of a sweep in order, with their results.

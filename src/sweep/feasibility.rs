@@ -98,10 +98,8 @@ type Line = (BTreeMap<String, Value>, Vec<(f64, f64)>);
 
 /// Crossings of thrust − required along every numeric varied parameter.
 pub fn thresholds(points: &[PointThrust], margin_pct: f64) -> Vec<Threshold> {
-    let names: Vec<&String> = points
-        .first()
-        .map(|p| p.params.keys().collect())
-        .unwrap_or_default();
+    let names: std::collections::BTreeSet<&String> =
+        points.iter().flat_map(|p| p.params.keys()).collect();
     let mut out = Vec::new();
     for name in names {
         // Lines: points sharing every other parameter's value.
@@ -209,5 +207,27 @@ mod tests {
         // A margin raises the requirement: 10 % → 22 gf, AR 4 crosses at 11 + 2·7/10 = 12.4 Hz.
         let t = thresholds(&points[..2], 10.0);
         assert!((t[0].value - 12.4).abs() < 1e-12, "{t:?}");
+    }
+
+    /// One-at-a-time sweeps: every point names both parameters, the base point lies on both
+    /// lines. Weight 19 g: along frequency (AR 4) 15 → 20 gf between 11 and 12 Hz crosses at
+    /// 11 + 4/5 = 11.8 Hz; along AR (12 Hz) 20 → 18 gf between 4 and 5 crosses at 4.5, falling.
+    #[test]
+    fn one_at_a_time_lines_share_the_base_point() {
+        let mut points = vec![
+            point(1, 12.0, 4.0, 20.0),
+            point(2, 11.0, 4.0, 15.0),
+            point(3, 13.0, 4.0, 25.0),
+            point(4, 12.0, 5.0, 18.0),
+        ];
+        for p in &mut points {
+            p.weight_g = 19.0;
+        }
+        let t = thresholds(&points, 0.0);
+        assert_eq!(t.len(), 2, "{t:?}");
+        let f = t.iter().find(|c| c.parameter == "frequency_hz").unwrap();
+        assert!((f.value - 11.8).abs() < 1e-12 && f.direction == "rising");
+        let ar = t.iter().find(|c| c.parameter == "aspect_ratio").unwrap();
+        assert!((ar.value - 4.5).abs() < 1e-12 && ar.direction == "falling");
     }
 }

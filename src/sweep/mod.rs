@@ -134,8 +134,9 @@ pub struct Point {
     pub hash: String,
 }
 
-/// The levels of `field` as JSON values, checked for emptiness and finiteness.
-fn levels_of(field: &str, levels: &Levels) -> Result<Vec<Value>, SweepError> {
+/// The levels of `field` as JSON values, checked for emptiness and finiteness, and counted before
+/// they are made so a huge range is refused instead of allocated.
+fn levels_of(field: &str, levels: &Levels, max_points: usize) -> Result<Vec<Value>, SweepError> {
     let path = format!("vary.{field}");
     let finite = |name: &str, v: f64| {
         if v.is_finite() {
@@ -145,9 +146,17 @@ fn levels_of(field: &str, levels: &Levels) -> Result<Vec<Value>, SweepError> {
         }
     };
     let values: Vec<Value> = match levels {
-        Levels::List(list) => list.clone(),
+        Levels::List(list) => {
+            if list.len() > max_points {
+                return Err(too_many(max_points, &format!("{path} alone")));
+            }
+            list.clone()
+        }
         Levels::Count { start, stop, count } => {
             let (a, b) = (finite("start", *start)?, finite("stop", *stop)?);
+            if *count > max_points {
+                return Err(too_many(max_points, &format!("{path} alone")));
+            }
             match count {
                 0 => {
                     return Err(SweepError::new(
@@ -178,7 +187,11 @@ fn levels_of(field: &str, levels: &Levels) -> Result<Vec<Value>, SweepError> {
                     format!("{h} does not lead from {a} to {b}"),
                 ));
             }
-            let n = ((b - a) / h + 1e-9).floor() as usize + 1;
+            let steps = ((b - a) / h + 1e-9).floor();
+            if steps >= max_points as f64 {
+                return Err(too_many(max_points, &format!("{path} alone")));
+            }
+            let n = steps as usize + 1;
             (0..n)
                 .map(|i| integral_as_integer((a + h * i as f64).into()))
                 .collect()
@@ -274,7 +287,7 @@ pub fn expand(
             let mut levels = Vec::new();
             let mut count: usize = 1;
             for (name, l) in &request.vary {
-                let values = levels_of(name, l)?;
+                let values = levels_of(name, l, max_points)?;
                 count = count.saturating_mul(values.len());
                 if count > max_points {
                     return Err(too_many(max_points, "the full factorial"));
@@ -297,10 +310,19 @@ pub fn expand(
             combos
         }
         Doe::OneAtATime => {
-            let mut combos = vec![BTreeMap::new()];
+            // Every point names every varied parameter (the base's value where it is not the
+            // one varied), so results and feasibility lines see the base point on each axis.
+            let at_base: BTreeMap<String, Value> = request
+                .vary
+                .keys()
+                .map(|name| (name.clone(), base_value[name].clone()))
+                .collect();
+            let mut combos = vec![at_base.clone()];
             for (name, l) in &request.vary {
-                for v in levels_of(name, l)? {
-                    combos.push(BTreeMap::from([(name.clone(), v)]));
+                for v in levels_of(name, l, max_points)? {
+                    let mut c = at_base.clone();
+                    c.insert(name.clone(), v);
+                    combos.push(c);
                     if combos.len() > max_points {
                         return Err(too_many(max_points, "one-at-a-time"));
                     }
@@ -431,6 +453,7 @@ mod tests {
                 stop: 15.5,
                 step: 0.5,
             },
+            1000,
         )
         .unwrap();
         assert_eq!(values.len(), 7);
@@ -443,6 +466,7 @@ mod tests {
                 stop: 12.0,
                 step: 4.0,
             },
+            1000,
         )
         .unwrap();
         assert_eq!(
@@ -467,7 +491,7 @@ mod tests {
             },
             Levels::List(vec![]),
         ] {
-            assert!(levels_of("f", &bad).is_err(), "{bad:?}");
+            assert!(levels_of("f", &bad, 1000).is_err(), "{bad:?}");
         }
     }
 
@@ -481,8 +505,13 @@ mod tests {
         }));
         let points = expand(&r, &Design::default(), 0, 100).unwrap();
         assert_eq!(points.len(), 4);
-        for p in &points[1..] {
-            assert_eq!(p.params.len(), 1);
+        let base = Design::default();
+        for p in &points {
+            assert_eq!(p.params.len(), 2);
+            // At most one parameter differs from the base.
+            let off = (p.design.frequency_hz != base.frequency_hz) as usize
+                + (p.design.aspect_ratio != base.aspect_ratio) as usize;
+            assert!(off <= 1, "{:?}", p.params);
         }
     }
 
@@ -551,6 +580,14 @@ mod tests {
                 "vary",
             ),
             (serde_json::json!({"name": " "}), "name"),
+            (
+                serde_json::json!({"name": "t", "vary": {"frequency_hz": {"start": 9, "stop": 10, "count": 10_000_000_000u64}}}),
+                "vary",
+            ),
+            (
+                serde_json::json!({"name": "t", "vary": {"frequency_hz": {"start": 0, "stop": 1, "step": 1e-12}}}),
+                "vary",
+            ),
             (
                 serde_json::json!({"name": "t", "doe": "latin_hypercube", "vary": {"frequency_hz": [9]}}),
                 "samples",

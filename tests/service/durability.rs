@@ -164,3 +164,30 @@ async fn graceful_stop_releases_running_points() {
     assert_eq!(v["counts"]["done"], 4);
     server.stop().await;
 }
+
+/// An open event stream does not hold a shutdown back: the stream ends, the workers drain, and
+/// the server stops within its grace period.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn open_event_stream_does_not_block_shutdown() {
+    let db = databases("sse_stop").await.remove(0);
+    let server = start(&db.url, |c| c.shutdown_grace_s = 0.5).await;
+    // 40 points take about 12 s, longer than the stop is given below.
+    let freqs: Vec<f64> = (0..40).map(|i| 9.0 + 0.1 * i as f64).collect();
+    let id = server.submit(&frequency_sweep("watched", &freqs)).await;
+    let mut events = server
+        .client
+        .get(server.url(&format!("/api/sweeps/{id}/events")))
+        .send()
+        .await
+        .expect("events");
+    assert!(events.chunk().await.expect("first event").is_some());
+    tokio::time::timeout(Duration::from_secs(5), server.stop())
+        .await
+        .expect("the server stops although a client is still listening");
+    // The stream was closed by the server.
+    while let Ok(Some(_)) = events.chunk().await {}
+    let store = Store::connect(&db.url).await.expect("store");
+    let sweep = store.sweep(id).await.expect("read").expect("sweep");
+    assert_eq!(sweep.counts.running, 0, "{sweep:?}");
+    store.close().await;
+}

@@ -5,6 +5,7 @@
 mod common;
 mod durability;
 mod requests;
+mod store;
 
 use std::collections::BTreeSet;
 use std::time::Duration;

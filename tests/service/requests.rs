@@ -318,6 +318,32 @@ fn cases(valid_id: i64) -> Vec<Case> {
             "path",
             "no such endpoint",
         ),
+        post(
+            "a NUL in the name",
+            sweep_with(|v| v["name"] = json!("hover\u{0}")),
+            422,
+            "name",
+            "control characters",
+        ),
+        post(
+            "huge range",
+            sweep_with(|v| {
+                v["vary"] =
+                    json!({"frequency_hz": {"start": 9, "stop": 10, "count": 10_000_000_000u64}})
+            }),
+            422,
+            "vary",
+            "limit of 1000",
+        ),
+        Case {
+            what: "wrong method",
+            method: "DELETE",
+            path: "/api/sweeps".into(),
+            body: None,
+            status: 405,
+            field: "method",
+            message: "does not take that method",
+        },
     ]
 }
 
@@ -339,6 +365,7 @@ async fn malformed_requests_get_clear_errors() {
         for case in cases {
             let mut request = match case.method {
                 "POST" => server.client.post(server.url(&case.path)),
+                "DELETE" => server.client.delete(server.url(&case.path)),
                 _ => server.client.get(server.url(&case.path)),
             };
             request = match case.body {
