@@ -27,25 +27,9 @@ impl Evaluator for ZeroCost {
         Ok(ResultRecord {
             solver_version: solver_version(),
             mean_thrust_gf: design.frequency_hz,
-            mean_roll_nmm: 0.0,
-            mean_pitch_nmm: 0.0,
-            mean_yaw_nmm: 0.0,
-            peak_roll_nmm: 0.0,
-            peak_pitch_nmm: 0.0,
-            peak_yaw_nmm: 0.0,
-            power_mw: 0.0,
-            tip_displacement_mm: 0.0,
-            pitch_amplitude_deg: 0.0,
-            mid_stroke_aoa_deg: 0.0,
-            wing_mass_g: 0.0,
             vehicle_mass_g: 23.0,
-            cycles: 0,
-            steps: 0,
-            newton_iterations: 0,
             periodic: true,
-            solve_s: 0.0,
-            warnings: String::new(),
-            history_json: None,
+            ..ResultRecord::default()
         })
     }
 }

@@ -131,7 +131,7 @@ pub struct Claimed {
 }
 
 /// What a solve produced, as stored.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, utoipa::ToSchema)]
 pub struct ResultRecord {
     pub solver_version: String,
     pub mean_thrust_gf: f64,

@@ -67,14 +67,8 @@ async fn submit_complete_and_read_results() {
         assert_eq!(filtered["total"], 2, "{filtered}");
 
         let csv = server
-            .client
-            .get(server.url(&format!("/api/sweeps/{id}/results?format=csv")))
-            .send()
-            .await
-            .expect("csv")
-            .text()
-            .await
-            .expect("csv text");
+            .text(&format!("/api/sweeps/{id}/results?format=csv"))
+            .await;
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines.len(), 5, "{csv}");
         assert!(lines[0].starts_with("point_id,index,hash,status,frequency_hz,mean_thrust_gf"));
@@ -118,15 +112,7 @@ async fn overlapping_sweeps_reuse_cached_points() {
         let id = second["id"].as_i64().expect("id");
         let done = server.wait(id, MINUTE).await;
         assert_eq!(done["counts"]["done"], 5);
-        let metrics = server
-            .client
-            .get(server.url("/metrics"))
-            .send()
-            .await
-            .expect("metrics")
-            .text()
-            .await
-            .expect("text");
+        let metrics = server.text("/metrics").await;
         assert!(
             metrics.contains("flapsweep_solves_total{outcome=\"ok\"} 5\n"),
             "{}: five solves, not eight:\n{metrics}",
@@ -416,15 +402,7 @@ async fn health_metrics_and_openapi() {
     assert_eq!(status, 200);
     assert_eq!(h["status"], "ok");
     assert_eq!(h["database"], "sqlite");
-    let metrics = server
-        .client
-        .get(server.url("/metrics"))
-        .send()
-        .await
-        .expect("metrics")
-        .text()
-        .await
-        .expect("text");
+    let metrics = server.text("/metrics").await;
     for series in [
         "flapsweep_queue_depth 0",
         "flapsweep_points{status=\"done\"} 0",

@@ -34,25 +34,12 @@ fn result(version: &str) -> ResultRecord {
     ResultRecord {
         solver_version: version.into(),
         mean_thrust_gf: 12.5,
-        mean_roll_nmm: 0.0,
-        mean_pitch_nmm: 0.0,
-        mean_yaw_nmm: 0.0,
-        peak_roll_nmm: 0.0,
-        peak_pitch_nmm: 0.0,
-        peak_yaw_nmm: 0.0,
-        power_mw: 0.0,
-        tip_displacement_mm: 0.0,
-        pitch_amplitude_deg: 0.0,
-        mid_stroke_aoa_deg: 0.0,
-        wing_mass_g: 0.7,
         vehicle_mass_g: 23.1,
         cycles: 4,
         steps: 1600,
-        newton_iterations: 2000,
         periodic: true,
         solve_s: 1.0,
-        warnings: String::new(),
-        history_json: None,
+        ..ResultRecord::default()
     }
 }
 
