@@ -239,6 +239,7 @@ pub fn router(state: AppState) -> Router {
         .route("/api/sweeps/{id}/events", get(events))
         .route("/api/sweeps/{id}/results", get(results))
         .route("/api/sweeps/{id}/feasibility", get(feasibility_of))
+        .route("/api/sweeps/{id}/plot.svg", get(plot))
         .route("/api/points/{hash}", get(point))
         .fallback(|| async {
             ApiError::new(
@@ -1090,6 +1091,122 @@ pub(crate) async fn feasibility_of(
         thresholds: feasibility::thresholds(&thrusts, margin_pct),
         points: per_point,
     }))
+}
+
+/// An output against a varied parameter as an SVG chart: one line per combination of the other
+/// varied parameters, the finished points marked, and with `weight_g` the weight to beat.
+#[utoipa::path(get, path = "/api/sweeps/{id}/plot.svg", tag = "results",
+    params(("id" = i64, Path, description = "Sweep id"),
+           ("x" = Option<String>, Query, description = "a varied numeric parameter (default: the first)"),
+           ("y" = Option<String>, Query, description = "an output (default mean_thrust_gf)"),
+           ("weight_g" = Option<f64>, Query, description = "draw this weight as a horizontal line")),
+    responses((status = 200, description = "The chart", content_type = "image/svg+xml", body = String),
+              (status = 409, description = "No finished point yet", body = ErrorBody), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
+pub(crate) async fn plot(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    RawQuery(raw): RawQuery,
+) -> ApiResult<Response> {
+    let pairs = query_pairs(raw, &["x", "y", "weight_g"])?;
+    let sweep = load_sweep(&state, &id).await?;
+    let points = state.store.points(sweep.id).await?;
+    let numeric: BTreeSet<String> = points
+        .iter()
+        .flat_map(|p| p.params.iter())
+        .filter(|(_, v)| v.is_number())
+        .map(|(k, _)| k.clone())
+        .collect();
+    let x = match query_text(&pairs, "x") {
+        Some(x) if numeric.contains(x) => x.to_string(),
+        Some(x) => {
+            return Err(ApiError::bad(
+                "x",
+                format!(
+                    "'{x}' is not a numeric varied parameter of this sweep ({})",
+                    numeric.iter().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            ))
+        }
+        None => numeric.iter().next().cloned().ok_or_else(|| {
+            ApiError::bad(
+                "x",
+                "this sweep varies no numeric parameter to plot against",
+            )
+        })?,
+    };
+    let y = query_text(&pairs, "y").unwrap_or("mean_thrust_gf");
+    if !OUTPUT_FIELDS.contains(&y) {
+        return Err(ApiError::bad(
+            "y",
+            format!("'{y}' is not an output ({})", OUTPUT_FIELDS.join(", ")),
+        ));
+    }
+    let weight_g = query_number(&pairs, "weight_g")?;
+    // Lines: the other varied parameters' values.
+    let mut lines: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for p in &points {
+        let (Some(xv), Some(yv)) = (
+            field_value(p, &x),
+            p.result.as_ref().and_then(|r| r.output(y)),
+        ) else {
+            continue;
+        };
+        let label: Vec<String> = p
+            .params
+            .iter()
+            .filter(|(k, _)| **k != x)
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect();
+        let label = if label.is_empty() {
+            y.to_string()
+        } else {
+            label.join(", ")
+        };
+        lines.entry(label).or_default().push((xv, yv));
+    }
+    if lines.is_empty() {
+        return Err(ApiError::new(
+            StatusCode::CONFLICT,
+            Some("id"),
+            format!("sweep {} has no finished point to plot yet", sweep.id),
+        ));
+    }
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = lines
+        .into_iter()
+        .map(|(label, mut pts)| {
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            (label, pts)
+        })
+        .collect();
+    let markers = vec![(
+        "points".to_string(),
+        series.iter().flat_map(|(_, p)| p.iter().copied()).collect(),
+    )];
+    if let Some(w) = weight_g {
+        let (lo, hi) = series
+            .iter()
+            .flat_map(|(_, p)| p.iter().map(|q| q.0))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        series.push((format!("weight {w} g"), vec![(lo, w), (hi, w)]));
+    }
+    let svg = crate::plot::render_chart(
+        &format!("{}: {y} against {x}", sweep.name),
+        &x,
+        y,
+        &series,
+        &markers,
+    )
+    .map_err(|e| {
+        error!(error = %e, "drawing a plot");
+        ApiError::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            None,
+            "internal error while drawing",
+        )
+    })?;
+    Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
 }
 
 /// One design point in full: its design, newest result and stored histories.

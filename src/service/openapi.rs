@@ -23,6 +23,7 @@ use crate::service::http;
         http::events,
         http::results,
         http::feasibility_of,
+        http::plot,
         http::point,
         http::healthz,
         http::metrics,

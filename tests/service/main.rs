@@ -74,6 +74,25 @@ async fn submit_complete_and_read_results() {
         assert!(lines[0].starts_with("point_id,index,hash,status,frequency_hz,mean_thrust_gf"));
         assert!(lines[1].contains(",done,9.0,"), "{}", lines[1]);
 
+        let r = server
+            .client
+            .get(server.url(&format!(
+                "/api/sweeps/{id}/plot.svg?x=frequency_hz&y=mean_thrust_gf&weight_g=12"
+            )))
+            .send()
+            .await
+            .expect("plot");
+        assert_eq!(r.status().as_u16(), 200);
+        assert_eq!(
+            r.headers()["content-type"].to_str().ok(),
+            Some("image/svg+xml")
+        );
+        let svg = r.text().await.expect("svg");
+        assert!(
+            svg.starts_with("<svg") && svg.contains("weight 12 g"),
+            "{svg:.200}"
+        );
+
         let hash = rows[0]["hash"].as_str().expect("hash");
         let (status, point) = server.get(&format!("/api/points/{hash}")).await;
         assert_eq!(status, 200);
@@ -420,6 +439,7 @@ async fn health_metrics_and_openapi() {
         "/api/sweeps/{id}/events",
         "/api/sweeps/{id}/results",
         "/api/sweeps/{id}/feasibility",
+        "/api/sweeps/{id}/plot.svg",
         "/api/points/{hash}",
         "/healthz",
         "/metrics",

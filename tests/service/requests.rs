@@ -335,6 +335,20 @@ fn cases(valid_id: i64) -> Vec<Case> {
             "vary",
             "limit of 1000",
         ),
+        get(
+            "plot of an unknown output",
+            format!("/api/sweeps/{valid_id}/plot.svg?y=lift"),
+            400,
+            "y",
+            "not an output",
+        ),
+        get(
+            "plot against an unvaried parameter",
+            format!("/api/sweeps/{valid_id}/plot.svg?x=aspect_ratio"),
+            400,
+            "x",
+            "not a numeric varied parameter",
+        ),
         Case {
             what: "wrong method",
             method: "DELETE",
