@@ -220,7 +220,7 @@ async fn claim_loop(ctx: Arc<Context>, wake: Arc<Notify>, mut stop: watch::Recei
             };
             let ctx = ctx.clone();
             let span = info_span!("point", point_id = point.point_id, sweep_id = point.sweep_id,
-                                  hash = %&point.hash[..12.min(point.hash.len())]);
+                                  hash = %point.hash.get(..12).unwrap_or(&point.hash));
             running.spawn(
                 async move {
                     run_point(&ctx, point).await;
