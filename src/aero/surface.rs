@@ -934,8 +934,67 @@ mod tests {
         }
     }
 
+    /// A rigid plate: one body node, its stations at body-fixed offsets (the spanwise lever in
+    /// `offset`, both station nodes the body), the way a rigid wing would carry a surface.
+    fn rigid_plate(wake_forcing: WakeForcing) -> (Model, LiftingSurface) {
+        let mut model = Model::default();
+        let body = model.add_body(
+            "plate",
+            0.01,
+            Matrix3::identity() * 1e-6,
+            Vector3::zeros(),
+            Vector3::zeros(),
+            UnitQuaternion::identity(),
+        );
+        let stations = (0..3)
+            .map(|k| {
+                let y = 0.02 + 0.03 * k as f64;
+                let tau: f64 = 0.5 + 0.1 * k as f64;
+                Station {
+                    nodes: [body, body],
+                    xi: 0.0,
+                    s: y,
+                    width: 0.03,
+                    semichord: 0.01 * (1.0 - 0.1 * k as f64),
+                    chord_axis: Vector3::new(0.0, tau.cos(), tau.sin()),
+                    normal_axis: Vector3::new(0.0, -tau.sin(), tau.cos()),
+                    offset: Vector3::new(y, 0.004, -0.002),
+                }
+            })
+            .collect();
+        let air = Air {
+            density: 1.2,
+            velocity: Vector3::new(0.3, -1.5, 0.4),
+            gust_velocity: Vector3::zeros(),
+            gust_time: TimeFunction::Constant,
+        };
+        let spec = SurfaceSpec {
+            name: "plate".into(),
+            stations,
+            inflow_states: 4,
+            wake_speed_floor: 0.05,
+            wake_forcing,
+        };
+        let surface = LiftingSurface::new(spec, air, Box::new(Dickinson)).unwrap();
+        (model, surface)
+    }
+
+    /// Surfaces on rigid bodies: the same finite-difference check of the condensed Jacobian for
+    /// stations whose two nodes are one body node.
+    #[test]
+    fn condensed_jacobian_on_a_rigid_body_matches_finite_differences() {
+        for forcing in [WakeForcing::Kinematic, WakeForcing::Circulation] {
+            let (model, surface) = rigid_plate(forcing);
+            condensed_jacobian_check(model, surface, forcing);
+        }
+    }
+
     fn condensed_jacobian_case(forcing: WakeForcing) {
-        let (model, mut surface) = wing(forcing);
+        let (model, surface) = wing(forcing);
+        condensed_jacobian_check(model, surface, forcing);
+    }
+
+    fn condensed_jacobian_check(model: Model, mut surface: LiftingSurface, forcing: WakeForcing) {
         let base = moving_state(&model);
         let rate = 40.0;
         let n_nodes = model.nodes.len();
