@@ -859,6 +859,28 @@ mod tests {
     use crate::solver::model::{BeamSpec, ReferenceLine, Section};
     use nalgebra::{DMatrix, DVector};
 
+    /// A Dickinson surface with four inflow states in a fast skewed stream.
+    fn test_surface(
+        name: &str,
+        stations: Vec<Station>,
+        wake_forcing: WakeForcing,
+    ) -> LiftingSurface {
+        let air = Air {
+            density: 1.2,
+            velocity: Vector3::new(0.3, -1.5, 0.4),
+            gust_velocity: Vector3::zeros(),
+            gust_time: TimeFunction::Constant,
+        };
+        let spec = SurfaceSpec {
+            name: name.into(),
+            stations,
+            inflow_states: 4,
+            wake_speed_floor: 0.05,
+            wake_forcing,
+        };
+        LiftingSurface::new(spec, air, Box::new(Dickinson)).unwrap()
+    }
+
     fn wing(wake_forcing: WakeForcing) -> (Model, LiftingSurface) {
         let mut model = Model::default();
         let mut mass = Matrix6::identity() * 0.01;
@@ -893,21 +915,7 @@ mod tests {
             },
         )
         .unwrap();
-        let air = Air {
-            density: 1.2,
-            velocity: Vector3::new(0.3, -1.5, 0.4),
-            gust_velocity: Vector3::zeros(),
-            gust_time: TimeFunction::Constant,
-        };
-        let spec = SurfaceSpec {
-            name: "w".into(),
-            stations,
-            inflow_states: 4,
-            wake_speed_floor: 0.05,
-            wake_forcing,
-        };
-        let surface = LiftingSurface::new(spec, air, Box::new(Dickinson)).unwrap();
-        (model, surface)
+        (model, test_surface("w", stations, wake_forcing))
     }
 
     fn moving_state(model: &Model) -> State {
@@ -962,21 +970,7 @@ mod tests {
                 }
             })
             .collect();
-        let air = Air {
-            density: 1.2,
-            velocity: Vector3::new(0.3, -1.5, 0.4),
-            gust_velocity: Vector3::zeros(),
-            gust_time: TimeFunction::Constant,
-        };
-        let spec = SurfaceSpec {
-            name: "plate".into(),
-            stations,
-            inflow_states: 4,
-            wake_speed_floor: 0.05,
-            wake_forcing,
-        };
-        let surface = LiftingSurface::new(spec, air, Box::new(Dickinson)).unwrap();
-        (model, surface)
+        (model, test_surface("plate", stations, wake_forcing))
     }
 
     /// Surfaces on rigid bodies: the same finite-difference check of the condensed Jacobian for

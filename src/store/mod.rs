@@ -13,7 +13,6 @@
 //! changes between executions.
 
 use std::collections::BTreeMap;
-use std::str::FromStr;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use serde_json::Value;
@@ -217,7 +216,6 @@ pub struct PointRecord {
 pub struct Totals {
     pub points: Counts,
     pub results: i64,
-    pub sweeps: i64,
 }
 
 const RESULT_COLUMNS: &str = "r.solver_version AS r_version, r.mean_thrust_gf, r.mean_roll_nmm, \
@@ -897,10 +895,6 @@ impl Store {
             .fetch_one(&self.pool)
             .await?
             .try_get("n")?;
-        totals.sweeps = sqlx::query("SELECT COUNT(*) AS n FROM sweeps")
-            .fetch_one(&self.pool)
-            .await?
-            .try_get("n")?;
         Ok(totals)
     }
 
@@ -920,15 +914,4 @@ fn sqlite_url(path: &str) -> String {
     let path = path.split('?').next().unwrap_or(path);
     // mode=rwc creates the file on first use.
     format!("sqlite://{path}?mode=rwc")
-}
-
-impl FromStr for Backend {
-    type Err = StoreError;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "sqlite" => Ok(Backend::Sqlite),
-            "postgres" => Ok(Backend::Postgres),
-            other => Err(StoreError::Url(other.to_string())),
-        }
-    }
 }
