@@ -1322,8 +1322,8 @@ impl Deck {
             a.coefficients.build(&format!("{what}.coefficients"))?;
             let stations = crate::aero::surface::strips(
                 &model,
+                &a.beam,
                 &crate::aero::surface::StripLayout {
-                    beam: &a.beam,
                     count: a.stations,
                     chord: &|s| chord.value(s),
                     twist: &|s| twist.value(s).to_radians(),

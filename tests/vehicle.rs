@@ -3,9 +3,15 @@
 
 use std::process::Command;
 
-use flapsweep::vehicle::builder::{build, wing_section_properties};
+use nalgebra::{Matrix3, Vector3};
+
+use flapsweep::aero::surface::LiftingSurface;
+use flapsweep::solver::model::{Model, NodeInertia};
+use flapsweep::solver::system::State;
+use flapsweep::vehicle::builder::{build, span_inertia, wing_section_properties};
 use flapsweep::vehicle::design::Design;
 use flapsweep::vehicle::simulate::simulate;
+use flapsweep::vehicle::thin_section::{Material, SectionProperties, Strip};
 use flapsweep::vehicle::VehicleError;
 
 fn seed_path() -> String {
@@ -144,6 +150,157 @@ fn planform_area_and_rod_mass() {
 /// A symmetric design at zero control input: both wings mirror each other, so the mean roll and
 /// yaw moments vanish up to the Newton tolerance (1e-6 of the peak pitch moment), and the run
 /// produces lift.
+/// A uniform flat plate (chord from a to c, thickness t, span L starting s0 from the node along
+/// axis 1) has, about the node: m = ρt(c − a)L, first moment m(s0 + L/2, (a + c)/2, 0), and
+/// J₁₁ = m(ȳ² + t²/12), J₂₂ = m(s̄² + t²/12), J₃₃ = m(s̄² + ȳ²), J₁₂ = −m(s0 + L/2)(a + c)/2,
+/// with s̄² = s0² + s0L + L²/3 and ȳ² = (a² + ac + c²)/3 (hand integrated). The midpoint rule of
+/// `span_inertia` with n samples is exact for the constant and linear terms and gives
+/// s̄² − h²/12 (h = L/n) for the quadratic one, so with that term the comparison is exact up to
+/// rounding: tolerance 1e-12 relative.
+#[test]
+fn span_inertia_of_a_uniform_plate() {
+    let (a, c, t, rho, s0, l) = (1e-3, 0.03, 30e-6, 1400.0, 0.009, 0.111);
+    let props = SectionProperties::of(
+        &[Strip {
+            y_m: 0.5 * (a + c),
+            z_m: 0.0,
+            width_m: c - a,
+            thickness_m: t,
+            material: Material {
+                modulus_pa: 4e9,
+                shear_modulus_pa: 1.5e9,
+                density_kg_m3: rho,
+            },
+        }],
+        None,
+    );
+    let got = span_inertia(
+        &Matrix3::identity(),
+        Vector3::new(s0, 0.0, 0.0),
+        l,
+        1000,
+        &|_| props,
+    );
+    let m = rho * t * (c - a) * l;
+    let h = l / 1000.0;
+    let s2 = s0 * s0 + s0 * l + l * l / 3.0 - h * h / 12.0;
+    let y2 = (a * a + a * c + c * c) / 3.0;
+    let expected = NodeInertia {
+        mass: m,
+        first_moment: Vector3::new(s0 + 0.5 * l, 0.5 * (a + c), 0.0) * m,
+        inertia: Matrix3::new(
+            m * (y2 + t * t / 12.0),
+            -m * (s0 + 0.5 * l) * 0.5 * (a + c),
+            0.0,
+            -m * (s0 + 0.5 * l) * 0.5 * (a + c),
+            m * (s2 + t * t / 12.0),
+            0.0,
+            0.0,
+            0.0,
+            m * (s2 + y2),
+        ),
+    };
+    assert!((got.mass - m).abs() < 1e-12 * m);
+    assert!(
+        (got.first_moment - expected.first_moment).norm() < 1e-12 * expected.first_moment.norm()
+    );
+    let scale = expected.inertia.norm();
+    assert!(
+        (got.inertia - expected.inertia).norm() < 1e-12 * scale,
+        "{} vs {}",
+        got.inertia,
+        expected.inertia
+    );
+}
+
+/// Sum of the nodes' inertias about `at` (global axes, reference configuration).
+fn inertia_about(model: &Model, nodes: &[usize], at: Vector3<f64>) -> (f64, Vector3<f64>) {
+    let mut mass = 0.0;
+    let mut first = Vector3::zeros();
+    for &i in nodes {
+        let node = &model.nodes[i];
+        let r = node.orientation.to_rotation_matrix().into_inner();
+        mass += node.inertia.mass;
+        first += node.inertia.mass * (node.position - at) + r * node.inertia.first_moment;
+    }
+    (mass, first)
+}
+
+/// Global positions of a surface's air stations at rest.
+fn station_points(model: &Model, surface: &LiftingSurface) -> Vec<Vector3<f64>> {
+    let state = State::reference(model);
+    surface
+        .spec
+        .stations
+        .iter()
+        .map(|st| {
+            let [a, b] = st.nodes;
+            let reference = state.position[a] * (1.0 - st.xi) + state.position[b] * st.xi;
+            // Untwisted straight beams: every node has the root's frame at rest.
+            let frame = state.rotation[a].to_rotation_matrix().into_inner();
+            reference + frame * st.offset
+        })
+        .collect()
+}
+
+/// The rigid wing is the flexible one with rigid bodies for its beams: per wing one main-wing body
+/// on the root attachment and the rod in the hub (36 DOF in all). Its air stations sit where the
+/// flexible wing's do (exact geometry, 1e-12 m), and its mass and first moment, integrated from
+/// the sections, are what the flexible wing's lumped nodes converge to: within 2 % at 12 elements
+/// and 0.2 % at 48, closer at 48 than at 12.
+#[test]
+fn rigid_wing_is_rigid_bodies_with_the_flexible_wings_geometry_and_mass() {
+    let rigid = build(&Design {
+        rigid_wing: true,
+        ..Design::default()
+    })
+    .expect("rigid model");
+    assert_eq!(rigid.model.nodes.len(), 6);
+    assert!(rigid.model.beams.is_empty());
+    let flexible = |elements: usize| {
+        build(&Design {
+            elements,
+            ..Design::default()
+        })
+        .expect("flexible model")
+    };
+    let flex12 = flexible(12);
+    for (sr, sf) in rigid.surfaces.iter().zip(&flex12.surfaces) {
+        let (pr, pf) = (
+            station_points(&rigid.model, sr),
+            station_points(&flex12.model, sf),
+        );
+        assert_eq!(pr.len(), pf.len());
+        for (a, b) in pr.iter().zip(&pf) {
+            assert!((a - b).norm() < 1e-12, "{a} vs {b}");
+        }
+        for (a, b) in sr.spec.stations.iter().zip(&sf.spec.stations) {
+            assert_eq!((a.chord_axis, a.normal_axis), (b.chord_axis, b.normal_axis));
+        }
+    }
+    for side in 0..2 {
+        let w = &rigid.wings[side];
+        assert!(w.rod_nodes.is_empty());
+        let root = rigid.model.nodes[w.wing_nodes[0]].position;
+        let (m_rigid, first_rigid) = inertia_about(&rigid.model, &w.wing_nodes, root);
+        let errors: Vec<(f64, f64)> = [12, 48]
+            .into_iter()
+            .map(|n| {
+                let f = flexible(n);
+                let (m, first) = inertia_about(&f.model, &f.wings[side].wing_nodes, root);
+                (
+                    (m / m_rigid - 1.0).abs(),
+                    (first - first_rigid).norm() / first_rigid.norm(),
+                )
+            })
+            .collect();
+        assert!(errors[0].0 < 2e-2 && errors[0].1 < 2e-2, "{errors:?}");
+        assert!(errors[1].0 < 2e-3 && errors[1].1 < 2e-3, "{errors:?}");
+        assert!(errors[1].0 < errors[0].0, "{errors:?}");
+    }
+    assert!((rigid.wing_mass_kg - flex12.wing_mass_kg).abs() < 1e-15);
+}
+
 #[test]
 fn symmetric_hover_has_no_roll_or_yaw() {
     let d = coarse();

@@ -796,35 +796,26 @@ impl LoadProvider for LiftingSurface {
     }
 }
 
-/// Strips of equal width along a beam, stations at their centres.
+/// Strips of equal width along a span, stations at their centres.
 pub struct StripLayout<'a> {
-    pub beam: &'a str,
     pub count: usize,
     /// Chord as a function of the arc length fraction s/L.
     pub chord: &'a dyn Fn(f64) -> f64,
     /// Nose-up twist (radians) of the aerofoil relative to the section frame, as a function of s/L.
     pub twist: &'a dyn Fn(f64) -> f64,
-    /// Where the beam's reference line lies along the chord, as a fraction from the leading edge.
+    /// Where the span's reference line lies along the chord, as a fraction from the leading edge.
     pub reference_chord_fraction: f64,
     /// +1: the upper normal is section axis 3; −1: its opposite (the chord is always axis 2).
     pub normal_sign: f64,
 }
 
-/// Builds the stations of a strip layout on a meshed beam.
-pub fn strips(model: &Model, layout: &StripLayout) -> Result<Vec<Station>, String> {
-    let mesh = model
-        .beam(layout.beam)
-        .ok_or_else(|| format!("no beam named '{}'", layout.beam))?;
-    let total = *mesh.arc_length.last().ok_or("empty beam")?;
+/// The strips of `layout` on a span of length `total`: each station's arc length, width,
+/// semichord, chord and normal axes and quarter-chord offset from the reference line (section
+/// frame), with `nodes = [0, 0]` and `xi = 0` for the caller to place.
+fn strip_geometry(total: f64, layout: &StripLayout) -> Result<Vec<Station>, String> {
     let mut out = Vec::with_capacity(layout.count);
     for i in 0..layout.count {
         let s = total * (i as f64 + 0.5) / layout.count as f64;
-        let e = mesh
-            .arc_length
-            .partition_point(|&a| a <= s)
-            .clamp(1, mesh.arc_length.len() - 1)
-            - 1;
-        let (s0, s1) = (mesh.arc_length[e], mesh.arc_length[e + 1]);
         let fraction = s / total;
         let chord = (layout.chord)(fraction);
         if chord.is_nan() || chord <= 0.0 {
@@ -839,8 +830,8 @@ pub fn strips(model: &Model, layout: &StripLayout) -> Result<Vec<Station>, Strin
         let chord_axis = Vector3::new(0.0, tau.cos(), -sigma * tau.sin());
         let normal_axis = Vector3::new(0.0, tau.sin(), sigma * tau.cos());
         out.push(Station {
-            nodes: [mesh.nodes[e], mesh.nodes[e + 1]],
-            xi: (s - s0) / (s1 - s0),
+            nodes: [0, 0],
+            xi: 0.0,
             s,
             width: total / layout.count as f64,
             semichord: 0.5 * chord,
@@ -848,6 +839,42 @@ pub fn strips(model: &Model, layout: &StripLayout) -> Result<Vec<Station>, Strin
             normal_axis,
             offset: chord_axis * ((0.25 - layout.reference_chord_fraction) * chord),
         });
+    }
+    Ok(out)
+}
+
+/// Builds the stations of a strip layout on the meshed beam named `beam`.
+pub fn strips(model: &Model, beam: &str, layout: &StripLayout) -> Result<Vec<Station>, String> {
+    let mesh = model
+        .beam(beam)
+        .ok_or_else(|| format!("no beam named '{beam}'"))?;
+    let total = *mesh.arc_length.last().ok_or("empty beam")?;
+    let mut out = strip_geometry(total, layout)?;
+    for st in &mut out {
+        let e = mesh
+            .arc_length
+            .partition_point(|&a| a <= st.s)
+            .clamp(1, mesh.arc_length.len() - 1)
+            - 1;
+        let (s0, s1) = (mesh.arc_length[e], mesh.arc_length[e + 1]);
+        st.nodes = [mesh.nodes[e], mesh.nodes[e + 1]];
+        st.xi = (st.s - s0) / (s1 - s0);
+    }
+    Ok(out)
+}
+
+/// Builds the stations of a strip layout on a rigid body: a straight span of length `total` along
+/// the body's axis 1, from the body's node, the body frame being the section frame. The spanwise
+/// lever goes into each station's offset, and both of its nodes are the body, so the station
+/// moves with v + ω × ρ.
+pub fn body_strips(body: usize, total: f64, layout: &StripLayout) -> Result<Vec<Station>, String> {
+    if total.is_nan() || total <= 0.0 {
+        return Err(format!("span length is {total}; it must be positive"));
+    }
+    let mut out = strip_geometry(total, layout)?;
+    for st in &mut out {
+        st.nodes = [body, body];
+        st.offset += Vector3::new(st.s, 0.0, 0.0);
     }
     Ok(out)
 }
@@ -882,6 +909,13 @@ mod tests {
     }
 
     fn wing(wake_forcing: WakeForcing) -> (Model, LiftingSurface) {
+        let model = test_beam(vec![0.0, 0.2]);
+        let stations = strips(&model, "w", &twisted_layout()).unwrap();
+        (model, test_surface("w", stations, wake_forcing))
+    }
+
+    /// A two-element beam "w" along x, its frames twisted by `twist_rad` along the span.
+    fn test_beam(twist_rad: Vec<f64>) -> Model {
         let mut model = Model::default();
         let mut mass = Matrix6::identity() * 0.01;
         mass.fixed_view_mut::<3, 3>(3, 3)
@@ -893,7 +927,7 @@ mod tests {
                 line: ReferenceLine::Polyline(vec![Vector3::zeros(), Vector3::new(0.1, 0.0, 0.0)]),
                 elements: 2,
                 section_axis2: Some(Vector3::new(0.0, -1.0, 0.0)),
-                twist_rad: vec![0.0, 0.2],
+                twist_rad,
                 section: Section {
                     stiffness: Matrix6::identity() * 100.0,
                     mass,
@@ -903,19 +937,42 @@ mod tests {
                 stations: vec![],
             })
             .unwrap();
-        let stations = strips(
-            &model,
-            &StripLayout {
-                beam: "w",
-                count: 3,
-                chord: &|s| 0.02 * (1.0 - 0.3 * s),
-                twist: &|s| 0.6 + 0.1 * s,
-                reference_chord_fraction: 0.0,
-                normal_sign: -1.0,
-            },
-        )
-        .unwrap();
-        (model, test_surface("w", stations, wake_forcing))
+        model
+    }
+
+    fn twisted_layout() -> StripLayout<'static> {
+        StripLayout {
+            count: 3,
+            chord: &|s| 0.02 * (1.0 - 0.3 * s),
+            twist: &|s| 0.6 + 0.1 * s,
+            reference_chord_fraction: 0.0,
+            normal_sign: -1.0,
+        }
+    }
+
+    /// A straight beam and a rigid body with the beam's frame at its root carry the same air
+    /// stations: equal global positions (reference point plus offset; exact up to rounding,
+    /// 1e-15 m) and equal chord and normal axes, whatever the beam's elements.
+    #[test]
+    fn body_strips_match_beam_strips_on_a_straight_span() {
+        let model = test_beam(Vec::new());
+        let mut layout = twisted_layout();
+        layout.count = 7;
+        let on_beam = strips(&model, "w", &layout).unwrap();
+        let root = model.beam("w").unwrap().nodes[0];
+        let on_body = body_strips(root, 0.1, &layout).unwrap();
+        let state = State::reference(&model);
+        for (b, r) in on_beam.iter().zip(&on_body) {
+            let ka = kinematics(b, &state);
+            let kb = kinematics(r, &state);
+            let pa = ElementKinematics::new(b.nodes, &state).position(b) + ka.rho;
+            let pb = state.position[root] + kb.rho;
+            assert!((pa - pb).norm() < 1e-15, "{pa} vs {pb}");
+            assert_eq!(b.chord_axis, r.chord_axis);
+            assert_eq!(b.normal_axis, r.normal_axis);
+            assert_eq!((b.s, b.width, b.semichord), (r.s, r.width, r.semichord));
+        }
+        assert!(body_strips(root, 0.0, &layout).is_err());
     }
 
     fn moving_state(model: &Model) -> State {

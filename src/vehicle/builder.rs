@@ -17,6 +17,11 @@
 //!   from the stroke-plane normal, where it goes taut;
 //! - a lifting surface on the main wing, air stations at 25 % chord.
 //!
+//! The rigid wing (`rigid_wing`) has rigid bodies in place of the beams, as the paper's: the rod
+//! is part of the hub, the main wing one body on the root attachment, its mass properties
+//! integrated from the same sections (`span_inertia`), its air stations at the same places, body
+//! fixed (`body_strips`). 36 degrees of freedom instead of 336.
+//!
 //! The wing's chord hangs along −z at rest (section axis 2 from the leading to the trailing edge),
 //! so the geometric angle of attack is 90° minus the pitch about the leading edge.
 //!
@@ -27,28 +32,30 @@
 //! (the trailing edge tightens in both half strokes on one side and loosens on the other), which
 //! changes the two wings' thrust in opposite senses.
 
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use crate::aero::coefficients::Dickinson;
-use crate::aero::surface::{strips, Air, LiftingSurface, StripLayout, SurfaceSpec};
+use crate::aero::surface::{body_strips, strips, Air, LiftingSurface, StripLayout, SurfaceSpec};
 use crate::solver::functions::{Motion, MotionKind, TimeFunction};
 use crate::solver::model::{
-    frame_with_axis, BeamSpec, Endpoint, HingeStop, Joint, JointKind, Model, ReferenceLine,
-    Section, WagnerTerms,
+    frame_with_axis, BeamSpec, Endpoint, HingeStop, Joint, JointKind, Model, NodeInertia,
+    ReferenceLine, Section, WagnerTerms,
 };
 use crate::vehicle::design::Design;
 use crate::vehicle::thin_section::{Material, SectionProperties, Sleeve, Strip};
 use crate::vehicle::VehicleError;
 
-/// Stiffness multiplier that makes the beams of the rigid wing rigid for this problem: the first
-/// bending frequency rises by √1e4 = 100×, far above the flapping harmonics that carry thrust.
-const RIGID_FACTOR: f64 = 1e4;
+/// Midpoint samples along the span for the rigid wing's mass properties: the integrands are smooth
+/// but for the elliptic tip's square root, which leaves a relative error of order n^-1.5 (3e-5).
+const INERTIA_SAMPLES: usize = 1000;
 
 /// Handles into the built model for one wing.
 #[derive(Debug, Clone)]
 pub struct WingHandles {
     pub hub: usize,
+    /// The rod's beam nodes, root to tip; empty for the rigid wing, whose rod is part of the hub.
     pub rod_nodes: Vec<usize>,
+    /// The main wing's beam nodes, root to tip; for the rigid wing its one body.
     pub wing_nodes: Vec<usize>,
     /// +1 right wing, −1 left.
     pub side: f64,
@@ -59,7 +66,7 @@ pub struct VehicleModel {
     pub model: Model,
     pub surfaces: Vec<LiftingSurface>,
     pub wings: [WingHandles; 2],
-    /// Mass of one wing (rod and main wing), kg.
+    /// Mass of one wing (rod and main wing), kg, integrated from the sections (not from the mesh).
     pub wing_mass_kg: f64,
 }
 
@@ -73,6 +80,10 @@ fn material(modulus_gpa: f64, shear_gpa: f64, density: f64) -> Material {
 
 /// The leading-edge rod's section (solid circle), axis 2 along the chord.
 pub fn rod_section(d: &Design) -> Section {
+    rod_properties(d).to_section(d.structural_damping_s)
+}
+
+fn rod_properties(d: &Design) -> SectionProperties {
     let r = 0.5e-3 * d.rod_diameter_mm;
     let area = std::f64::consts::PI * r * r;
     let second = std::f64::consts::FRAC_PI_4 * r.powi(4);
@@ -81,7 +92,7 @@ pub fn rod_section(d: &Design) -> Section {
         d.rod_shear_modulus_gpa * 1e9,
         d.rod_density_kg_m3,
     );
-    let props = SectionProperties {
+    SectionProperties {
         ea: e * area,
         ga_chord: 0.9 * g * area,
         ga_normal: 0.9 * g * area,
@@ -92,8 +103,7 @@ pub fn rod_section(d: &Design) -> Section {
         inertia_yy: rho * second,
         inertia_zz: rho * second,
         ..SectionProperties::default()
-    };
-    props.to_section(d.structural_damping_s)
+    }
 }
 
 /// The main wing's section properties at span fraction x (0 root, 1 tip): membrane from the rod
@@ -164,9 +174,42 @@ pub fn wing_section_properties(d: &Design, x: f64, normal_side: f64) -> SectionP
     props
 }
 
-fn scaled(mut s: Section, factor: f64) -> Section {
-    s.stiffness *= factor;
-    s
+/// Mass properties, about a node, of a straight span of sections: the span runs from `start` along
+/// `frame`'s first column for `length`, the sections' chord and normal axes are its second and
+/// third columns (all in the node's frame), and `props(x)` gives the section at span fraction x.
+/// Per length a section contributes m(|r|²I − rrᵀ) about the node for its reference point r, the
+/// cross terms of its mass centre c, m(2 r·c I − rcᵀ − crᵀ), and its own tr(Q)I − Q, with Q the
+/// second moments ∫ρqqᵀ over the section.
+pub fn span_inertia(
+    frame: &Matrix3<f64>,
+    start: Vector3<f64>,
+    length: f64,
+    samples: usize,
+    props: &dyn Fn(f64) -> SectionProperties,
+) -> NodeInertia {
+    let (e1, e2, e3) = (frame.column(0), frame.column(1), frame.column(2));
+    let mut out = NodeInertia {
+        mass: 0.0,
+        first_moment: Vector3::zeros(),
+        inertia: Matrix3::zeros(),
+    };
+    let ds = length / samples as f64;
+    for i in 0..samples {
+        let x = (i as f64 + 0.5) / samples as f64;
+        let p = props(x);
+        let m = p.mass_per_length * ds;
+        let r = start + e1 * (x * length);
+        let c = e2 * p.mass_centre_y + e3 * p.mass_centre_z;
+        let q = (e2 * e2.transpose()) * p.inertia_yy
+            + (e3 * e3.transpose()) * p.inertia_zz
+            + (e2 * e3.transpose() + e3 * e2.transpose()) * p.inertia_yz;
+        out.mass += m;
+        out.first_moment += (r + c) * m;
+        out.inertia += (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m
+            + (Matrix3::identity() * (2.0 * r.dot(&c)) - r * c.transpose() - c * r.transpose()) * m
+            + (Matrix3::identity() * q.trace() - q) * ds;
+    }
+    out
 }
 
 fn revolute(
@@ -222,8 +265,8 @@ pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
     let mut model = Model::default();
     let (s, h) = (1e-3 * d.hinge_half_spacing_mm, 1e-3 * d.wing_height_mm);
     let (r0, r_tip) = (1e-3 * d.root_offset_mm, 1e-3 * d.wing_length_mm);
-    let factor = if d.rigid_wing { RIGID_FACTOR } else { 1.0 };
-    let rod = scaled(rod_section(d), factor);
+    let span = r_tip - r0;
+    let rod = rod_section(d);
     let n = d.elements;
     // Section axis 3 is −x on the right wing and +x on the left (frames stay right-handed), so the
     // left wing's veins and upper normal take the opposite sign to mirror the right wing's.
@@ -233,7 +276,7 @@ pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
                 let x = (e as f64 + 0.5) / n as f64;
                 let section =
                     wing_section_properties(d, x, side).to_section(d.structural_damping_s);
-                ((e as f64 + 1.0) / n as f64, scaled(section, factor))
+                ((e as f64 + 1.0) / n as f64, section)
             })
             .collect()
     };
@@ -249,12 +292,18 @@ pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
         gust_velocity: Vector3::zeros(),
         gust_time: TimeFunction::Constant,
     };
+    let chord = |x: f64| d.chord_m(x);
+    let no_twist = |_: f64| 0.0;
     for (side_index, side) in [1.0f64, -1.0].into_iter().enumerate() {
         let tag = if side > 0.0 { "right" } else { "left" };
         let span_axis = Vector3::new(0.0, side, 0.0);
         let hinge = Vector3::new(0.0, side * s, h);
         let root = hinge + span_axis * r0;
         let tip = hinge + span_axis * r_tip;
+        let chord_down = Vector3::new(0.0, 0.0, -1.0);
+        // The beams' section frame (BeamSpec::section_axis2 = chord_down): span, chord, normal.
+        let section_frame =
+            Matrix3::from_columns(&[span_axis, chord_down, span_axis.cross(&chord_down)]);
         let hub = model.add_body(
             &format!("{tag} hub"),
             1e-4,
@@ -284,48 +333,18 @@ pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
                 stop: None,
             },
         ));
-        let line = ReferenceLine::Polyline(vec![root, tip]);
-        let chord_down = Some(Vector3::new(0.0, 0.0, -1.0));
-        let rod_beam = model
-            .add_beam(&BeamSpec {
-                graded_sections: Vec::new(),
-                name: format!("{tag} rod"),
-                line: line.clone(),
-                elements: n,
-                section_axis2: chord_down,
-                twist_rad: Vec::new(),
-                section: rod.clone(),
-                stations: Vec::new(),
-            })
-            .map_err(err)?;
-        let sections = graded(side);
-        let wing_beam = model
-            .add_beam(&BeamSpec {
-                graded_sections: sections.clone(),
-                name: format!("{tag} wing"),
-                line,
-                elements: n,
-                section_axis2: chord_down,
-                twist_rad: Vec::new(),
-                section: sections[n - 1].1.clone(),
-                stations: Vec::new(),
-            })
-            .map_err(err)?;
-        let rod_nodes = model.beams[rod_beam].nodes.clone();
-        let wing_nodes = model.beams[wing_beam].nodes.clone();
-        wing_mass = rod_nodes
-            .iter()
-            .chain(&wing_nodes)
-            .map(|&i| model.nodes[i].inertia.mass)
-            .sum();
-        model.joints.push(Joint {
-            name: format!("{tag} rod root"),
-            kind: JointKind::Rigid,
-            a: Endpoint::Node(hub),
-            b: Endpoint::Node(rod_nodes[0]),
-            point: root,
-            frame: Matrix3::identity(),
-        });
+        let rod_inertia =
+            span_inertia(&section_frame, root - hinge, span, INERTIA_SAMPLES, &|_| {
+                rod_properties(d)
+            });
+        let wing_inertia = span_inertia(
+            &Matrix3::identity(),
+            Vector3::zeros(),
+            span,
+            INERTIA_SAMPLES,
+            &|x| wing_section_properties(d, x, side),
+        );
+        wing_mass = rod_inertia.mass + wing_inertia.mass;
         let conrod = model.add_body(
             &format!("{tag} connecting rod"),
             1e-5,
@@ -347,52 +366,113 @@ pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
                 stop: None,
             },
         ));
-        model.joints.push(revolute(
-            format!("{tag} root attachment"),
-            Endpoint::Node(conrod),
-            Endpoint::Node(wing_nodes[0]),
-            root,
-            span_axis,
-            JointKind::Revolute {
-                stiffness: 1e-3 * d.root_slack_stiffness_nmm_per_rad,
-                damping: 1e-3 * d.pitch_damping_nmms_per_rad,
-                prescribed: None,
-                stop: Some(HingeStop {
-                    angle_rad: d.wing_incidence_deg.to_radians(),
-                    stiffness: 1e-3 * d.root_stop_stiffness_nmm_per_rad,
-                    smoothing_rad: 0.02,
-                }),
-            },
-        ));
-        for (k, (&a, &b)) in rod_nodes.iter().zip(&wing_nodes).enumerate().skip(1) {
-            model.joints.push(revolute(
-                format!("{tag} pitch hinge {k}"),
-                Endpoint::Node(a),
-                Endpoint::Node(b),
-                model.nodes[a].position,
+        let root_attachment = |wing_root: usize, damping: f64| {
+            revolute(
+                format!("{tag} root attachment"),
+                Endpoint::Node(conrod),
+                Endpoint::Node(wing_root),
+                root,
                 span_axis,
                 JointKind::Revolute {
-                    stiffness: 0.0,
-                    damping: 1e-3 * d.pitch_damping_nmms_per_rad,
+                    stiffness: 1e-3 * d.root_slack_stiffness_nmm_per_rad,
+                    damping,
                     prescribed: None,
-                    stop: None,
+                    stop: Some(HingeStop {
+                        angle_rad: d.wing_incidence_deg.to_radians(),
+                        stiffness: 1e-3 * d.root_stop_stiffness_nmm_per_rad,
+                        smoothing_rad: 0.02,
+                    }),
                 },
-            ));
-        }
-        let chord = |x: f64| d.chord_m(x);
-        let no_twist = |_: f64| 0.0;
-        let stations = strips(
-            &model,
-            &StripLayout {
-                beam: &format!("{tag} wing"),
-                count: d.aero_stations,
-                chord: &chord,
-                twist: &no_twist,
-                reference_chord_fraction: 0.0,
-                normal_sign: side,
-            },
-        )
-        .map_err(VehicleError::Model)?;
+            )
+        };
+        let layout = StripLayout {
+            count: d.aero_stations,
+            chord: &chord,
+            twist: &no_twist,
+            reference_chord_fraction: 0.0,
+            normal_sign: side,
+        };
+        let hinge_damping = 1e-3 * d.pitch_damping_nmms_per_rad;
+        let (rod_nodes, wing_nodes, stations) = if d.rigid_wing {
+            // The paper's rigid wing: rigid elements in place of the beams. The rod becomes part
+            // of the hub; the main wing one body at the root, in the beams' section frame, so
+            // that it pitches about the rod axis on the root attachment alone. That hinge takes
+            // the damping of all n + 1 hinges of the flexible wing, which then differs from this
+            // one in its flexibility only.
+            model.nodes[hub].inertia.add(&rod_inertia);
+            let body = model.add_node(
+                format!("body {tag} wing"),
+                root,
+                UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                    section_frame,
+                )),
+            );
+            model.nodes[body].inertia = wing_inertia;
+            model.bodies.push((format!("{tag} wing"), body));
+            model
+                .joints
+                .push(root_attachment(body, (n + 1) as f64 * hinge_damping));
+            let stations = body_strips(body, span, &layout).map_err(VehicleError::Model)?;
+            (Vec::new(), vec![body], stations)
+        } else {
+            let line = ReferenceLine::Polyline(vec![root, tip]);
+            let rod_beam = model
+                .add_beam(&BeamSpec {
+                    graded_sections: Vec::new(),
+                    name: format!("{tag} rod"),
+                    line: line.clone(),
+                    elements: n,
+                    section_axis2: Some(chord_down),
+                    twist_rad: Vec::new(),
+                    section: rod.clone(),
+                    stations: Vec::new(),
+                })
+                .map_err(err)?;
+            let sections = graded(side);
+            let wing_beam = model
+                .add_beam(&BeamSpec {
+                    graded_sections: sections.clone(),
+                    name: format!("{tag} wing"),
+                    line,
+                    elements: n,
+                    section_axis2: Some(chord_down),
+                    twist_rad: Vec::new(),
+                    section: sections[n - 1].1.clone(),
+                    stations: Vec::new(),
+                })
+                .map_err(err)?;
+            let rod_nodes = model.beams[rod_beam].nodes.clone();
+            let wing_nodes = model.beams[wing_beam].nodes.clone();
+            model.joints.push(Joint {
+                name: format!("{tag} rod root"),
+                kind: JointKind::Rigid,
+                a: Endpoint::Node(hub),
+                b: Endpoint::Node(rod_nodes[0]),
+                point: root,
+                frame: Matrix3::identity(),
+            });
+            model
+                .joints
+                .push(root_attachment(wing_nodes[0], hinge_damping));
+            for (k, (&a, &b)) in rod_nodes.iter().zip(&wing_nodes).enumerate().skip(1) {
+                model.joints.push(revolute(
+                    format!("{tag} pitch hinge {k}"),
+                    Endpoint::Node(a),
+                    Endpoint::Node(b),
+                    model.nodes[a].position,
+                    span_axis,
+                    JointKind::Revolute {
+                        stiffness: 0.0,
+                        damping: hinge_damping,
+                        prescribed: None,
+                        stop: None,
+                    },
+                ));
+            }
+            let stations =
+                strips(&model, &format!("{tag} wing"), &layout).map_err(VehicleError::Model)?;
+            (rod_nodes, wing_nodes, stations)
+        };
         let spec = SurfaceSpec {
             name: format!("{tag} wing"),
             stations,
