@@ -20,6 +20,13 @@ pub struct Coefficients {
 pub trait CoefficientModel: Send + Sync + std::fmt::Debug {
     /// Coefficients at angle of attack `alpha` (radians, any value; wrapped to (−π, π]).
     fn coefficients(&self, alpha: f64) -> Coefficients;
+
+    /// C_L and dC_L/dα alone (the circulation wake forcing needs no more); models whose drag costs
+    /// as much as their lift override it.
+    fn lift(&self, alpha: f64) -> (f64, f64) {
+        let c = self.coefficients(alpha);
+        (c.lift, c.dlift)
+    }
 }
 
 /// Wraps an angle to (−π, π].
@@ -61,49 +68,66 @@ const BLEND_DEG: f64 = 3.0;
 /// Fit value and its derivative per radian of θ (the argument is 2.13 θ − 7.20° with θ in radians
 /// scaled by 2.13, so d/dθ brings the factor 2.13).
 fn dickinson_lift(theta_deg: f64) -> (f64, f64) {
-    let arg = (2.13 * theta_deg - 7.20).to_radians();
-    (0.225 + 1.58 * arg.sin(), 1.58 * arg.cos() * 2.13)
+    let (sin, cos) = (2.13 * theta_deg - 7.20).to_radians().sin_cos();
+    (0.225 + 1.58 * sin, 1.58 * cos * 2.13)
 }
 
 fn dickinson_drag(theta_deg: f64) -> (f64, f64) {
-    let arg = (2.04 * theta_deg - 9.82).to_radians();
-    (1.92 - 1.55 * arg.cos(), 1.55 * arg.sin() * 2.04)
+    let (sin, cos) = (2.04 * theta_deg - 9.82).to_radians().sin_cos();
+    (1.92 - 1.55 * cos, 1.55 * sin * 2.04)
+}
+
+/// The folding of any α onto the fit's [0°, 90°]: φ in degrees and σ = ±1, which is both the sign
+/// C_L takes (odd in α, odd about 90°) and dφ/dα.
+fn dickinson_fold(alpha: f64) -> (f64, f64) {
+    let a = wrap(alpha).to_degrees();
+    let sign = if a < 0.0 { -1.0 } else { 1.0 };
+    let theta = a.abs();
+    // Reflect about 90°: θ′ = 180° − θ, lift sign flipped.
+    let (phi, reflect) = if theta > 90.0 {
+        (180.0 - theta, -1.0)
+    } else {
+        (theta, 1.0)
+    };
+    // dφ/dθ = reflect, dθ/dα = sign.
+    (phi, sign * reflect)
+}
+
+/// Blended C_L and its slope per radian of φ.
+fn dickinson_blended_lift(phi: f64) -> (f64, f64) {
+    // Blend slopes are per degree; everything returned is per radian.
+    let per_rad = 180.0 / PI;
+    if phi < BLEND_DEG {
+        let (v, _) = dickinson_lift(BLEND_DEG);
+        (v * phi / BLEND_DEG, v / BLEND_DEG * per_rad)
+    } else if phi > 90.0 - BLEND_DEG {
+        // Linear to zero at 90°, from the fit's value at 87°.
+        let (v, _) = dickinson_lift(90.0 - BLEND_DEG);
+        (v * (90.0 - phi) / BLEND_DEG, -v / BLEND_DEG * per_rad)
+    } else {
+        dickinson_lift(phi)
+    }
 }
 
 impl CoefficientModel for Dickinson {
     fn coefficients(&self, alpha: f64) -> Coefficients {
-        let a = wrap(alpha).to_degrees();
-        let sign = if a < 0.0 { -1.0 } else { 1.0 };
-        let theta = a.abs();
-        // Reflect about 90°: θ′ = 180° − θ, lift sign flipped.
-        let (phi, reflect) = if theta > 90.0 {
-            (180.0 - theta, -1.0)
-        } else {
-            (theta, 1.0)
-        };
-        // d/dα of φ(α): dφ/dθ = reflect, dθ/dα = sign.
-        let dphi = reflect * sign;
+        let (phi, sigma) = dickinson_fold(alpha);
         let (cd, dcd) = dickinson_drag(phi);
-        // Blend slopes are per degree; everything below is per radian.
-        let per_rad = 180.0 / PI;
-        let (cl, dcl) = if phi < BLEND_DEG {
-            let (v, _) = dickinson_lift(BLEND_DEG);
-            (v * phi / BLEND_DEG, v / BLEND_DEG * per_rad)
-        } else if phi > 90.0 - BLEND_DEG {
-            // Linear to zero at 90°, from the fit's value at 87°.
-            let (v, _) = dickinson_lift(90.0 - BLEND_DEG);
-            (v * (90.0 - phi) / BLEND_DEG, -v / BLEND_DEG * per_rad)
-        } else {
-            dickinson_lift(phi)
-        };
+        let (cl, dcl) = dickinson_blended_lift(phi);
         Coefficients {
-            lift: sign * reflect * cl,
+            lift: sigma * cl,
             drag: cd,
             moment: 0.0,
-            dlift: sign * reflect * dcl * dphi,
-            ddrag: dcd * dphi,
+            dlift: sigma * dcl * sigma,
+            ddrag: dcd * sigma,
             dmoment: 0.0,
         }
+    }
+
+    fn lift(&self, alpha: f64) -> (f64, f64) {
+        let (phi, sigma) = dickinson_fold(alpha);
+        let (cl, dcl) = dickinson_blended_lift(phi);
+        (sigma * cl, sigma * dcl * sigma)
     }
 }
 
@@ -223,6 +247,20 @@ mod tests {
                     "{m:?} dC_D at {}°",
                     a.to_degrees()
                 );
+            }
+        }
+    }
+
+    /// Every model's `lift` is its `coefficients`' C_L and slope, bit for bit, at all angles.
+    #[test]
+    fn lift_alone_is_the_coefficients_lift() {
+        let table = TableModel::new(&[[-90.0, -1.0, 1.0, 0.0], [90.0, 1.0, 1.0, 0.0]]).unwrap();
+        let models: [&dyn CoefficientModel; 3] = [&ThinAirfoil, &Dickinson, &table];
+        for m in models {
+            for i in -3600..=3600 {
+                let a = (i as f64 * 0.1).to_radians();
+                let c = m.coefficients(a);
+                assert_eq!(m.lift(a), (c.lift, c.dlift), "{m:?} at {a}");
             }
         }
     }

@@ -96,12 +96,12 @@ impl WakeForcing {
                 if v == 0.0 {
                     return (0.0, 0.0, 0.0);
                 }
-                let c = model.coefficients(w34.atan2(u0));
+                let (cl, dcl) = model.lift(w34.atan2(u0));
                 let k = 0.5 / PI;
                 (
-                    k * v * c.lift,
-                    k * (u0 * c.lift - w34 * c.dlift) / v,
-                    k * (w34 * c.lift + u0 * c.dlift) / v,
+                    k * v * cl,
+                    k * (u0 * cl - w34 * dcl) / v,
+                    k * (w34 * cl + u0 * dcl) / v,
                 )
             }
         }

@@ -20,7 +20,7 @@ use crate::aero::coefficients::CoefficientModel;
 use crate::aero::peters::PetersInflow;
 use crate::aero::section::{self, SectionData, SectionMotion, WakeForcing};
 use crate::solver::functions::TimeFunction;
-use crate::solver::lie::{skew, so3_exp, so3_log, so3_tangent, so3_tangent_inv};
+use crate::solver::lie::{skew, so3_exp, so3_exp_and_tangent, so3_log, so3_tangent_inv};
 use crate::solver::model::Model;
 use crate::solver::system::{AppliedLoads, LoadJacobian, LoadProvider, State, StepParameters};
 
@@ -243,10 +243,11 @@ struct Kinematics {
 struct ElementKinematics {
     nodes: [usize; 2],
     ra: UnitQuaternion<f64>,
-    /// ψ = log(R_Aᵀ R_B), T⁻¹(ψ) R(ψ)ᵀ… pieces of the frame-rate chain.
+    /// ψ = log(R_Aᵀ R_B), and T⁻¹(ψ) and T⁻¹(ψ) R(ψ)ᵀ, the element's parts of the frame-rate
+    /// chain.
     rel: Vector3<f64>,
     tangent_inv_rel: Matrix3<f64>,
-    r_rel_t: Matrix3<f64>,
+    tangent_inv_r_rel_t: Matrix3<f64>,
     /// Node rotation matrices (body to global).
     rot: [Matrix3<f64>; 2],
     x: [Vector3<f64>; 2],
@@ -267,12 +268,14 @@ impl ElementKinematics {
         ];
         let lin = |v: &Vector6<f64>| Vector3::new(v[0], v[1], v[2]);
         let ang = |k: usize, v: &Vector6<f64>| rot[k] * Vector3::new(v[3], v[4], v[5]);
+        let tangent_inv_rel = so3_tangent_inv(&rel);
         Self {
             nodes,
             ra,
             rel,
-            tangent_inv_rel: so3_tangent_inv(&rel),
-            r_rel_t: so3_exp(&rel).to_rotation_matrix().into_inner().transpose(),
+            tangent_inv_rel,
+            tangent_inv_r_rel_t: tangent_inv_rel
+                * so3_exp(&rel).to_rotation_matrix().into_inner().transpose(),
             x: [state.position[a], state.position[b]],
             v: [lin(&state.velocity[a]), lin(&state.velocity[b])],
             a: [lin(&state.acceleration[a]), lin(&state.acceleration[b])],
@@ -292,14 +295,14 @@ impl ElementKinematics {
 
     fn station(&self, st: &Station) -> Kinematics {
         let (wa, wb) = (1.0 - st.xi, st.xi);
-        let part = so3_exp(&(self.rel * st.xi));
+        let (part, tangent) = so3_exp_and_tangent(&(self.rel * st.xi));
         let rs: UnitQuaternion<f64> = self.ra * part;
         let rot = rs.to_rotation_matrix().into_inner();
-        let chain = st.xi * so3_tangent(&(self.rel * st.xi)) * self.tangent_inv_rel;
-        let r_part = part.to_rotation_matrix().into_inner();
+        // R_s R(ξψ)ᵀ = R_A, so M_A = R_A − R_s ξT(ξψ) T⁻¹(ψ) R(ψ)ᵀ and M_B = R_s ξT(ξψ) T⁻¹(ψ).
+        let lead = rot * (tangent * st.xi);
         let frame_rate = [
-            rot * (r_part.transpose() - chain * self.r_rel_t),
-            rot * chain,
+            self.rot[0] - lead * self.tangent_inv_r_rel_t,
+            lead * self.tangent_inv_rel,
         ];
         let rho = rot * st.offset;
         let omega = wa * self.omega[0] + wb * self.omega[1];

@@ -99,19 +99,28 @@ fn so3_alpha(s: f64) -> f64 {
 
 /// SO(3) right tangent T(ψ) = I − (1−cosθ)/θ² ψ~ + (θ−sinθ)/θ³ ψ~².
 pub fn so3_tangent(psi: &Vector3<f64>) -> Matrix3<f64> {
+    so3_exp_and_tangent(psi).1
+}
+
+/// exp(ψ) and T(ψ) together, from one sine and cosine of θ/2: 1 − cos θ = 2 sin²(θ/2) and
+/// sin θ = 2 sin(θ/2) cos(θ/2).
+pub fn so3_exp_and_tangent(psi: &Vector3<f64>) -> (UnitQuaternion<f64>, Matrix3<f64>) {
     let s = psi.norm_squared();
-    let (c1, c2) = if s < 1e-4 {
-        // Taylor series of (1−cosθ)/θ² and (θ−sinθ)/θ³ to O(θ⁶).
-        (
-            0.5 - s / 24.0 + s * s / 720.0 - s * s * s / 40320.0,
-            1.0 / 6.0 - s / 120.0 + s * s / 5040.0 - s * s * s / 362880.0,
-        )
-    } else {
-        let t = s.sqrt();
-        ((1.0 - t.cos()) / s, (t - t.sin()) / (s * t))
-    };
     let k = skew(psi);
-    Matrix3::identity() - c1 * k + c2 * k * k
+    if s < 1e-4 {
+        // Taylor series of (1−cosθ)/θ² and (θ−sinθ)/θ³ to O(θ⁶).
+        let c1 = 0.5 - s / 24.0 + s * s / 720.0 - s * s * s / 40320.0;
+        let c2 = 1.0 / 6.0 - s / 120.0 + s * s / 5040.0 - s * s * s / 362880.0;
+        return (so3_exp(psi), Matrix3::identity() - c1 * k + c2 * k * k);
+    }
+    let t = s.sqrt();
+    let (sh, ch) = (0.5 * t).sin_cos();
+    let (c1, c2) = (2.0 * sh * sh / s, (t - 2.0 * sh * ch) / (s * t));
+    let v = psi * (sh / t);
+    (
+        UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(ch, v.x, v.y, v.z)),
+        Matrix3::identity() - c1 * k + c2 * k * k,
+    )
 }
 
 /// SO(3) inverse right tangent T⁻¹(ψ) = I + ½ψ~ + α ψ~².
@@ -231,6 +240,31 @@ fn lambda(v: &Vector6<f64>) -> Matrix6<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The fused map equals nalgebra's exponential (1e-15) and the tangent's closed form
+    /// (1 − cos θ)/θ², (θ − sin θ)/θ³ evaluated directly (its Taylor series below θ = 5e-3, where
+    /// the direct form cancels), to 1e-13, on both sides of the implementation's series switch.
+    #[test]
+    fn fused_exponential_and_tangent_match_their_definitions() {
+        for scale in [1e-9, 1e-3, 9e-3, 1.1e-2, 0.3, 1.0, 3.0] {
+            let psi = Vector3::new(0.3, -0.5, 0.8).normalize() * scale;
+            let (q, t) = so3_exp_and_tangent(&psi);
+            assert!(q.angle_to(&UnitQuaternion::from_scaled_axis(psi)) < 1e-15);
+            let th = scale;
+            let k = skew(&psi);
+            let t2 = th * th;
+            let (c1, c2) = if th > 5e-3 {
+                ((1.0 - th.cos()) / t2, (th - th.sin()) / (t2 * th))
+            } else {
+                (
+                    0.5 - t2 / 24.0 + t2 * t2 / 720.0,
+                    1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0,
+                )
+            };
+            let exact = Matrix3::identity() - c1 * k + c2 * k * k;
+            assert!((t - exact).norm() < 1e-13, "{scale}: {}", (t - exact).norm());
+        }
+    }
 
     /// SE(3) exponential: the frame reached from the identity along the twist d = (u, ψ),
     /// returned as (translation, rotation).

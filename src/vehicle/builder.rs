@@ -4,7 +4,7 @@
 //! origin and is fixed (the load-cell test). Per wing (the left one mirrors the right):
 //!
 //! - a hub on a vertical revolute at (0, ±s, h), driven through φ(t) = ±A sin 2πft (both wings
-//!   sweep forward together), faded in over the first cycle;
+//!   sweep forward together), faded in over the first half cycle;
 //! - the leading-edge rod, a beam along ±y from the root (r₀ from the flapping axis) to the tip,
 //!   rigidly fixed to the hub;
 //! - the main wing (membrane and veins), a second beam on the same line with nodes at the same
@@ -44,6 +44,12 @@ use crate::solver::model::{
 use crate::vehicle::design::Design;
 use crate::vehicle::thin_section::{Material, SectionProperties, Sleeve, Strip};
 use crate::vehicle::VehicleError;
+
+/// The stroke and the control twist fade in smoothly over this many cycles. Half a cycle starts the
+/// run without a shock and leaves the least transient: at 10.6 and 14 Hz the second cycle's mean
+/// thrust is within 0.05 % of the periodic one, against 1 % after a fade over a whole cycle, so
+/// the run is periodic after three cycles instead of four (docs/validation.md, "Numerics").
+const FADE_IN_CYCLES: f64 = 0.5;
 
 /// Midpoint samples along the span for the rigid wing's mass properties: the integrands are smooth
 /// but for the elliptic tip's square root, which leaves a relative error of order n^-1.5 (3e-5).
@@ -254,7 +260,7 @@ fn control_motions(d: &Design) -> [Motion; 2] {
             phase_rad: std::f64::consts::FRAC_PI_2,
             offset_rad: side * pitch + yaw,
         },
-        ramp_s: period,
+        ramp_s: FADE_IN_CYCLES * period,
     })
 }
 
@@ -328,7 +334,7 @@ pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
                         phase_rad: 0.0,
                         offset_rad: 0.0,
                     },
-                    ramp_s: period,
+                    ramp_s: FADE_IN_CYCLES * period,
                 }),
                 stop: None,
             },
