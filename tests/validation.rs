@@ -91,7 +91,7 @@ fn flexible_thrust_at_14_hz() {
 
 /// 14 Hz rigid: 18.69 gf ± 10 % (the paper's computation).
 #[test]
-#[ignore = "the model gives 20.66 gf, 10.5 % above 18.69 (converged in steps, elements, stations and inflow states): docs/validation.md"]
+#[ignore = "the model gives 20.62 gf, 10.3 % above 18.69 (converged in steps, elements, stations and inflow states): docs/validation.md"]
 fn rigid_thrust_at_14_hz() {
     let tr = seed_at(14.0, true).summary.mean_thrust_gf;
     assert!((tr - 18.69).abs() <= 0.1 * 18.69, "{tr} gf");

@@ -262,7 +262,11 @@ mod tests {
                 )
             };
             let exact = Matrix3::identity() - c1 * k + c2 * k * k;
-            assert!((t - exact).norm() < 1e-13, "{scale}: {}", (t - exact).norm());
+            assert!(
+                (t - exact).norm() < 1e-13,
+                "{scale}: {}",
+                (t - exact).norm()
+            );
         }
     }
 
