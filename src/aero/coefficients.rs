@@ -31,6 +31,10 @@ pub trait CoefficientModel: Send + Sync + std::fmt::Debug {
 
 /// Wraps an angle to (−π, π].
 pub fn wrap(alpha: f64) -> f64 {
+    // The angles of attack come from atan2, already in range; skip the division for them.
+    if alpha > -PI && alpha <= PI {
+        return alpha;
+    }
     let a = alpha.rem_euclid(2.0 * PI);
     if a > PI {
         a - 2.0 * PI

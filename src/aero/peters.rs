@@ -166,17 +166,29 @@ impl ModalForm {
     /// x ← (rB + sI)⁻¹ x. Regular whenever s > 0 (A's eigenvalues have positive real parts) or
     /// r > 0 with s ≥ 0.
     pub fn solve_shifted(&self, r: f64, s: f64, x: &mut [f64]) {
+        self.solve_shifted_all(r, s, &mut [x]);
+    }
+
+    /// `solve_shifted` for several right-hand sides with the same shift: each block's reciprocal
+    /// is formed once for all of them.
+    pub fn solve_shifted_all(&self, r: f64, s: f64, xs: &mut [&mut [f64]]) {
         for blk in &self.blocks {
             let k = blk.start;
             let d = r * blk.sigma + s;
             if blk.omega == 0.0 {
-                x[k] /= d;
+                let inv = 1.0 / d;
+                for x in xs.iter_mut() {
+                    x[k] *= inv;
+                }
             } else {
                 let o = r * blk.omega;
-                let det = d * d + o * o;
-                let (p, q) = (x[k], x[k + 1]);
-                x[k] = (d * p - o * q) / det;
-                x[k + 1] = (o * p + d * q) / det;
+                let inv = 1.0 / (d * d + o * o);
+                let (dd, oo) = (d * inv, o * inv);
+                for x in xs.iter_mut() {
+                    let (p, q) = (x[k], x[k + 1]);
+                    x[k] = dd * p - oo * q;
+                    x[k + 1] = oo * p + dd * q;
+                }
             }
         }
     }

@@ -597,9 +597,7 @@ impl LoadProvider for LiftingSurface {
                 jv2[i] = s * modal.forcing[i];
             }
             // J is regular: s > 0 (the wake speed is floored) and B's eigenvalues have σ > 0.
-            for x in [&mut *jr, &mut *jv1, &mut *jv2] {
-                modal.solve_shifted(rate, s, x);
-            }
+            modal.solve_shifted_all(rate, s, &mut [jr, jv1, jv2]);
             let dw34_dg: Row = std::array::from_fn(|c| dinp[1][c] + dinp[2][c] * b);
             let du_dg: Row = std::array::from_fn(|c| dinp[0][c] * du_du0 + dw34_dg[c] * du_dw34);
             let dwf_dg: Row = std::array::from_fn(|c| dinp[0][c] * dwf_du0 + dw34_dg[c] * dwf_dw34);
