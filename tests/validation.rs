@@ -46,7 +46,9 @@ fn maxima_per_half_stroke(r: &VehicleResult) -> Vec<usize> {
 /// 14 Hz: the flexible wing out-lifts the rigid one by the paper's 23.05/18.69 = 1.23 ± 0.08; the
 /// flexible tip deflects by millimetres while the rigid one stays within 1e-2 mm of rigid flapping;
 /// the flexible tip's angular velocity has at least two maxima per half stroke, the rigid wing's
-/// one (physics.md §12, items 2 and 5).
+/// one (physics.md §12, items 2 and 5). The rigid wing's rod is part of its hub, so its tip
+/// displacement is zero and its angular velocity the prescribed flapping rate by construction:
+/// those two checks guard the reading of the rigid model, the contrast is the flexible wing's.
 #[test]
 fn flexible_and_rigid_wings_at_14_hz() {
     let flexible = seed_at(14.0, false);
@@ -91,7 +93,7 @@ fn flexible_thrust_at_14_hz() {
 
 /// 14 Hz rigid: 18.69 gf ± 10 % (the paper's computation).
 #[test]
-#[ignore = "the model gives 20.62 gf, 10.3 % above 18.69 (converged in steps, elements, stations and inflow states): docs/validation.md"]
+#[ignore = "the model gives 20.62 gf, 10.3 % above 18.69 (20.64 gf when run to six cycles; converged in steps, stations and inflow states): docs/validation.md"]
 fn rigid_thrust_at_14_hz() {
     let tr = seed_at(14.0, true).summary.mean_thrust_gf;
     assert!((tr - 18.69).abs() <= 0.1 * 18.69, "{tr} gf");

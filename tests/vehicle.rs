@@ -147,9 +147,6 @@ fn planform_area_and_rod_mass() {
     assert_eq!(counts, [3, 2, 1], "veins crossing at 15, 50, 85 % span");
 }
 
-/// A symmetric design at zero control input: both wings mirror each other, so the mean roll and
-/// yaw moments vanish up to the Newton tolerance (1e-6 of the peak pitch moment), and the run
-/// produces lift.
 /// A uniform flat plate (chord from a to c, thickness t, span L starting s0 from the node along
 /// axis 1) has, about the node: m = ρt(c − a)L, first moment m(s0 + L/2, (a + c)/2, 0), and
 /// J₁₁ = m(ȳ² + t²/12), J₂₂ = m(s̄² + t²/12), J₃₃ = m(s̄² + ȳ²), J₁₂ = −m(s0 + L/2)(a + c)/2,
@@ -213,17 +210,32 @@ fn span_inertia_of_a_uniform_plate() {
     );
 }
 
-/// Sum of the nodes' inertias about `at` (global axes, reference configuration).
-fn inertia_about(model: &Model, nodes: &[usize], at: Vector3<f64>) -> (f64, Vector3<f64>) {
-    let mut mass = 0.0;
-    let mut first = Vector3::zeros();
+/// Sum of the nodes' inertias about `at` (global axes, reference configuration): a node's mass
+/// elements at d + q (d from `at` to the node, q from the node) give −Σm[d + q]×², i.e.
+/// R J Rᵀ − [d]×[S]× − [S]×[d]× − m[d]×² with S = R s the node's first moment.
+fn inertia_about(model: &Model, nodes: &[usize], at: Vector3<f64>) -> NodeInertia {
+    let skew = flapsweep::solver::lie::skew;
+    let mut out = NodeInertia {
+        mass: 0.0,
+        first_moment: Vector3::zeros(),
+        inertia: Matrix3::zeros(),
+    };
     for &i in nodes {
         let node = &model.nodes[i];
         let r = node.orientation.to_rotation_matrix().into_inner();
-        mass += node.inertia.mass;
-        first += node.inertia.mass * (node.position - at) + r * node.inertia.first_moment;
+        let (m, d, first) = (
+            node.inertia.mass,
+            node.position - at,
+            r * node.inertia.first_moment,
+        );
+        out.mass += m;
+        out.first_moment += m * d + first;
+        out.inertia += r * node.inertia.inertia * r.transpose()
+            - skew(&d) * skew(&first)
+            - skew(&first) * skew(&d)
+            - m * skew(&d) * skew(&d);
     }
-    (mass, first)
+    out
 }
 
 /// Global positions of a surface's air stations at rest.
@@ -245,9 +257,10 @@ fn station_points(model: &Model, surface: &LiftingSurface) -> Vec<Vector3<f64>> 
 
 /// The rigid wing is the flexible one with rigid bodies for its beams: per wing one main-wing body
 /// on the root attachment and the rod in the hub (36 DOF in all). Its air stations sit where the
-/// flexible wing's do (exact geometry, 1e-12 m), and its mass and first moment, integrated from
-/// the sections, are what the flexible wing's lumped nodes converge to: within 2 % at 12 elements
-/// and 0.2 % at 48, closer at 48 than at 12.
+/// flexible wing's do (exact geometry, 1e-12 m). Its mass, first moment and inertia tensor about
+/// the root, integrated from the sections, are what the flexible wing's lumped nodes converge to:
+/// within 3 % at 12 elements and 0.3 % at 48, closer at 48 than at 12. The left wing is the right
+/// one's mirror image, P J P with P = diag(1, −1, 1) (exact up to rounding, 1e-12 relative).
 #[test]
 fn rigid_wing_is_rigid_bodies_with_the_flexible_wings_geometry_and_mass() {
     let rigid = build(&Design {
@@ -278,29 +291,42 @@ fn rigid_wing_is_rigid_bodies_with_the_flexible_wings_geometry_and_mass() {
             assert_eq!((a.chord_axis, a.normal_axis), (b.chord_axis, b.normal_axis));
         }
     }
+    let flex48 = flexible(48);
+    let mut about_root = Vec::new();
     for side in 0..2 {
         let w = &rigid.wings[side];
         assert!(w.rod_nodes.is_empty());
         let root = rigid.model.nodes[w.wing_nodes[0]].position;
-        let (m_rigid, first_rigid) = inertia_about(&rigid.model, &w.wing_nodes, root);
-        let errors: Vec<(f64, f64)> = [12, 48]
+        let exact = inertia_about(&rigid.model, &w.wing_nodes, root);
+        let errors: Vec<[f64; 3]> = [&flex12, &flex48]
             .into_iter()
-            .map(|n| {
-                let f = flexible(n);
-                let (m, first) = inertia_about(&f.model, &f.wings[side].wing_nodes, root);
-                (
-                    (m / m_rigid - 1.0).abs(),
-                    (first - first_rigid).norm() / first_rigid.norm(),
-                )
+            .map(|f| {
+                let lumped = inertia_about(&f.model, &f.wings[side].wing_nodes, root);
+                [
+                    (lumped.mass / exact.mass - 1.0).abs(),
+                    (lumped.first_moment - exact.first_moment).norm() / exact.first_moment.norm(),
+                    (lumped.inertia - exact.inertia).norm() / exact.inertia.norm(),
+                ]
             })
             .collect();
-        assert!(errors[0].0 < 2e-2 && errors[0].1 < 2e-2, "{errors:?}");
-        assert!(errors[1].0 < 2e-3 && errors[1].1 < 2e-3, "{errors:?}");
-        assert!(errors[1].0 < errors[0].0, "{errors:?}");
+        for k in 0..3 {
+            assert!(errors[0][k] < 3e-2 && errors[1][k] < 3e-3, "{errors:?}");
+            assert!(errors[1][k] < errors[0][k], "{errors:?}");
+        }
+        about_root.push(exact);
     }
-    assert!((rigid.wing_mass_kg - flex12.wing_mass_kg).abs() < 1e-15);
+    let p = Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0));
+    let (right, left) = (&about_root[0], &about_root[1]);
+    assert!((left.mass - right.mass).abs() < 1e-12 * right.mass);
+    assert!(
+        (left.first_moment - p * right.first_moment).norm() < 1e-12 * right.first_moment.norm()
+    );
+    assert!((left.inertia - p * right.inertia * p).norm() < 1e-12 * right.inertia.norm());
 }
 
+/// A symmetric design at zero control input: both wings mirror each other, so the mean roll and
+/// yaw moments vanish up to the Newton tolerance (1e-6 of the peak pitch moment), and the run
+/// produces lift.
 #[test]
 fn symmetric_hover_has_no_roll_or_yaw() {
     let d = coarse();

@@ -1,5 +1,7 @@
-//! A lifting surface on a beam: blade-element strips with the 2D section model at air stations on
-//! the quarter-chord line, each with its own Peters inflow states, loading the beam's nodes.
+//! A lifting surface on a beam or a rigid body: blade-element strips with the 2D section model at
+//! air stations on the quarter-chord line, each with its own Peters inflow states, loading the
+//! beam's nodes (`strips`) or the body's node (`body_strips`, both station nodes the body, ξ = 0,
+//! the spanwise lever in the offset).
 //!
 //! Station kinematics come from the two nodes of the element the station lies in (weights 1 − ξ
 //! and ξ): position, velocity and acceleration of the reference line interpolate linearly, the

@@ -48,11 +48,13 @@ use crate::vehicle::VehicleError;
 /// The stroke and the control twist fade in smoothly over this many cycles. Half a cycle starts the
 /// run without a shock and leaves the least transient: at 10.6 and 14 Hz the second cycle's mean
 /// thrust is within 0.05 % of the periodic one, against 1 % after a fade over a whole cycle, so
-/// the run is periodic after three cycles instead of four (docs/validation.md, "Numerics").
+/// the flexible wing is periodic after three cycles instead of four (docs/validation.md,
+/// "Start-up"); the rigid wing settles more slowly, 0.1 % short after three.
 const FADE_IN_CYCLES: f64 = 0.5;
 
-/// Midpoint samples along the span for the rigid wing's mass properties: the integrands are smooth
-/// but for the elliptic tip's square root, which leaves a relative error of order n^-1.5 (3e-5).
+/// Midpoint samples along the span for the rigid wing's mass properties. The integrands jump where
+/// a vein leaves the planform and have the elliptic tip's square root, so the midpoint rule's
+/// error falls like 1/n here: about 1e-4 relative.
 const INERTIA_SAMPLES: usize = 1000;
 
 /// Handles into the built model for one wing.
@@ -403,8 +405,9 @@ pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
             // The paper's rigid wing: rigid elements in place of the beams. The rod becomes part
             // of the hub; the main wing one body at the root, in the beams' section frame, so
             // that it pitches about the rod axis on the root attachment alone. That hinge takes
-            // the damping of all n + 1 hinges of the flexible wing, which then differs from this
-            // one in its flexibility only.
+            // the damping of all n + 1 hinges of the flexible wing, so at zero or constant control
+            // twist the two differ in flexibility only (under roll control the flexible wing's rod
+            // hinges damp relative to the hub instead; docs/validation.md).
             model.nodes[hub].inertia.add(&rod_inertia);
             let body = model.add_node(
                 format!("body {tag} wing"),

@@ -67,7 +67,9 @@ pub struct Design {
     /// Root attachment: torsional stiffness while slack, and added stiffness once taut.
     pub root_slack_stiffness_nmm_per_rad: f64,
     pub root_stop_stiffness_nmm_per_rad: f64,
-    /// Damping of the passive-pitch hinges along the leading edge, per hinge.
+    /// Damping of the passive-pitch hinges along the leading edge, per hinge: the flexible wing has
+    /// elements + 1 of them (so the total grows with the mesh), the rigid wing one with that
+    /// total.
     pub pitch_damping_nmms_per_rad: f64,
     /// Stiffness-proportional damping of the beams.
     pub structural_damping_s: f64,
