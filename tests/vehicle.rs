@@ -176,7 +176,7 @@ fn span_inertia_of_a_uniform_plate() {
         Vector3::new(s0, 0.0, 0.0),
         l,
         1000,
-        &|_| props,
+        &|_| props.inertia_per_length(),
     );
     let m = rho * t * (c - a) * l;
     let h = l / 1000.0;
@@ -210,30 +210,13 @@ fn span_inertia_of_a_uniform_plate() {
     );
 }
 
-/// Sum of the nodes' inertias about `at` (global axes, reference configuration): a node's mass
-/// elements at d + q (d from `at` to the node, q from the node) give −Σm[d + q]×², i.e.
-/// R J Rᵀ − [d]×[S]× − [S]×[d]× − m[d]×² with S = R s the node's first moment.
+/// Sum of the nodes' inertias about `at` (global axes, reference configuration).
 fn inertia_about(model: &Model, nodes: &[usize], at: Vector3<f64>) -> NodeInertia {
-    let skew = flapsweep::solver::lie::skew;
-    let mut out = NodeInertia {
-        mass: 0.0,
-        first_moment: Vector3::zeros(),
-        inertia: Matrix3::zeros(),
-    };
+    let mut out = NodeInertia::default();
     for &i in nodes {
         let node = &model.nodes[i];
         let r = node.orientation.to_rotation_matrix().into_inner();
-        let (m, d, first) = (
-            node.inertia.mass,
-            node.position - at,
-            r * node.inertia.first_moment,
-        );
-        out.mass += m;
-        out.first_moment += m * d + first;
-        out.inertia += r * node.inertia.inertia * r.transpose()
-            - skew(&d) * skew(&first)
-            - skew(&first) * skew(&d)
-            - m * skew(&d) * skew(&d);
+        out.add(&node.inertia.moved(&r, node.position - at));
     }
     out
 }

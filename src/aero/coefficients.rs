@@ -255,17 +255,15 @@ mod tests {
         }
     }
 
-    /// Every model's `lift` is its `coefficients`' C_L and slope, bit for bit, at all angles.
+    /// Dickinson's own `lift` (the other models use the trait's default, which is `coefficients`)
+    /// gives the C_L and slope of its `coefficients`, bit for bit, at every angle in 0.1° steps
+    /// over two turns, through both blends and the reflections.
     #[test]
-    fn lift_alone_is_the_coefficients_lift() {
-        let table = TableModel::new(&[[-90.0, -1.0, 1.0, 0.0], [90.0, 1.0, 1.0, 0.0]]).unwrap();
-        let models: [&dyn CoefficientModel; 3] = [&ThinAirfoil, &Dickinson, &table];
-        for m in models {
-            for i in -3600..=3600 {
-                let a = (i as f64 * 0.1).to_radians();
-                let c = m.coefficients(a);
-                assert_eq!(m.lift(a), (c.lift, c.dlift), "{m:?} at {a}");
-            }
+    fn dickinson_lift_alone_is_its_coefficients_lift() {
+        for i in -3600..=3600 {
+            let a = (i as f64 * 0.1).to_radians();
+            let c = Dickinson.coefficients(a);
+            assert_eq!(Dickinson.lift(a), (c.lift, c.dlift), "at {a}");
         }
     }
 

@@ -37,6 +37,32 @@ impl NodeInertia {
         self.first_moment += other.first_moment;
         self.inertia += other.inertia;
     }
+
+    /// All three parts times `factor` (a per-length inertia over a length).
+    pub fn scaled(&self, factor: f64) -> Self {
+        Self {
+            mass: self.mass * factor,
+            first_moment: self.first_moment * factor,
+            inertia: self.inertia * factor,
+        }
+    }
+
+    /// The same mass seen from another point and frame: this inertia's frame turned by `rotation`
+    /// into the new one, its point at `position` from the new point (new frame). Mass elements at
+    /// p + q give −Σm[p + q]×², i.e. R J Rᵀ − [p]×[S]× − [S]×[p]× − m[p]×² with S = R s.
+    pub fn moved(&self, rotation: &Matrix3<f64>, position: Vector3<f64>) -> Self {
+        let first = rotation * self.first_moment;
+        let p = skew(&position);
+        let s = skew(&first);
+        Self {
+            mass: self.mass,
+            first_moment: self.mass * position + first,
+            inertia: rotation * self.inertia * rotation.transpose()
+                - p * s
+                - s * p
+                - self.mass * p * p,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -615,10 +641,7 @@ impl Model {
                 &self.nodes[b].position,
                 &self.nodes[b].orientation,
             );
-            let mut lump = per_length;
-            lump.mass *= 0.5 * length;
-            lump.first_moment *= 0.5 * length;
-            lump.inertia *= 0.5 * length;
+            let lump = per_length.scaled(0.5 * length);
             self.nodes[a].inertia.add(&lump);
             self.nodes[b].inertia.add(&lump);
             self.elements.push(BeamElement {
@@ -670,11 +693,56 @@ impl JointKind {
 
 #[cfg(test)]
 mod tests {
-    use super::HingeStop;
+    use super::{skew, HingeStop, Matrix3, NodeInertia, UnitQuaternion, Vector3};
 
     /// The stop moment is odd, vanishes inside the stops to O(ε²/φ_s), grows as k(|φ| − φ_s) well
     /// beyond them (exact limits of s(x) → 0 and s(x) → x), and its reported derivative matches
     /// central differences (1e-7 relative).
+    /// `moved` against point masses: m at q in the old frame is m at p + Rq in the new one, whose
+    /// inertia is −m[p + Rq]×² by definition; a body about its own centre moved by the offset is
+    /// `from_centre` (parallel axes). Exact up to rounding, 1e-15 relative.
+    #[test]
+    fn moved_inertia_is_the_point_masses_inertia() {
+        let r = *UnitQuaternion::from_scaled_axis(Vector3::new(0.3, -0.7, 0.2))
+            .to_rotation_matrix()
+            .matrix();
+        let p = Vector3::new(0.05, -0.02, 0.11);
+        let masses = [
+            (0.3, Vector3::new(0.01, 0.02, -0.03)),
+            (0.7, Vector3::new(-0.04, 0.0, 0.015)),
+        ];
+        let mut body = NodeInertia::default();
+        let mut expected = NodeInertia::default();
+        for &(m, q) in &masses {
+            body.add(&NodeInertia::from_centre(m, q, Matrix3::zeros()));
+            let x = p + r * q;
+            expected.add(&NodeInertia {
+                mass: m,
+                first_moment: m * x,
+                inertia: -m * skew(&x) * skew(&x),
+            });
+        }
+        let got = body.moved(&r, p);
+        assert!((got.mass - expected.mass).abs() < 1e-15);
+        assert!(
+            (got.first_moment - expected.first_moment).norm()
+                < 1e-15 * expected.first_moment.norm()
+        );
+        assert!((got.inertia - expected.inertia).norm() < 1e-15 * expected.inertia.norm());
+        let cg = Matrix3::new(2.0, 0.1, 0.0, 0.1, 3.0, -0.2, 0.0, -0.2, 1.5) * 1e-4;
+        let centred = NodeInertia {
+            mass: 0.4,
+            first_moment: Vector3::zeros(),
+            inertia: cg,
+        };
+        let shifted = centred.moved(&Matrix3::identity(), p);
+        let reference = NodeInertia::from_centre(0.4, p, cg);
+        assert!((shifted.inertia - reference.inertia).norm() < 1e-15 * reference.inertia.norm());
+        assert!((shifted.first_moment - reference.first_moment).norm() < 1e-15);
+        let half = centred.scaled(0.5);
+        assert_eq!((half.mass, half.inertia), (0.2, cg * 0.5));
+    }
+
     #[test]
     fn hinge_stop_limits_and_derivative() {
         let stop = HingeStop {

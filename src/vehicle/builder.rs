@@ -182,40 +182,23 @@ pub fn wing_section_properties(d: &Design, x: f64, normal_side: f64) -> SectionP
     props
 }
 
-/// Mass properties, about a node, of a straight span of sections: the span runs from `start` along
-/// `frame`'s first column for `length`, the sections' chord and normal axes are its second and
-/// third columns (all in the node's frame), and `props(x)` gives the section at span fraction x.
-/// Per length a section contributes m(|r|²I − rrᵀ) about the node for its reference point r, the
-/// cross terms of its mass centre c, m(2 r·c I − rcᵀ − crᵀ), and its own tr(Q)I − Q, with Q the
-/// second moments ∫ρqqᵀ over the section.
+/// Mass properties, about a node, of a straight span of sections by the midpoint rule: the span
+/// runs from `start` along `frame`'s first column for `length` (node frame; `frame` maps the
+/// section frame to the node's), and `per_length(x)` is the section's inertia per length about its
+/// reference point at span fraction x (`SectionProperties::inertia_per_length`).
 pub fn span_inertia(
     frame: &Matrix3<f64>,
     start: Vector3<f64>,
     length: f64,
     samples: usize,
-    props: &dyn Fn(f64) -> SectionProperties,
+    per_length: &dyn Fn(f64) -> NodeInertia,
 ) -> NodeInertia {
-    let (e1, e2, e3) = (frame.column(0), frame.column(1), frame.column(2));
-    let mut out = NodeInertia {
-        mass: 0.0,
-        first_moment: Vector3::zeros(),
-        inertia: Matrix3::zeros(),
-    };
+    let mut out = NodeInertia::default();
     let ds = length / samples as f64;
     for i in 0..samples {
         let x = (i as f64 + 0.5) / samples as f64;
-        let p = props(x);
-        let m = p.mass_per_length * ds;
-        let r = start + e1 * (x * length);
-        let c = e2 * p.mass_centre_y + e3 * p.mass_centre_z;
-        let q = (e2 * e2.transpose()) * p.inertia_yy
-            + (e3 * e3.transpose()) * p.inertia_zz
-            + (e2 * e3.transpose() + e3 * e2.transpose()) * p.inertia_yz;
-        out.mass += m;
-        out.first_moment += (r + c) * m;
-        out.inertia += (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m
-            + (Matrix3::identity() * (2.0 * r.dot(&c)) - r * c.transpose() - c * r.transpose()) * m
-            + (Matrix3::identity() * q.trace() - q) * ds;
+        let at = start + frame.column(0) * (x * length);
+        out.add(&per_length(x).scaled(ds).moved(frame, at));
     }
     out
 }
@@ -343,14 +326,14 @@ pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
         ));
         let rod_inertia =
             span_inertia(&section_frame, root - hinge, span, INERTIA_SAMPLES, &|_| {
-                rod_properties(d)
+                rod_properties(d).inertia_per_length()
             });
         let wing_inertia = span_inertia(
             &Matrix3::identity(),
             Vector3::zeros(),
             span,
             INERTIA_SAMPLES,
-            &|x| wing_section_properties(d, x, side),
+            &|x| wing_section_properties(d, x, side).inertia_per_length(),
         );
         wing_mass = rod_inertia.mass + wing_inertia.mass;
         let conrod = model.add_body(

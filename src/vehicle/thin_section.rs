@@ -24,7 +24,7 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector6};
 
-use crate::solver::model::{Section, WagnerTerms};
+use crate::solver::model::{NodeInertia, Section, WagnerTerms};
 
 /// An isotropic (or, for veins, along-the-fibre) material in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -153,6 +153,28 @@ impl SectionProperties {
         p
     }
 
+    /// Mass per length, its first moment m(0, y_c, z_c) and the inertia per length about the
+    /// reference point, section frame: ϱ = tr(Q)I − Q with Q = ∫ρqqᵀ over the section
+    /// (q = (0, y, z)).
+    pub fn inertia_per_length(&self) -> NodeInertia {
+        let m = self.mass_per_length;
+        NodeInertia {
+            mass: m,
+            first_moment: nalgebra::Vector3::new(0.0, self.mass_centre_y, self.mass_centre_z) * m,
+            inertia: Matrix3::new(
+                self.inertia_yy + self.inertia_zz,
+                0.0,
+                0.0,
+                0.0,
+                self.inertia_zz,
+                -self.inertia_yz,
+                0.0,
+                -self.inertia_yz,
+                self.inertia_yy,
+            ),
+        }
+    }
+
     /// The beam section: 6×6 stiffness in the strain ordering (axial, shear along the chord, shear
     /// normal, twist, bending about the chord axis, bending about the normal) with section axis 2
     /// along the chord and 3 along the normal, the 6×6 mass about the reference point, and
@@ -172,26 +194,15 @@ impl SectionProperties {
         k[(5, 0)] = -self.es_y;
         k[(4, 5)] = -self.ei_coupling;
         k[(5, 4)] = -self.ei_coupling;
-        let m = self.mass_per_length;
-        let eta = nalgebra::Vector3::new(0.0, self.mass_centre_y, self.mass_centre_z) * m;
-        let eta_t = crate::solver::lie::skew(&eta);
-        let rho = Matrix3::new(
-            self.inertia_yy + self.inertia_zz,
-            0.0,
-            0.0,
-            0.0,
-            self.inertia_zz,
-            -self.inertia_yz,
-            0.0,
-            -self.inertia_yz,
-            self.inertia_yy,
-        );
+        let per_length = self.inertia_per_length();
+        let eta_t = crate::solver::lie::skew(&per_length.first_moment);
         let mut mass = Matrix6::zeros();
         mass.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&(Matrix3::identity() * m));
+            .copy_from(&(Matrix3::identity() * per_length.mass));
         mass.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-eta_t));
         mass.fixed_view_mut::<3, 3>(3, 0).copy_from(&eta_t);
-        mass.fixed_view_mut::<3, 3>(3, 3).copy_from(&rho);
+        mass.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&per_length.inertia);
         Section {
             stiffness: k,
             mass,
