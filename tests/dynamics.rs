@@ -335,3 +335,43 @@ fn rotating_beam_centrifugal_stretch() {
         state.velocity[hub][5]
     );
 }
+
+/// Stopping a step on the estimated remaining error (θ/(1 − θ)·|δ|, `NewtonSettings::tolerance`)
+/// keeps the answer within the tolerance and saves iterations: the flapping wing with 125 stations
+/// (its iterations contract linearly, about 0.1 per chord iteration), 801 steps at tolerance 1e-7
+/// against 1e-12. Per-step errors may add up, so the tip position may differ by at most
+/// 801 × 1e-7 × 0.1 m (the tolerance is relative to the model size, which the 0.1 m span bounds
+/// from below); and five decades of tolerance must cost at least one chord iteration more in every
+/// other step, which an estimate that stopped regardless of the tolerance would not.
+#[test]
+fn estimated_error_stop_keeps_the_tolerance() {
+    let text = common::deck_text("flapping-wing.toml");
+    let with_tolerance = |tol: f64| {
+        let text = text.replace(
+            "rho_inf = 0.8",
+            &format!("rho_inf = 0.8\ntolerance = {tol}"),
+        );
+        let deck = flapsweep::deck::Deck::parse(&text).expect("deck with tolerance");
+        common::run(&deck)
+    };
+    let loose = with_tolerance(1e-7);
+    let tight = with_tolerance(1e-12);
+    let (a, b) = (&loose.probes["tip"].position, &tight.probes["tip"].position);
+    assert_eq!(a.len(), b.len());
+    let worst = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    let steps = loose.diagnostics.steps;
+    assert!(
+        worst < steps as f64 * 1e-7 * 0.1,
+        "tip position differs by {worst:e} m"
+    );
+    assert!(
+        tight.diagnostics.chord_iterations >= loose.diagnostics.chord_iterations + steps / 2,
+        "the tighter tolerance must take more iterations: {:?} vs {:?}",
+        tight.diagnostics,
+        loose.diagnostics
+    );
+}

@@ -17,7 +17,9 @@ use crate::solver::system::{Coefficients, State, StepParameters, System};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonSettings {
     pub max_iterations: usize,
-    /// Convergence when max(|δx|/L_ref, |δθ|, |Φ|/L_ref) falls below this.
+    /// Convergence when the Newton correction max(|δx|/L_ref, |δθ|) falls below this; in a time
+    /// step also when the error it leaves, estimated from the contraction of the last two
+    /// corrections, does ([`remaining_error`]).
     pub tolerance: f64,
 }
 
@@ -144,6 +146,20 @@ fn reference_length(system: &System) -> f64 {
 const CHORD_CONTRACTION: f64 = 0.1;
 /// Chord iterations per step before the matrix is rebuilt regardless.
 const MAX_CHORD_ITERATIONS: usize = 6;
+
+/// The error left after a correction of norm `increment` that followed one of norm `previous`:
+/// with the contraction θ = increment/previous, the corrections still to come sum to at most
+/// θ/(1 − θ)·increment if they keep contracting at θ (Hairer & Wanner, Solving Ordinary
+/// Differential Equations II, §IV.8, eq. 8.10, the test of RADAU5 and of SUNDIALS' Newton solvers).
+/// Infinite when there is no previous correction or the iteration does not contract.
+fn remaining_error(increment: f64, previous: f64) -> f64 {
+    let theta = increment / previous;
+    if previous.is_finite() && theta < 1.0 {
+        theta / (1.0 - theta) * increment
+    } else {
+        f64::INFINITY
+    }
+}
 
 /// Norm used for convergence: translations relative to `length`, rotations in radians.
 fn increment_norm(delta: &[f64], nodes: usize, length: f64) -> f64 {
@@ -542,8 +558,14 @@ impl Integrator {
                 *l += d / self.row_scale;
             }
             increment_norms.push(inc);
+            // The step's iterations contract linearly (chord iterations, or Newton on the cubic
+            // twist stiffness of wide sections), so the correction just applied overstates the
+            // error it leaves; stopping on the estimate saves the iteration that would only
+            // confirm it.
+            let converged = inc <= self.settings.newton.tolerance
+                || remaining_error(inc, previous_increment) <= self.settings.newton.tolerance;
             previous_increment = inc;
-            if inc <= self.settings.newton.tolerance {
+            if converged {
                 self.set_configuration(state);
                 system.end_step(&step_parameters);
                 for i in 0..n {
@@ -750,4 +772,35 @@ fn symmetric_generalized_eigen(
         .collect();
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok(pairs.into_iter().unzip())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::remaining_error;
+
+    /// A linear iteration e_{k+1} = θ e_k leaves after a correction e_k − e_{k+1} = (1 − θ)e_k the
+    /// error e_{k+1} = θ/(1 − θ)·(e_k − e_{k+1}) exactly: the geometric series the estimate sums.
+    #[test]
+    fn remaining_error_is_exact_for_a_geometric_iteration() {
+        for theta in [0.5, 0.1, 1e-3] {
+            let errors: Vec<f64> = (0..6).map(|k| 1e-2 * f64::powi(theta, k)).collect();
+            let corrections: Vec<f64> = errors.windows(2).map(|w| w[0] - w[1]).collect();
+            for k in 1..corrections.len() {
+                let left = errors[k + 1];
+                let estimate = remaining_error(corrections[k], corrections[k - 1]);
+                assert!(
+                    (estimate - left).abs() <= 1e-12 * left,
+                    "θ = {theta}, correction {k}: estimate {estimate:e}, error left {left:e}"
+                );
+            }
+        }
+    }
+
+    /// Without a previous correction, or when the corrections grow, there is no estimate.
+    #[test]
+    fn remaining_error_needs_a_contraction() {
+        assert_eq!(remaining_error(1e-12, f64::INFINITY), f64::INFINITY);
+        assert_eq!(remaining_error(2e-6, 1e-6), f64::INFINITY);
+        assert_eq!(remaining_error(1e-6, 1e-6), f64::INFINITY);
+    }
 }

@@ -19,7 +19,7 @@ use crate::vehicle::VehicleError;
 
 /// The version results are cached under, with the point hash. Bump `SOLVER_REVISION` whenever a
 /// change alters what a design computes, so stale results are not reused.
-pub const SOLVER_REVISION: &str = "2026-12-12.rigid-bodies-half-cycle-fade";
+pub const SOLVER_REVISION: &str = "2026-12-13.newton-error-estimate";
 
 /// `CARGO_PKG_VERSION+SOLVER_REVISION`.
 pub fn solver_version() -> String {
