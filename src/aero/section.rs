@@ -116,15 +116,37 @@ pub struct SectionData {
     pub wake_forcing: WakeForcing,
 }
 
-/// The section's loads for motion `m` and the inflow states' part of λ0, `induced` = ½bᵀμ
-/// (`PetersInflow::modal.induced` of the modal states).
-pub fn loads(
+/// The loads' values alone: what a residual without its Jacobian needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SectionValues {
+    pub force_t: f64,
+    pub force_n: f64,
+    pub moment: f64,
+    pub lambda0: f64,
+    pub alpha: f64,
+    /// The wake forcing velocity w_f.
+    pub forcing: f64,
+}
+
+/// What the values and the derivatives share: the effective flow and the circulatory loads.
+struct Circulation {
+    forcing: (f64, f64, f64),
+    lambda0: f64,
+    we: f64,
+    v2: f64,
+    v: f64,
+    alpha: f64,
+    c: crate::aero::coefficients::Coefficients,
+    values: SectionValues,
+}
+
+fn circulation(
     data: &SectionData,
     inflow: &PetersInflow,
     model: &dyn CoefficientModel,
     m: &SectionMotion,
     induced: f64,
-) -> SectionLoads {
+) -> Circulation {
     let b = data.semichord;
     let rho = data.air_density;
     let w34 = m.w_qc + b * m.rate;
@@ -139,6 +161,63 @@ pub fn loads(
     let ft = rho * b * v * (-c.lift * we + c.drag * m.u0);
     let fn_ = rho * b * v * (c.lift * m.u0 + c.drag * we);
     let mc = 2.0 * rho * b * b * v2 * c.moment;
+    // Non-circulatory terms, moved to the quarter chord.
+    let l_nc = PI * rho * b * b * m.w0_dot;
+    let w1 = b * m.rate;
+    let m_nc_mid =
+        -0.5 * PI * rho * b * b * m.u0 * w1 - 0.125 * PI * rho * b * b * b * (b * m.rate_dot);
+    Circulation {
+        forcing,
+        lambda0,
+        we,
+        v2,
+        v,
+        alpha,
+        c,
+        values: SectionValues {
+            force_t: ft,
+            force_n: fn_ + l_nc,
+            moment: mc - 0.5 * b * l_nc + m_nc_mid,
+            lambda0,
+            alpha,
+            forcing: forcing.0,
+        },
+    }
+}
+
+/// The section's loads for motion `m` and the inflow states' part of λ0, `induced` = ½bᵀμ
+/// (`PetersInflow::modal.induced` of the modal states), without their derivatives.
+pub fn load_values(
+    data: &SectionData,
+    inflow: &PetersInflow,
+    model: &dyn CoefficientModel,
+    m: &SectionMotion,
+    induced: f64,
+) -> SectionValues {
+    circulation(data, inflow, model, m, induced).values
+}
+
+/// The section's loads for motion `m` and the inflow states' part of λ0, `induced` = ½bᵀμ
+/// (`PetersInflow::modal.induced` of the modal states), with their derivatives.
+pub fn loads(
+    data: &SectionData,
+    inflow: &PetersInflow,
+    model: &dyn CoefficientModel,
+    m: &SectionMotion,
+    induced: f64,
+) -> SectionLoads {
+    let b = data.semichord;
+    let rho = data.air_density;
+    let Circulation {
+        forcing,
+        lambda0,
+        we,
+        v2,
+        v,
+        alpha,
+        c,
+        values,
+    } = circulation(data, inflow, model, m, induced);
     // Derivatives with respect to u0 and we.
     let (vu, vw) = if v > 0.0 {
         (m.u0 / v, we / v)
@@ -171,14 +250,7 @@ pub fn loads(
     // we = w34 − D w_f(u0, w34) − ½bᵀμ, w34 = w_qc + b·rate.
     let dwe_du0 = -inflow.direct * forcing.1;
     let dwe_dw34 = 1.0 - inflow.direct * forcing.2;
-    // Non-circulatory terms, moved to the quarter chord.
-    let l_nc = PI * rho * b * b * m.w0_dot;
     let w1 = b * m.rate;
-    let m_nc_mid =
-        -0.5 * PI * rho * b * b * m.u0 * w1 - 0.125 * PI * rho * b * b * b * (b * m.rate_dot);
-    let force_n = fn_ + l_nc;
-    let moment = mc - 0.5 * b * l_nc + m_nc_mid;
-
     let mut d = [[0.0; 5]; 3];
     let circ = [(dft_du, dft_dw), (dfn_du, dfn_dw), (dmc_du, dmc_dw)];
     for (row, (du, dw)) in circ.iter().enumerate() {
@@ -192,9 +264,9 @@ pub fn loads(
     d[2][RATE] += -0.5 * PI * rho * b * b * b * m.u0;
     d[2][RATE_DOT] = -0.125 * PI * rho * b.powi(4);
     SectionLoads {
-        force_t: ft,
-        force_n,
-        moment,
+        force_t: values.force_t,
+        force_n: values.force_n,
+        moment: values.moment,
         lambda0,
         alpha,
         d_motion: d,

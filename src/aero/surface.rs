@@ -94,12 +94,18 @@ fn put(row: &mut Row, block: usize, v: Vector3<f64>) {
 /// Per-station linearisation kept from `evaluate` for `correct`. With J = rB + (u/b)I and
 /// ∂R/∂g = v1 ⊗ du/dg + v2 ⊗ dw/dg, g = (v_s, ω_s, a_s, α_s, φ_s), the state correction is
 /// δν = −(J⁻¹R + J⁻¹v1 du + J⁻¹v2 dw); the three vectors live in `LiftingSurface::solved`.
+/// An evaluation without the Jacobian (a chord iteration, which solves with the matrix of the
+/// last full one) keeps the linearisation of the last evaluation with it and only renews J⁻¹R:
+/// the chord method on the whole system, structure and inflow states alike.
 #[derive(Debug, Clone, Copy, Default)]
 struct Linearization {
     du_dg: Row,
     dw_dg: Row,
     rate: f64,
     frame_rate: [Matrix3<f64>; 2],
+    /// J's shift u/b (0 until a linearisation exists) and ∂(f_t, f_n, m)/∂λ0.
+    shift: f64,
+    d_lambda0: [f64; 3],
 }
 
 /// Section outputs recorded for probes.
@@ -295,17 +301,24 @@ impl ElementKinematics {
         (1.0 - st.xi) * self.x[0] + st.xi * self.x[1]
     }
 
-    fn station(&self, st: &Station) -> Kinematics {
+    /// The station's kinematics; its frame rate only `with_frame_rate` (zero otherwise).
+    fn station(&self, st: &Station, with_frame_rate: bool) -> Kinematics {
         let (wa, wb) = (1.0 - st.xi, st.xi);
-        let (part, tangent) = so3_exp_and_tangent(&(self.rel * st.xi));
-        let rs: UnitQuaternion<f64> = self.ra * part;
-        let rot = rs.to_rotation_matrix().into_inner();
-        // R_s R(ξψ)ᵀ = R_A, so M_A = R_A − R_s ξT(ξψ) T⁻¹(ψ) R(ψ)ᵀ and M_B = R_s ξT(ξψ) T⁻¹(ψ).
-        let lead = rot * (tangent * st.xi);
-        let frame_rate = [
-            self.rot[0] - lead * self.tangent_inv_r_rel_t,
-            lead * self.tangent_inv_rel,
-        ];
+        let (rot, frame_rate) = if with_frame_rate {
+            let (part, tangent) = so3_exp_and_tangent(&(self.rel * st.xi));
+            let rs: UnitQuaternion<f64> = self.ra * part;
+            let rot = rs.to_rotation_matrix().into_inner();
+            // R_s R(ξψ)ᵀ = R_A, so M_A = R_A − R_s ξT(ξψ) T⁻¹(ψ) R(ψ)ᵀ and M_B = R_s ξT(ξψ) T⁻¹(ψ).
+            let lead = rot * (tangent * st.xi);
+            let frame_rate = [
+                self.rot[0] - lead * self.tangent_inv_r_rel_t,
+                lead * self.tangent_inv_rel,
+            ];
+            (rot, frame_rate)
+        } else {
+            let rs: UnitQuaternion<f64> = self.ra * so3_exp(&(self.rel * st.xi));
+            (rs.to_rotation_matrix().into_inner(), [Matrix3::zeros(); 2])
+        };
         let rho = rot * st.offset;
         let omega = wa * self.omega[0] + wb * self.omega[1];
         let alpha = wa * self.alpha[0] + wb * self.alpha[1];
@@ -325,7 +338,7 @@ impl ElementKinematics {
 
 #[cfg(test)]
 fn kinematics(st: &Station, state: &State) -> Kinematics {
-    ElementKinematics::new(st.nodes, state).station(st)
+    ElementKinematics::new(st.nodes, state).station(st, true)
 }
 
 impl LiftingSurface {
@@ -407,20 +420,9 @@ impl LiftingSurface {
         (air, air_dot): (Vector3<f64>, Vector3<f64>),
         all_derivatives: bool,
     ) -> (SectionMotion, [Row; 5], [Vector3<f64>; 3]) {
-        let e_t = kin.rot * st.chord_axis;
-        let e_n = kin.rot * st.normal_axis;
-        // Span axis of the aerofoil: nose-up rotation is about −e_s = e_n × e_t.
-        let e_s = e_t.cross(&e_n);
+        let (m, [e_s, e_t, e_n]) = Self::section_motion(st, kin, (air, air_dot));
         let vr = air - kin.v_p;
         let b = st.semichord;
-        let m = SectionMotion {
-            u0: vr.dot(&e_t),
-            w_qc: vr.dot(&e_n),
-            rate: -kin.omega.dot(&e_s),
-            w0_dot: (air_dot - kin.a_p).dot(&e_n) + vr.dot(&kin.omega.cross(&e_n))
-                - 0.5 * b * kin.alpha.dot(&e_s),
-            rate_dot: -kin.alpha.dot(&e_s),
-        };
         // Derivatives of v_P and a_P with respect to g blocks (V, W, A, AL, PHI).
         let rho_t = skew(&kin.rho);
         let om_t = skew(&kin.omega);
@@ -467,6 +469,29 @@ impl LiftingSurface {
         (m, d, [e_s, e_t, e_n])
     }
 
+    /// Section motion of a station and its aero axes (e_s, e_t, e_n), without derivatives.
+    fn section_motion(
+        st: &Station,
+        kin: &Kinematics,
+        (air, air_dot): (Vector3<f64>, Vector3<f64>),
+    ) -> (SectionMotion, [Vector3<f64>; 3]) {
+        let e_t = kin.rot * st.chord_axis;
+        let e_n = kin.rot * st.normal_axis;
+        // Span axis of the aerofoil: nose-up rotation is about −e_s = e_n × e_t.
+        let e_s = e_t.cross(&e_n);
+        let vr = air - kin.v_p;
+        let b = st.semichord;
+        let m = SectionMotion {
+            u0: vr.dot(&e_t),
+            w_qc: vr.dot(&e_n),
+            rate: -kin.omega.dot(&e_s),
+            w0_dot: (air_dot - kin.a_p).dot(&e_n) + vr.dot(&kin.omega.cross(&e_n))
+                - 0.5 * b * kin.alpha.dot(&e_s),
+            rate_dot: -kin.alpha.dot(&e_s),
+        };
+        (m, [e_s, e_t, e_n])
+    }
+
     /// Sets station `k`'s states to the steady inflow of a wake forcing velocity `wf`.
     fn set_steady(&mut self, k: usize, wf: f64) {
         let n = self.inflow.len();
@@ -497,8 +522,8 @@ impl LoadProvider for LiftingSurface {
     fn initialize(&mut self, time: f64, state: &State) {
         for k in 0..self.spec.stations.len() {
             let st = &self.spec.stations[k];
-            let kin = ElementKinematics::new(st.nodes, state).station(st);
-            let (m, _, _) = Self::section_inputs(st, &kin, self.air.velocity_at(time), false);
+            let kin = ElementKinematics::new(st.nodes, state).station(st, false);
+            let (m, _) = Self::section_motion(st, &kin, self.air.velocity_at(time));
             let w34 = m.w_qc + st.semichord * m.rate;
             let (wf, _, _) = self
                 .spec
@@ -508,6 +533,7 @@ impl LoadProvider for LiftingSurface {
         }
         self.nu_dot.fill(0.0);
         self.aux.fill(0.0);
+        self.lin.fill(Linearization::default());
     }
 
     fn begin_step(&mut self, p: &StepParameters) {
@@ -557,17 +583,21 @@ impl LoadProvider for LiftingSurface {
             let Some(elem) = element.as_ref() else {
                 continue;
             };
-            let kin = elem.station(st);
+            // Linearise at every full evaluation, and whenever there is no linearisation of this
+            // step to keep (the first evaluation, or a new rate coefficient).
+            let frozen = self.lin[k].shift > 0.0 && self.lin[k].rate == rate;
+            let linearize = want || !frozen;
+            let kin = elem.station(st, linearize);
             let rotations = elem.rot;
-            let (m, dinp, [e_s, e_t, e_n]) = Self::section_inputs(st, &kin, air, want);
             let b = st.semichord;
-            let w34 = m.w_qc + b * m.rate;
             let states = k * n..(k + 1) * n;
             let data = SectionData {
                 semichord: b,
                 air_density: density,
                 wake_forcing: self.spec.wake_forcing,
             };
+            let (m, [e_s, e_t, e_n]) = Self::section_motion(st, &kin, air);
+            let w34 = m.w_qc + b * m.rate;
             if rate == 0.0 {
                 // Statics: steady inflow for the current motion.
                 let (wf, _, _) = data.wake_forcing.velocity(self.model.as_ref(), m.u0, w34);
@@ -576,46 +606,73 @@ impl LoadProvider for LiftingSurface {
                 }
             }
             let nu = &self.nu[states.clone()];
-            let l = section::loads(
-                &data,
-                &self.inflow,
-                self.model.as_ref(),
-                &m,
-                modal.induced(nu),
-            );
+            let induced = modal.induced(nu);
             // Inflow equation R = B ν̇ + (u/b)(ν + f w_f) and its elimination with J = rB + (u/b)I:
             // δν = −J⁻¹(R + (v1 du + v2 dw_f)), v1 = (ν + f w_f)/b, v2 = (u/b) f.
             let (u_w, du_du0, du_dw34) = section::wake_speed(m.u0, w34, self.spec.wake_speed_floor);
-            let s = u_w / b;
             modal.apply(&self.nu_dot[states.clone()], &mut b_rate[..n]);
             let solved = &mut self.solved[3 * n * k..3 * n * (k + 1)];
             let (jr, rest) = solved.split_at_mut(n);
             let (jv1, jv2) = rest.split_at_mut(n);
-            let (wf, dwf_du0, dwf_dw34) = l.forcing;
-            for i in 0..n {
-                let v1 = (nu[i] + modal.forcing[i] * wf) / b;
-                jr[i] = b_rate[i] + u_w * v1;
-                jv1[i] = v1;
-                jv2[i] = s * modal.forcing[i];
-            }
-            // J is regular: s > 0 (the wake speed is floored) and B's eigenvalues have σ > 0.
-            modal.solve_shifted_all(rate, s, &mut [jr, jv1, jv2]);
-            let dw34_dg: Row = std::array::from_fn(|c| dinp[1][c] + dinp[2][c] * b);
-            let du_dg: Row = std::array::from_fn(|c| dinp[0][c] * du_du0 + dw34_dg[c] * du_dw34);
-            let dwf_dg: Row = std::array::from_fn(|c| dinp[0][c] * dwf_du0 + dw34_dg[c] * dwf_dw34);
-            // δλ0 = outputᵀδν = −outputᵀJ⁻¹R − (outputᵀJ⁻¹v1) du − (outputᵀJ⁻¹v2) dw_f.
+            let (value, alpha, lambda0, d_lambda0, linearization) = if linearize {
+                let (_, dinp, _) = Self::section_inputs(st, &kin, air, want);
+                let l = section::loads(&data, &self.inflow, self.model.as_ref(), &m, induced);
+                let s = u_w / b;
+                let (wf, dwf_du0, dwf_dw34) = l.forcing;
+                for i in 0..n {
+                    let v1 = (nu[i] + modal.forcing[i] * wf) / b;
+                    jr[i] = b_rate[i] + u_w * v1;
+                    jv1[i] = v1;
+                    jv2[i] = s * modal.forcing[i];
+                }
+                // J is regular: s > 0 (the wake speed is floored) and B's eigenvalues have σ > 0.
+                modal.solve_shifted_all(rate, s, &mut [jr, jv1, jv2]);
+                let dw34_dg: Row = std::array::from_fn(|c| dinp[1][c] + dinp[2][c] * b);
+                let du_dg: Row =
+                    std::array::from_fn(|c| dinp[0][c] * du_du0 + dw34_dg[c] * du_dw34);
+                let dwf_dg: Row =
+                    std::array::from_fn(|c| dinp[0][c] * dwf_du0 + dw34_dg[c] * dwf_dw34);
+                // δλ0 = outputᵀδν = −outputᵀJ⁻¹R − (outputᵀJ⁻¹v1) du − (outputᵀJ⁻¹v2) dw_f.
+                let (p1, p2) = (modal.induced(jv1), modal.induced(jv2));
+                let dl0_dg: Row = std::array::from_fn(|c| -(du_dg[c] * p1 + dwf_dg[c] * p2));
+                self.lin[k] = Linearization {
+                    du_dg,
+                    dw_dg: dwf_dg,
+                    rate,
+                    frame_rate: kin.frame_rate,
+                    shift: s,
+                    d_lambda0: l.d_lambda0,
+                };
+                (
+                    [l.force_t, l.force_n, l.moment],
+                    l.alpha,
+                    l.lambda0,
+                    l.d_lambda0,
+                    Some((l, dinp, dl0_dg)),
+                )
+            } else {
+                let l = section::load_values(&data, &self.inflow, self.model.as_ref(), &m, induced);
+                let lin = &self.lin[k];
+                for i in 0..n {
+                    jr[i] = b_rate[i] + u_w * (nu[i] + modal.forcing[i] * l.forcing) / b;
+                }
+                modal.solve_shifted(rate, lin.shift, jr);
+                (
+                    [l.force_t, l.force_n, l.moment],
+                    l.alpha,
+                    l.lambda0,
+                    lin.d_lambda0,
+                    None,
+                )
+            };
             let dl0_const = -modal.induced(jr);
-            let (p1, p2) = (modal.induced(jv1), modal.induced(jv2));
-            let dl0_dg: Row = std::array::from_fn(|c| -(du_dg[c] * p1 + dwf_dg[c] * p2));
-            let value = [l.force_t, l.force_n, l.moment];
-            let eff: [f64; 3] =
-                std::array::from_fn(|row| value[row] + l.d_lambda0[row] * dl0_const);
+            let eff: [f64; 3] = std::array::from_fn(|row| value[row] + d_lambda0[row] * dl0_const);
             let width = st.width;
             let force = (e_t * eff[0] + e_n * eff[1]) * width;
             let moment = -e_s * eff[2] * width;
             outputs[k] = StationOutput {
-                alpha: l.alpha,
-                lambda0: l.lambda0,
+                alpha,
+                lambda0,
                 force: e_t * value[0] + e_n * value[1],
                 moment: -e_s * value[2],
                 position: elem.position(st) + kin.rho,
@@ -639,7 +696,7 @@ impl LoadProvider for LiftingSurface {
                     body_moments[ia].z,
                 );
             }
-            if want {
+            if let (true, Some((l, dinp, dl0_dg))) = (want, linearization) {
                 // ∂(F, M + ρ×F)/∂g = T D G: G stacks the inputs' g-derivatives and δλ0's (condensed
                 // over ν), D the section outputs' derivatives by them (per unit span), T takes the
                 // outputs to global force and moment about the reference line. Plain row-major
@@ -704,12 +761,6 @@ impl LoadProvider for LiftingSurface {
                 }
                 sums.add(&dline, &phi_by_node, weights, &body_moments);
             }
-            self.lin[k] = Linearization {
-                du_dg,
-                dw_dg: dwf_dg,
-                rate,
-                frame_rate: kin.frame_rate,
-            };
         }
         if want {
             sums.flush(&mut self.pair_sums);
@@ -1031,6 +1082,69 @@ mod tests {
             })
             .collect();
         (model, test_surface("plate", stations, wake_forcing))
+    }
+
+    /// An evaluation without the Jacobian (a chord iteration) keeps the linearisation of the last
+    /// full one and renews only the loads and J⁻¹R. At the state of that full evaluation it must
+    /// reproduce its loads and, after a solve, its inflow-state correction (rounding only, 1e-12
+    /// relative); at another state its loads must follow the state.
+    #[test]
+    fn residual_only_evaluation_reuses_the_full_linearisation() {
+        let (model, mut surface) = wing(WakeForcing::Circulation);
+        let state = moving_state(&model);
+        let nodes = model.nodes.len();
+        let rate = 40.0;
+        surface.initialize(0.0, &state);
+        // Inflow states off their steady values, so that R ≠ 0 and J⁻¹R matters.
+        for (i, v) in surface.nu.iter_mut().enumerate() {
+            *v += 0.01 * (i as f64 + 0.3).sin();
+        }
+        let evaluate = |surface: &mut LiftingSurface, state: &State, want_jacobian: bool| {
+            let mut out = AppliedLoads {
+                force: vec![Vector6::zeros(); nodes],
+                jacobian: Vec::new(),
+                want_jacobian,
+            };
+            surface.evaluate(0.0, state, rate, &mut out);
+            out.force
+        };
+        let full = evaluate(&mut surface, &state, true);
+        let mut chord = surface_clone_states(&surface, wing(WakeForcing::Circulation).1);
+        chord.lin.clone_from(&surface.lin);
+        chord.solved.clone_from(&surface.solved);
+        let residual = evaluate(&mut chord, &state, false);
+        let scale = full.iter().map(|f| f.norm()).fold(0.0, f64::max);
+        for (a, b) in full.iter().zip(&residual) {
+            assert!((a - b).norm() <= 1e-12 * scale, "{a} vs {b}");
+        }
+        let delta: Vec<f64> = (0..6 * nodes).map(|i| 1e-4 * (i as f64).cos()).collect();
+        surface.correct(&state, &delta, 2.0e3, 1.0e7);
+        chord.correct(&state, &delta, 2.0e3, 1.0e7);
+        let nu_scale = surface.nu.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (a, b) in surface.nu.iter().zip(&chord.nu) {
+            assert!((a - b).abs() <= 1e-12 * nu_scale, "ν {a} vs {b}");
+        }
+        let mut moved = state.clone();
+        for v in moved.velocity.iter_mut() {
+            v[1] += 0.5;
+        }
+        let residual_moved = evaluate(&mut chord, &moved, false);
+        let change = residual_moved
+            .iter()
+            .zip(&residual)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        assert!(
+            change > 1e-3 * scale,
+            "loads must follow the state ({change:e})"
+        );
+    }
+
+    /// `target` with the inflow states of `source` (a surface of the same spec).
+    fn surface_clone_states(source: &LiftingSurface, mut target: LiftingSurface) -> LiftingSurface {
+        target.nu.clone_from(&source.nu);
+        target.nu_dot.clone_from(&source.nu_dot);
+        target
     }
 
     /// Surfaces on rigid bodies: the same finite-difference check of the condensed Jacobian for

@@ -372,6 +372,8 @@ impl System {
                 .iter_mut()
                 .for_each(|f| *f = Vector6::zeros());
             self.applied.jacobian.clear();
+            // A residual alone (a chord iteration) needs no load derivatives.
+            self.applied.want_jacobian = matrix;
             for p in self.providers.iter_mut() {
                 p.evaluate(c.time, state, c.first_order_rate, &mut self.applied);
             }
