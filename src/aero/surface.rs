@@ -153,28 +153,58 @@ pub struct LiftingSurface {
 /// One coupled node pair's derivative sums over its stations (rows: force, moment about the
 /// reference line, global): w_i w_j ∂/∂(v_s, ω_s, a_s, α_s), w_i ∂/∂φ_s · M_j, and (diagonal pairs)
 /// the nodal body moment. Row-major, the layout the per-station accumulation streams through.
-#[derive(Debug, Clone, Copy, Default)]
+/// `fresh` marks a sum not yet written in this evaluation: the first contribution overwrites it,
+/// so no evaluation has to clear them all first.
+#[derive(Debug, Clone, Copy)]
 struct PairSum {
     g: [[f64; 12]; 6],
     phi: [[f64; 3]; 6],
     body_moment: Vector3<f64>,
+    fresh: bool,
+}
+
+impl Default for PairSum {
+    fn default() -> Self {
+        Self {
+            g: [[0.0; 12]; 6],
+            phi: [[0.0; 3]; 6],
+            body_moment: Vector3::zeros(),
+            fresh: true,
+        }
+    }
+}
+
+/// `acc` = `v` (when `assign`) or `acc` + `v`, element by element, for rows of any width.
+fn accumulate<const N: usize>(acc: &mut [[f64; N]], rows: &[[f64; N]], assign: bool) {
+    for (a_row, v_row) in acc.iter_mut().zip(rows) {
+        if assign {
+            *a_row = *v_row;
+        } else {
+            for (a, v) in a_row.iter_mut().zip(v_row) {
+                *a += v;
+            }
+        }
+    }
 }
 
 /// The derivative sums of one element's stations before they go to its four node pairs (AA, AB,
 /// BA, BB): the g-part by weight product (w_A², w_A w_B, w_B²; AB and BA share theirs), the
 /// φ-part by (row node, column node). Kept small so that it stays in L1 while the element's
-/// stations stream through it.
+/// stations stream through it, and reused from element to element: `empty` makes the next
+/// station's contribution overwrite it instead of adding to it.
 struct ElementSums {
     slots: [usize; 4],
+    empty: bool,
     g: [[[f64; 12]; 6]; 3],
     phi: [[[f64; 3]; 6]; 4],
     body_moment: [Vector3<f64>; 2],
 }
 
 impl ElementSums {
-    fn new(slots: [usize; 4]) -> Self {
+    fn new() -> Self {
         Self {
-            slots,
+            slots: [usize::MAX; 4],
+            empty: true,
             g: [[[0.0; 12]; 6]; 3],
             phi: [[[0.0; 3]; 6]; 4],
             body_moment: [Vector3::zeros(); 2],
@@ -188,10 +218,11 @@ impl ElementSums {
         [wa, wb]: [f64; 2],
         body_moments: &[Vector3<f64>; 2],
     ) {
+        let assign = std::mem::take(&mut self.empty);
         for (acc, w) in self.g.iter_mut().zip([wa * wa, wa * wb, wb * wb]) {
             for (acc_row, line) in acc.iter_mut().zip(dline) {
                 for (a, v) in acc_row.iter_mut().zip(&line[..12]) {
-                    *a += w * v;
+                    *a = if assign { w * v } else { *a + w * v };
                 }
             }
         }
@@ -199,37 +230,40 @@ impl ElementSums {
             let (w, node) = ([wa, wb][pair / 2], pair % 2);
             for (acc_row, line) in acc.iter_mut().zip(&phi_by_node[node]) {
                 for (a, v) in acc_row.iter_mut().zip(line) {
-                    *a += w * v;
+                    *a = if assign { w * v } else { *a + w * v };
                 }
             }
         }
-        self.body_moment[0] += body_moments[0];
-        self.body_moment[1] += body_moments[1];
+        if assign {
+            self.body_moment = *body_moments;
+        } else {
+            self.body_moment[0] += body_moments[0];
+            self.body_moment[1] += body_moments[1];
+        }
     }
 
-    fn flush(&self, pair_sums: &mut [PairSum]) {
-        if self.slots[0] == usize::MAX {
-            return;
-        }
-        for (pair, &slot) in self.slots.iter().enumerate() {
-            let sum = &mut pair_sums[slot];
-            let g = &self.g[[0, 1, 1, 2][pair]];
-            for (acc_row, row) in sum.g.iter_mut().zip(g) {
-                for (a, v) in acc_row.iter_mut().zip(row) {
-                    *a += v;
-                }
-            }
-            for (acc_row, row) in sum.phi.iter_mut().zip(&self.phi[pair]) {
-                for (a, v) in acc_row.iter_mut().zip(row) {
-                    *a += v;
-                }
-            }
-            match pair {
-                0 => sum.body_moment += self.body_moment[0],
-                3 => sum.body_moment += self.body_moment[1],
-                _ => {}
+    /// Adds the sums to their pairs and empties them for the next element (`slots`).
+    fn flush(&mut self, pair_sums: &mut [PairSum], slots: [usize; 4]) {
+        if !self.empty {
+            for (pair, &slot) in self.slots.iter().enumerate() {
+                let sum = &mut pair_sums[slot];
+                let assign = std::mem::take(&mut sum.fresh);
+                accumulate(&mut sum.g, &self.g[[0, 1, 1, 2][pair]], assign);
+                accumulate(&mut sum.phi, &self.phi[pair], assign);
+                let moment = match pair {
+                    0 => self.body_moment[0],
+                    3 => self.body_moment[1],
+                    _ => Vector3::zeros(),
+                };
+                sum.body_moment = if assign {
+                    moment
+                } else {
+                    sum.body_moment + moment
+                };
             }
         }
+        self.slots = slots;
+        self.empty = true;
     }
 }
 
@@ -414,59 +448,72 @@ impl LiftingSurface {
     /// air velocity and its rate.
     /// Without `all_derivatives` only those of u0, w_qc and rate are formed (all the inflow
     /// correction needs); the rest stay zero.
+    #[cfg(test)]
     fn section_inputs(
         st: &Station,
         kin: &Kinematics,
-        (air, air_dot): (Vector3<f64>, Vector3<f64>),
+        air: (Vector3<f64>, Vector3<f64>),
         all_derivatives: bool,
     ) -> (SectionMotion, [Row; 5], [Vector3<f64>; 3]) {
-        let (m, [e_s, e_t, e_n]) = Self::section_motion(st, kin, (air, air_dot));
+        let (m, axes) = Self::section_motion(st, kin, air);
+        let d = Self::input_derivatives(st, kin, air, axes, all_derivatives);
+        (m, d, axes)
+    }
+
+    /// The derivatives of `section_inputs`, given the aero axes (e_s, e_t, e_n).
+    fn input_derivatives(
+        st: &Station,
+        kin: &Kinematics,
+        (air, air_dot): (Vector3<f64>, Vector3<f64>),
+        [e_s, e_t, e_n]: [Vector3<f64>; 3],
+        all_derivatives: bool,
+    ) -> [Row; 5] {
         let vr = air - kin.v_p;
         let b = st.semichord;
-        // Derivatives of v_P and a_P with respect to g blocks (V, W, A, AL, PHI).
-        let rho_t = skew(&kin.rho);
-        let om_t = skew(&kin.omega);
-        let dvp_dw = -rho_t;
-        let dvp_dphi = -om_t * rho_t;
-        let tr = |m: &Matrix3<f64>, v: &Vector3<f64>| m.transpose() * v;
+        // Derivatives of v_P = v_s + ω×ρ and a_P = a_s + α×ρ + ω×(ω×ρ) with respect to the g
+        // blocks (V, W, A, AL, PHI), ρ turning with φ (δρ = δφ×ρ), applied transposed to a vector
+        // e as the gradient of e·v_P or e·a_P; (a~b~)ᵀ = b~a~ turns each into cross products:
+        // ∂(e·v_P)/∂ω = ρ×e, ∂(e·v_P)/∂φ = −ρ×(ω×e), ∂(e·a_P)/∂ω = (ω×ρ)×e − ρ×(ω×e),
+        // ∂(e·a_P)/∂α = ρ×e, ∂(e·a_P)/∂φ = −ρ×(α×e) + ρ×(ω×(ω×e)).
+        let (rho, omega, alpha) = (&kin.rho, &kin.omega, &kin.alpha);
+        let vp_w = |e: &Vector3<f64>| rho.cross(e);
+        let vp_phi = |e: &Vector3<f64>| -rho.cross(&omega.cross(e));
         let mut d = [[0.0; 15]; 5];
         // u0 = Vr·e_t with Vr = air − v_P.
         for (k, e) in [(0usize, e_t), (1, e_n)] {
             put(&mut d[k], 0, -e);
-            put(&mut d[k], 1, -tr(&dvp_dw, &e));
-            put(&mut d[k], 4, -tr(&dvp_dphi, &e) + e.cross(&vr));
+            put(&mut d[k], 1, -vp_w(&e));
+            put(&mut d[k], 4, -vp_phi(&e) + e.cross(&vr));
         }
         put(&mut d[2], 1, -e_s);
-        put(&mut d[2], 4, -e_s.cross(&kin.omega));
+        put(&mut d[2], 4, -e_s.cross(omega));
         if !all_derivatives {
-            return (m, d, [e_s, e_t, e_n]);
+            return d;
         }
-        let dap_dw = -skew(&kin.omega.cross(&kin.rho)) - om_t * rho_t;
-        let dap_dal = -rho_t;
-        let dap_dphi = -skew(&kin.alpha) * rho_t - om_t * om_t * rho_t;
+        let ap_w = |e: &Vector3<f64>| omega.cross(rho).cross(e) - rho.cross(&omega.cross(e));
+        let ap_al = |e: &Vector3<f64>| rho.cross(e);
+        let ap_phi = |e: &Vector3<f64>| {
+            -rho.cross(&alpha.cross(e)) + rho.cross(&omega.cross(&omega.cross(e)))
+        };
         put(&mut d[4], 3, -e_s);
-        put(&mut d[4], 4, -e_s.cross(&kin.alpha));
+        put(&mut d[4], 4, -e_s.cross(alpha));
         // w0_dot = −a_P·e_n + Vr·(ω × e_n) + ȧir·e_n − ½b α·e_s.
-        let cross_n = kin.omega.cross(&e_n);
+        let cross_n = omega.cross(&e_n);
         put(&mut d[3], 0, -cross_n);
-        put(
-            &mut d[3],
-            1,
-            -tr(&dvp_dw, &cross_n) - tr(&dap_dw, &e_n) + e_n.cross(&vr),
-        );
+        put(&mut d[3], 1, -vp_w(&cross_n) - ap_w(&e_n) + e_n.cross(&vr));
         put(&mut d[3], 2, -e_n);
-        put(&mut d[3], 3, -tr(&dap_dal, &e_n) - 0.5 * b * e_s);
+        put(&mut d[3], 3, -ap_al(&e_n) - 0.5 * b * e_s);
         put(
             &mut d[3],
             4,
             // e_n turning: (ȧir − a_P)·(δφ × e_n) and Vr·(ω × (δφ × e_n)) = δφ·((ω·e_n)Vr − (Vr·e_n)ω);
             // e_s turning in −½b α·e_s.
-            -tr(&dap_dphi, &e_n) + e_n.cross(&(air_dot - kin.a_p)) - tr(&dvp_dphi, &cross_n)
-                + vr * kin.omega.dot(&e_n)
-                - kin.omega * vr.dot(&e_n)
-                - 0.5 * b * e_s.cross(&kin.alpha),
+            -ap_phi(&e_n) + e_n.cross(&(air_dot - kin.a_p)) - vp_phi(&cross_n)
+                + vr * omega.dot(&e_n)
+                - omega * vr.dot(&e_n)
+                - 0.5 * b * e_s.cross(alpha),
         );
-        (m, d, [e_s, e_t, e_n])
+        d
     }
 
     /// Section motion of a station and its aero axes (e_s, e_t, e_n), without derivatives.
@@ -566,14 +613,16 @@ impl LoadProvider for LiftingSurface {
             Err(poisoned) => poisoned.into_inner(),
         };
         if want {
-            self.pair_sums.fill(PairSum::default());
+            for sum in self.pair_sums.iter_mut() {
+                sum.fresh = true;
+            }
         }
         let n = self.inflow.len();
         let modal = &self.inflow.modal;
         let mut b_rate = [0.0; crate::aero::peters::MAX_STATES];
         let air = self.air.velocity_at(time);
         let mut element: Option<ElementKinematics> = None;
-        let mut sums = ElementSums::new([usize::MAX; 4]);
+        let mut sums = ElementSums::new();
         for k in 0..self.spec.stations.len() {
             let st = &self.spec.stations[k];
             // Stations run along the beam, so an element's are consecutive.
@@ -615,7 +664,7 @@ impl LoadProvider for LiftingSurface {
             let (jr, rest) = solved.split_at_mut(n);
             let (jv1, jv2) = rest.split_at_mut(n);
             let (value, alpha, lambda0, d_lambda0, linearization) = if linearize {
-                let (_, dinp, _) = Self::section_inputs(st, &kin, air, want);
+                let dinp = Self::input_derivatives(st, &kin, air, [e_s, e_t, e_n], want);
                 let l = section::loads(&data, &self.inflow, self.model.as_ref(), &m, induced);
                 let s = u_w / b;
                 let (wf, dwf_du0, dwf_dw34) = l.forcing;
@@ -632,9 +681,11 @@ impl LoadProvider for LiftingSurface {
                     std::array::from_fn(|c| dinp[0][c] * du_du0 + dw34_dg[c] * du_dw34);
                 let dwf_dg: Row =
                     std::array::from_fn(|c| dinp[0][c] * dwf_du0 + dw34_dg[c] * dwf_dw34);
-                // δλ0 = outputᵀδν = −outputᵀJ⁻¹R − (outputᵀJ⁻¹v1) du − (outputᵀJ⁻¹v2) dw_f.
+                // δλ0 = outputᵀδν = −outputᵀJ⁻¹R − (outputᵀJ⁻¹v1) du − (outputᵀJ⁻¹v2) dw_f, and du,
+                // dw_f combine the rows of u0, w_qc and rate: ∂λ0/∂g = Σ_i λ_i ∂(u0, w_qc, rate)_i/∂g.
                 let (p1, p2) = (modal.induced(jv1), modal.induced(jv2));
-                let dl0_dg: Row = std::array::from_fn(|c| -(du_dg[c] * p1 + dwf_dg[c] * p2));
+                let dl0_dw34 = -(p1 * du_dw34 + p2 * dwf_dw34);
+                let dl0_dinputs = [-(p1 * du_du0 + p2 * dwf_du0), dl0_dw34, dl0_dw34 * b];
                 self.lin[k] = Linearization {
                     du_dg,
                     dw_dg: dwf_dg,
@@ -648,7 +699,7 @@ impl LoadProvider for LiftingSurface {
                     l.alpha,
                     l.lambda0,
                     l.d_lambda0,
-                    Some((l, dinp, dl0_dg)),
+                    Some((l, dinp, dl0_dinputs)),
                 )
             } else {
                 let l = section::load_values(&data, &self.inflow, self.model.as_ref(), &m, induced);
@@ -696,50 +747,54 @@ impl LoadProvider for LiftingSurface {
                     body_moments[ia].z,
                 );
             }
-            if let (true, Some((l, dinp, dl0_dg))) = (want, linearization) {
+            if let (true, Some((l, dinp, dl0_dinputs))) = (want, linearization) {
                 // ∂(F, M + ρ×F)/∂g = T D G: G stacks the inputs' g-derivatives and δλ0's (condensed
                 // over ν), D the section outputs' derivatives by them (per unit span), T takes the
-                // outputs to global force and moment about the reference line. Plain row-major
-                // arrays: the products stream along the 15 columns.
-                let mut g = [[0.0; 15]; 6];
-                for (row, d) in g
-                    .iter_mut()
-                    .zip(dinp.iter().chain(std::iter::once(&dl0_dg)))
-                {
-                    row.copy_from_slice(d);
-                }
+                // outputs to global force and moment about the reference line. δλ0's row is a
+                // combination of the first three, so D folds it into their coefficients; and the
+                // rows of u0, w_qc and rate depend on (v_s, ω_s, φ_s) only, rate_dot's on
+                // (α_s, φ_s) only (`input_derivatives`), so their products skip the other blocks.
+                // Plain row-major arrays: the products stream along the columns.
                 let mut dout = [[0.0; 15]; 3];
                 for (r, out_row) in dout.iter_mut().enumerate() {
-                    for (i, g_row) in g.iter().enumerate() {
-                        let d = if i < 5 {
-                            l.d_motion[r][i]
-                        } else {
-                            l.d_lambda0[r]
-                        };
-                        for (o, v) in out_row.iter_mut().zip(g_row) {
-                            *o += d * v;
-                        }
+                    let d = &l.d_motion[r];
+                    let a: [f64; 3] =
+                        std::array::from_fn(|i| d[i] + l.d_lambda0[r] * dl0_dinputs[i]);
+                    let circulatory =
+                        |c: usize| a[0] * dinp[0][c] + a[1] * dinp[1][c] + a[2] * dinp[2][c];
+                    for c in 0..6 {
+                        out_row[c] = circulatory(c);
+                    }
+                    for c in 12..15 {
+                        out_row[c] = circulatory(c);
+                    }
+                    for (o, v) in out_row.iter_mut().zip(&dinp[3]) {
+                        *o += d[3] * v;
+                    }
+                    for (o, v) in out_row[9..].iter_mut().zip(&dinp[4][9..]) {
+                        *o += d[4] * v;
                     }
                 }
-                let rho_t = skew(&kin.rho);
                 let (ft, fn_) = (e_t * width, e_n * width);
-                let (mt, mn, ms) = (rho_t * ft, rho_t * fn_, -e_s * width);
+                let (mt, mn, ms) = (kin.rho.cross(&ft), kin.rho.cross(&fn_), -e_s * width);
                 let mut dline = [[0.0; 15]; 6];
                 for (row, line) in dline.iter_mut().enumerate() {
-                    let coeff = if row < 3 {
-                        [ft[row], fn_[row], 0.0]
+                    if row < 3 {
+                        let (t, n) = (ft[row], fn_[row]);
+                        for (c, o) in line.iter_mut().enumerate() {
+                            *o = t * dout[0][c] + n * dout[1][c];
+                        }
                     } else {
-                        [mt[row - 3], mn[row - 3], ms[row - 3]]
-                    };
-                    for (c, out_row) in coeff.iter().zip(&dout) {
-                        for (o, v) in line.iter_mut().zip(out_row) {
-                            *o += c * v;
+                        let (t, n, m) = (mt[row - 3], mn[row - 3], ms[row - 3]);
+                        for (c, o) in line.iter_mut().enumerate() {
+                            *o = t * dout[0][c] + n * dout[1][c] + m * dout[2][c];
                         }
                     }
                 }
-                // The output axes turn with φ, and so does the lever arm.
+                // The output axes turn with φ, and so does the lever arm: δF = δφ×F and
+                // δ(M + ρ×F) = δφ×M + (δφ×ρ)×F + ρ×(δφ×F) = δφ×(M + ρ×F) (Jacobi's identity).
                 let phi_f = -skew(&force);
-                let phi_m = -skew(&moment) + rho_t * phi_f + skew(&force) * rho_t;
+                let phi_m = -skew(&total_moment);
                 for r in 0..3 {
                     for c in 0..3 {
                         dline[r][12 + c] += phi_f[(r, c)];
@@ -747,24 +802,31 @@ impl LoadProvider for LiftingSurface {
                     }
                 }
                 let slots = self.station_blocks[k];
-                let phi_by_node: [[[f64; 3]; 6]; 2] = std::array::from_fn(|j| {
-                    let m = &kin.frame_rate[j];
-                    std::array::from_fn(|r| {
-                        std::array::from_fn(|c| {
-                            (0..3).map(|q| dline[r][12 + q] * m[(q, c)]).sum::<f64>()
-                        })
-                    })
-                });
+                let mut phi_by_node = [[[0.0; 3]; 6]; 2];
+                for (by_node, m) in phi_by_node.iter_mut().zip(&kin.frame_rate) {
+                    for (out_row, line) in by_node.iter_mut().zip(&dline) {
+                        let (x, y, z) = (line[12], line[13], line[14]);
+                        for (c, o) in out_row.iter_mut().enumerate() {
+                            *o = x * m[(0, c)] + y * m[(1, c)] + z * m[(2, c)];
+                        }
+                    }
+                }
                 if sums.slots != slots {
-                    sums.flush(&mut self.pair_sums);
-                    sums = ElementSums::new(slots);
+                    sums.flush(&mut self.pair_sums, slots);
                 }
                 sums.add(&dline, &phi_by_node, weights, &body_moments);
             }
         }
         if want {
-            sums.flush(&mut self.pair_sums);
-            for (blk, sum) in self.blocks.iter_mut().zip(&self.pair_sums) {
+            sums.flush(&mut self.pair_sums, [usize::MAX; 4]);
+            for (blk, sum) in self.blocks.iter_mut().zip(self.pair_sums.iter_mut()) {
+                if std::mem::take(&mut sum.fresh) {
+                    // No station contributed (possible only for pairs of stations without width).
+                    *sum = PairSum {
+                        fresh: false,
+                        ..PairSum::default()
+                    };
+                }
                 let mut g = SMatrix::<f64, 6, 12>::from_fn(|r, c| sum.g[r][c]);
                 let mut phi = SMatrix::<f64, 6, 3>::from_fn(|r, c| sum.phi[r][c]);
                 let body_moment = &sum.body_moment;
