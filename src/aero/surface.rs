@@ -762,11 +762,11 @@ impl LoadProvider for LiftingSurface {
                         std::array::from_fn(|i| d[i] + l.d_lambda0[r] * dl0_dinputs[i]);
                     let circulatory =
                         |c: usize| a[0] * dinp[0][c] + a[1] * dinp[1][c] + a[2] * dinp[2][c];
-                    for c in 0..6 {
-                        out_row[c] = circulatory(c);
+                    for (c, o) in out_row[..6].iter_mut().enumerate() {
+                        *o = circulatory(c);
                     }
-                    for c in 12..15 {
-                        out_row[c] = circulatory(c);
+                    for (c, o) in out_row[12..].iter_mut().enumerate() {
+                        *o = circulatory(12 + c);
                     }
                     for (o, v) in out_row.iter_mut().zip(&dinp[3]) {
                         *o += d[3] * v;
