@@ -143,7 +143,11 @@ fn reference_length(system: &System) -> f64 {
 }
 
 /// A chord iteration is kept when its correction is at most this fraction of the previous one.
-const CHORD_CONTRACTION: f64 = 0.1;
+/// A chord iteration costs a residual and a solve, a full one the matrix and its factorisation as
+/// well, several times more; on the seed vehicle 0.2 takes 1420 full and 3438 chord iterations
+/// where 0.1 takes 1782 and 2984, 10 % fewer instructions, and 0.3 or 0.5 gain nothing more
+/// (docs/performance.md).
+const CHORD_CONTRACTION: f64 = 0.2;
 /// Chord iterations per step before the matrix is rebuilt regardless.
 const MAX_CHORD_ITERATIONS: usize = 6;
 
