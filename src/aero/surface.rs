@@ -80,10 +80,6 @@ pub struct SurfaceSpec {
 /// A row of derivatives with respect to g = (v_s, ω_s, a_s, α_s, φ_s).
 type Row = [f64; 15];
 
-fn dot(a: &Row, b: &Row) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
 /// Adds `v` to block `block` (3 columns) of `row`.
 fn put(row: &mut Row, block: usize, v: Vector3<f64>) {
     for c in 0..3 {
@@ -877,31 +873,57 @@ impl LoadProvider for LiftingSurface {
 
     fn correct(&mut self, state: &State, delta: &[f64], gamma_prime: f64, beta_prime: f64) {
         let n = self.inflow.len();
+        // Per node of the current element (stations run along the beam, so an element's are
+        // consecutive): δx, the changes of ω and α in global components, and δθ in body ones.
+        // With ω = RΩ, δΩ = γ′δθ and δR = R δθ~: δω = R(γ′δθ − Ω×δθ), and α alike with β′ and Ω̇.
+        let mut element: Option<([usize; 2], [NodeCorrection; 2])> = None;
         for k in 0..self.spec.stations.len() {
             let lin = &self.lin[k];
             if lin.rate == 0.0 {
                 continue;
             }
             let st = &self.spec.stations[k];
-            // δg from the nodal corrections: δv = γ′δ, δa = β′δ, δφ = R δθ.
-            let mut dg: Row = [0.0; 15];
-            for (ia, &i) in st.nodes.iter().enumerate() {
-                let w = if ia == 0 { 1.0 - st.xi } else { st.xi };
-                let d = &delta[6 * i..6 * i + 6];
-                let dx = Vector3::new(d[0], d[1], d[2]);
-                let body = Vector3::new(d[3], d[4], d[5]);
-                let dth = state.rotation[i] * body;
-                let dphi = lin.frame_rate[ia] * body;
-                for c in 0..3 {
-                    dg[c] += w * gamma_prime * dx[c];
-                    dg[3 + c] += w * gamma_prime * dth[c];
-                    dg[6 + c] += w * beta_prime * dx[c];
-                    dg[9 + c] += w * beta_prime * dth[c];
-                    dg[12 + c] += dphi[c];
+            let node_corrections = match element {
+                Some((nodes, c)) if nodes == st.nodes => c,
+                _ => {
+                    let c = st.nodes.map(|i| {
+                        let d = &delta[6 * i..6 * i + 6];
+                        let body = Vector3::new(d[3], d[4], d[5]);
+                        let angular = |v: &Vector6<f64>| Vector3::new(v[3], v[4], v[5]);
+                        let (w, w_dot) =
+                            (angular(&state.velocity[i]), angular(&state.acceleration[i]));
+                        let r = &state.rotation[i];
+                        [
+                            Vector3::new(d[0], d[1], d[2]),
+                            r * (gamma_prime * body - w.cross(&body)),
+                            r * (beta_prime * body - w_dot.cross(&body)),
+                            body,
+                        ]
+                    });
+                    element = Some((st.nodes, c));
+                    c
                 }
-            }
-            let du = dot(&lin.du_dg, &dg);
-            let dw = dot(&lin.dw_dg, &dg);
+            };
+            // δg from the nodal corrections: δv = γ′δx, δa = β′δx, δω and δα as above, and
+            // δφ = Σ M_j δθ_j.
+            let [[dx_a, dw_a, dal_a, body_a], [dx_b, dw_b, dal_b, body_b]] = node_corrections;
+            let (wa, wb) = (1.0 - st.xi, st.xi);
+            let dx = wa * dx_a + wb * dx_b;
+            let dg = [
+                gamma_prime * dx,
+                wa * dw_a + wb * dw_b,
+                beta_prime * dx,
+                wa * dal_a + wb * dal_b,
+                lin.frame_rate[0] * body_a + lin.frame_rate[1] * body_b,
+            ];
+            let along = |row: &Row| {
+                dg.iter()
+                    .enumerate()
+                    .map(|(b, v)| row[3 * b] * v.x + row[3 * b + 1] * v.y + row[3 * b + 2] * v.z)
+                    .sum::<f64>()
+            };
+            let du = along(&lin.du_dg);
+            let dw = along(&lin.dw_dg);
             let x = &self.solved[3 * n * k..3 * n * (k + 1)];
             for i in 0..n {
                 let dnu = -(x[i] + x[n + i] * du + x[2 * n + i] * dw);
@@ -911,6 +933,10 @@ impl LoadProvider for LiftingSurface {
         }
     }
 }
+
+/// A node's correction as the inflow recovery reads it: δx, δω and δα in global components, δθ
+/// in body ones.
+type NodeCorrection = [Vector3<f64>; 4];
 
 /// Strips of equal width along a span, stations at their centres.
 pub struct StripLayout<'a> {
@@ -1199,6 +1225,101 @@ mod tests {
         assert!(
             change > 1e-3 * scale,
             "loads must follow the state ({change:e})"
+        );
+    }
+
+    /// `correct` recovers the inflow states' change from the nodal corrections by the
+    /// linearisation of the state equations that the condensed Jacobian eliminates: after a
+    /// correction δ of the nodes (positions, rotations, and velocities and accelerations by γ′δ
+    /// and β′δ, as a Newton iteration applies it) from states that satisfy the equations, their
+    /// residual at the corrected configuration and states must be second order in δ, a quarter
+    /// when δ halves (ratio at most 0.3), and far below the residual the uncorrected states leave
+    /// (at most 1 %). γ′ = 30 is small enough against the nodes' |Ω| ≈ 20 rad/s that dropping the
+    /// rotation's part of δω (−RΩ×δθ) leaves a first-order error this test sees.
+    #[test]
+    fn state_correction_cancels_the_linearised_inflow_residual() {
+        let (model, base_surface) = wing(WakeForcing::Circulation);
+        let base = moving_state(&model);
+        let nodes = model.nodes.len();
+        let (rate, gamma_prime, beta_prime) = (40.0, 30.0, 5e4);
+        let air = base_surface.air.velocity_at(0.0);
+        let residual = |s: &LiftingSurface, state: &State| -> f64 {
+            let n = s.inflow.len();
+            let mut b_rate = vec![0.0; n];
+            let mut worst = 0.0f64;
+            for (k, st) in s.spec.stations.iter().enumerate() {
+                let (m, _) = LiftingSurface::section_motion(st, &kinematics(st, state), air);
+                let b = st.semichord;
+                let w34 = m.w_qc + b * m.rate;
+                let (u, _, _) = section::wake_speed(m.u0, w34, s.spec.wake_speed_floor);
+                let (wf, _, _) = s.spec.wake_forcing.velocity(&Dickinson, m.u0, w34);
+                s.inflow
+                    .modal
+                    .apply(&s.nu_dot[k * n..(k + 1) * n], &mut b_rate);
+                for (i, br) in b_rate.iter().enumerate() {
+                    let nu = s.nu[k * n + i] + s.inflow.modal.forcing[i] * wf;
+                    worst = worst.max((br + u * nu / b).abs());
+                }
+            }
+            worst
+        };
+        // States off their steady values, with the rates that satisfy the equations at the base
+        // state, ν̇ = −B⁻¹(u/b)(ν + f w_f): the residual is zero there, and the correction's
+        // own first-order error is what remains after it.
+        let mut start = surface_clone_states(&base_surface, wing(WakeForcing::Circulation).1);
+        start.initialize(0.0, &base);
+        let n = start.inflow.len();
+        for (i, v) in start.nu.iter_mut().enumerate() {
+            *v += 0.01 * (i as f64 + 0.3).sin();
+        }
+        for (k, st) in start.spec.stations.iter().enumerate() {
+            let (m, _) = LiftingSurface::section_motion(st, &kinematics(st, &base), air);
+            let b = st.semichord;
+            let w34 = m.w_qc + b * m.rate;
+            let (u, _, _) = section::wake_speed(m.u0, w34, start.spec.wake_speed_floor);
+            let (wf, _, _) = start.spec.wake_forcing.velocity(&Dickinson, m.u0, w34);
+            let rates = &mut start.nu_dot[k * n..(k + 1) * n];
+            for (i, r) in rates.iter_mut().enumerate() {
+                *r = -(u / b) * (start.nu[k * n + i] + start.inflow.modal.forcing[i] * wf);
+            }
+            start.inflow.modal.solve_shifted(1.0, 0.0, rates);
+        }
+        assert!(
+            residual(&start, &base) < 1e-9,
+            "the start must satisfy the equations"
+        );
+        let corrected_residuals = |scale: f64| {
+            let mut s = surface_clone_states(&start, wing(WakeForcing::Circulation).1);
+            let mut out = AppliedLoads {
+                force: vec![Vector6::zeros(); nodes],
+                jacobian: Vec::new(),
+                want_jacobian: true,
+            };
+            s.evaluate(0.0, &base, rate, &mut out);
+            let delta: Vec<f64> = (0..6 * nodes)
+                .map(|i| scale * (0.7 * i as f64 + 0.2).sin())
+                .collect();
+            let mut moved = base.clone();
+            for i in 0..nodes {
+                let d = Vector6::from_column_slice(&delta[6 * i..6 * i + 6]);
+                moved.position[i] += Vector3::new(d[0], d[1], d[2]);
+                moved.rotation[i] *= so3_exp(&Vector3::new(d[3], d[4], d[5]));
+                moved.velocity[i] += gamma_prime * d;
+                moved.acceleration[i] += beta_prime * d;
+            }
+            let uncorrected = residual(&s, &moved);
+            s.correct(&base, &delta, gamma_prime, beta_prime);
+            (residual(&s, &moved), uncorrected)
+        };
+        let (coarse, uncorrected) = corrected_residuals(1e-4);
+        let (fine, _) = corrected_residuals(5e-5);
+        assert!(
+            coarse <= 1e-2 * uncorrected,
+            "corrected {coarse:e} vs uncorrected {uncorrected:e}"
+        );
+        assert!(
+            fine <= 0.3 * coarse,
+            "not second order: {fine:e} at δ/2 against {coarse:e} at δ"
         );
     }
 
