@@ -137,9 +137,9 @@ pub struct LiftingSurface {
     solved: Vec<f64>,
     /// Station outputs of the latest evaluation, shared with whoever records probes.
     outputs: std::sync::Arc<std::sync::Mutex<Vec<StationOutput>>>,
-    /// Derivative blocks summed over stations, one per coupled node pair, and each station's four
-    /// pair indices (AA, AB, BA, BB).
-    blocks: Vec<LoadJacobian>,
+    /// The coupled node pairs (row, column), sorted, and each station's four pair indices (AA,
+    /// AB, BA, BB).
+    pairs: Vec<(usize, usize)>,
     station_blocks: Vec<[usize; 4]>,
     /// Per pair, summed over its stations: w_i w_j ∂(F, M + ρ×F)/∂(v_s, ω_s, a_s, α_s) (global
     /// rows), w_i ∂(…)/∂φ_s · M_j, and (diagonal pairs) the nodal body moment.
@@ -397,7 +397,7 @@ impl LiftingSurface {
                 StationOutput::default();
                 count
             ])),
-            blocks: Vec::new(),
+            pairs: Vec::new(),
             station_blocks: Vec::new(),
             pair_sums: Vec::new(),
         }
@@ -406,16 +406,6 @@ impl LiftingSurface {
 
     fn with_blocks(mut self) -> Self {
         let pairs = self.couplings();
-        self.blocks = pairs
-            .iter()
-            .map(|&(row, col)| LoadJacobian {
-                row,
-                col,
-                dq: Matrix6::zeros(),
-                dv: Matrix6::zeros(),
-                da: Matrix6::zeros(),
-            })
-            .collect();
         self.pair_sums = vec![PairSum::default(); pairs.len()];
         let index = |i: usize, j: usize| {
             pairs
@@ -431,6 +421,7 @@ impl LiftingSurface {
                 [index(a, a), index(a, b), index(b, a), index(b, b)]
             })
             .collect();
+        self.pairs = pairs;
         self
     }
 
@@ -815,9 +806,9 @@ impl LoadProvider for LiftingSurface {
         }
         if want {
             sums.flush(&mut self.pair_sums, [usize::MAX; 4]);
-            for (blk, sum) in self.blocks.iter_mut().zip(self.pair_sums.iter_mut()) {
+            for (&(i, j), sum) in self.pairs.iter().zip(self.pair_sums.iter_mut()) {
                 if std::mem::take(&mut sum.fresh) {
-                    // No station contributed (possible only for pairs of stations without width).
+                    // Every pair has stations, so this only keeps a stale sum from being used.
                     *sum = PairSum {
                         fresh: false,
                         ..PairSum::default()
@@ -825,8 +816,6 @@ impl LoadProvider for LiftingSurface {
                 }
                 let mut g = SMatrix::<f64, 6, 12>::from_fn(|r, c| sum.g[r][c]);
                 let mut phi = SMatrix::<f64, 6, 3>::from_fn(|r, c| sum.phi[r][c]);
-                let body_moment = &sum.body_moment;
-                let (i, j) = (blk.row, blk.col);
                 let ri_t = state.rotation[i]
                     .to_rotation_matrix()
                     .into_inner()
@@ -838,36 +827,32 @@ impl LoadProvider for LiftingSurface {
                 let pm = ri_t * phi.fixed_view::<3, 3>(3, 0);
                 phi.fixed_view_mut::<3, 3>(3, 0).copy_from(&pm);
                 let block = |k: usize| g.fixed_view::<6, 3>(0, 3 * k).into_owned();
-                let om = Vector3::new(
-                    state.velocity[j][3],
-                    state.velocity[j][4],
-                    state.velocity[j][5],
-                );
-                let om_dot = Vector3::new(
-                    state.acceleration[j][3],
-                    state.acceleration[j][4],
-                    state.acceleration[j][5],
-                );
+                let angular = |v: &Vector6<f64>| Vector3::new(v[3], v[4], v[5]);
+                let (om, om_dot) = (angular(&state.velocity[j]), angular(&state.acceleration[j]));
+                // ω_s and α_s are R_j times body components.
+                let (w_body, al_body) = (block(1) * rj, block(3) * rj);
+                let mut blk = LoadJacobian {
+                    row: i,
+                    col: j,
+                    dq: Matrix6::zeros(),
+                    dv: Matrix6::zeros(),
+                    da: Matrix6::zeros(),
+                };
                 blk.dv.fixed_view_mut::<6, 3>(0, 0).copy_from(&block(0));
-                blk.dv
-                    .fixed_view_mut::<6, 3>(0, 3)
-                    .copy_from(&(block(1) * rj));
+                blk.dv.fixed_view_mut::<6, 3>(0, 3).copy_from(&w_body);
                 blk.da.fixed_view_mut::<6, 3>(0, 0).copy_from(&block(2));
-                blk.da
-                    .fixed_view_mut::<6, 3>(0, 3)
-                    .copy_from(&(block(3) * rj));
-                blk.dq.fill(0.0);
+                blk.da.fixed_view_mut::<6, 3>(0, 3).copy_from(&al_body);
                 // φ_s = Σ M_j δθ_j; ω_s and α_s turn with R_j: δ(RΩ) = −R Ω~ δθ.
                 blk.dq
                     .fixed_view_mut::<6, 3>(0, 3)
-                    .copy_from(&(phi - block(1) * rj * skew(&om) - block(3) * rj * skew(&om_dot)));
+                    .copy_from(&(phi - w_body * skew(&om) - al_body * skew(&om_dot)));
                 if i == j {
                     // Rᵢᵀ turning with node i: +(Rᵢᵀ M)~.
                     let mut view = blk.dq.fixed_view_mut::<3, 3>(3, 3);
-                    view += skew(body_moment);
+                    view += skew(&sum.body_moment);
                 }
+                out.jacobian.push(blk);
             }
-            out.jacobian.extend(self.blocks.iter().cloned());
         }
     }
 
