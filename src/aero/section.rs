@@ -128,7 +128,8 @@ pub struct SectionValues {
     pub forcing: f64,
 }
 
-/// What the values and the derivatives share: the effective flow and the circulatory loads.
+/// What the values and the derivatives share: the effective flow, the coefficients there and the
+/// loads' values.
 struct Circulation {
     forcing: (f64, f64, f64),
     lambda0: f64,

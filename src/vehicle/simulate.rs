@@ -176,7 +176,7 @@ pub fn system_of(vm: &mut VehicleModel) -> (System, Vec<SharedOutputs>) {
 }
 
 /// The time integration of a design: Δt = T/steps_per_cycle, ρ∞ = 0.7 (physics.md Gaps 17).
-/// Newton stops at an (estimated) error of 1e-8 of the wing size or 1e-8 rad: the 31 validation
+/// Newton stops at an (estimated) error of 1e-8 of the model size or 1e-8 rad: the 31 validation
 /// points are the same to 0.001 gf as at 1e-9, and four orders of magnitude below the time
 /// step's error (T/300 and T/400 differ by about 3e-4; docs/validation.md).
 pub fn dynamic_settings(design: &Design) -> DynamicSettings {
