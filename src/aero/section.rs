@@ -132,11 +132,9 @@ pub struct SectionValues {
 /// loads' values.
 struct Circulation {
     forcing: (f64, f64, f64),
-    lambda0: f64,
     we: f64,
     v2: f64,
     v: f64,
-    alpha: f64,
     c: crate::aero::coefficients::Coefficients,
     values: SectionValues,
 }
@@ -169,11 +167,9 @@ fn circulation(
         -0.5 * PI * rho * b * b * m.u0 * w1 - 0.125 * PI * rho * b * b * b * (b * m.rate_dot);
     Circulation {
         forcing,
-        lambda0,
         we,
         v2,
         v,
-        alpha,
         c,
         values: SectionValues {
             force_t: ft,
@@ -211,11 +207,9 @@ pub fn loads(
     let rho = data.air_density;
     let Circulation {
         forcing,
-        lambda0,
         we,
         v2,
         v,
-        alpha,
         c,
         values,
     } = circulation(data, inflow, model, m, induced);
@@ -268,8 +262,8 @@ pub fn loads(
         force_t: values.force_t,
         force_n: values.force_n,
         moment: values.moment,
-        lambda0,
-        alpha,
+        lambda0: values.lambda0,
+        alpha: values.alpha,
         d_motion: d,
         d_lambda0: [-circ[0].1, -circ[1].1, -circ[2].1],
         forcing,
