@@ -166,12 +166,12 @@ impl ModalForm {
     /// x ← (rB + sI)⁻¹ x. Regular whenever s > 0 (A's eigenvalues have positive real parts) or
     /// r > 0 with s ≥ 0.
     pub fn solve_shifted(&self, r: f64, s: f64, x: &mut [f64]) {
-        self.solve_shifted_all(r, s, &mut [x]);
+        self.solve_shifted_all(r, s, [x]);
     }
 
     /// `solve_shifted` for several right-hand sides with the same shift: each block's reciprocal
-    /// is formed once for all of them.
-    pub fn solve_shifted_all(&self, r: f64, s: f64, xs: &mut [&mut [f64]]) {
+    /// is formed once for all of them (their count a constant, so the loop over them unrolls).
+    pub fn solve_shifted_all<const K: usize>(&self, r: f64, s: f64, mut xs: [&mut [f64]; K]) {
         for blk in &self.blocks {
             let k = blk.start;
             let d = r * blk.sigma + s;

@@ -92,7 +92,9 @@ impl WakeForcing {
         match self {
             WakeForcing::Kinematic => (w34, 0.0, 1.0),
             WakeForcing::Circulation => {
-                let v = u0.hypot(w34);
+                // Velocities are far from overflow, so the plain root (hypot guards against
+                // overflow at several times the cost).
+                let v = (u0 * u0 + w34 * w34).sqrt();
                 if v == 0.0 {
                     return (0.0, 0.0, 0.0);
                 }

@@ -282,10 +282,10 @@ struct ElementKinematics {
     nodes: [usize; 2],
     ra: UnitQuaternion<f64>,
     /// ψ = log(R_Aᵀ R_B), and T⁻¹(ψ) and T⁻¹(ψ) R(ψ)ᵀ, the element's parts of the frame-rate
-    /// chain.
+    /// chain, formed when a station first needs them (residual-only evaluations keep the frame
+    /// rates of the last linearisation).
     rel: Vector3<f64>,
-    tangent_inv_rel: Matrix3<f64>,
-    tangent_inv_r_rel_t: Matrix3<f64>,
+    frame_parts: Option<[Matrix3<f64>; 2]>,
     /// Node rotation matrices (body to global).
     rot: [Matrix3<f64>; 2],
     x: [Vector3<f64>; 2],
@@ -306,14 +306,11 @@ impl ElementKinematics {
         ];
         let lin = |v: &Vector6<f64>| Vector3::new(v[0], v[1], v[2]);
         let ang = |k: usize, v: &Vector6<f64>| rot[k] * Vector3::new(v[3], v[4], v[5]);
-        let tangent_inv_rel = so3_tangent_inv(&rel);
         Self {
             nodes,
             ra,
             rel,
-            tangent_inv_rel,
-            tangent_inv_r_rel_t: tangent_inv_rel
-                * so3_exp(&rel).to_rotation_matrix().into_inner().transpose(),
+            frame_parts: None,
             x: [state.position[a], state.position[b]],
             v: [lin(&state.velocity[a]), lin(&state.velocity[b])],
             a: [lin(&state.acceleration[a]), lin(&state.acceleration[b])],
@@ -332,18 +329,22 @@ impl ElementKinematics {
     }
 
     /// The station's kinematics; its frame rate only `with_frame_rate` (zero otherwise).
-    fn station(&self, st: &Station, with_frame_rate: bool) -> Kinematics {
+    fn station(&mut self, st: &Station, with_frame_rate: bool) -> Kinematics {
         let (wa, wb) = (1.0 - st.xi, st.xi);
         let (rot, frame_rate) = if with_frame_rate {
             let (part, tangent) = so3_exp_and_tangent(&(self.rel * st.xi));
             let rs: UnitQuaternion<f64> = self.ra * part;
             let rot = rs.to_rotation_matrix().into_inner();
+            let (rel, [ra, rb]) = (self.rel, self.rot);
+            // R(ψ) = R_Aᵀ R_B, so T⁻¹(ψ) R(ψ)ᵀ = T⁻¹(ψ) R_Bᵀ R_A.
+            let [tangent_inv_rel, tangent_inv_r_rel_t] =
+                *self.frame_parts.get_or_insert_with(|| {
+                    let t = so3_tangent_inv(&rel);
+                    [t, t * rb.transpose() * ra]
+                });
             // R_s R(ξψ)ᵀ = R_A, so M_A = R_A − R_s ξT(ξψ) T⁻¹(ψ) R(ψ)ᵀ and M_B = R_s ξT(ξψ) T⁻¹(ψ).
             let lead = rot * (tangent * st.xi);
-            let frame_rate = [
-                self.rot[0] - lead * self.tangent_inv_r_rel_t,
-                lead * self.tangent_inv_rel,
-            ];
+            let frame_rate = [ra - lead * tangent_inv_r_rel_t, lead * tangent_inv_rel];
             (rot, frame_rate)
         } else {
             let rs: UnitQuaternion<f64> = self.ra * so3_exp(&(self.rel * st.xi));
@@ -616,7 +617,7 @@ impl LoadProvider for LiftingSurface {
             if element.as_ref().is_none_or(|e| e.nodes != st.nodes) {
                 element = Some(ElementKinematics::new(st.nodes, state));
             }
-            let Some(elem) = element.as_ref() else {
+            let Some(elem) = element.as_mut() else {
                 continue;
             };
             // Linearise at every full evaluation, and whenever there is no linearisation of this
@@ -662,7 +663,7 @@ impl LoadProvider for LiftingSurface {
                     jv2[i] = s * modal.forcing[i];
                 }
                 // J is regular: s > 0 (the wake speed is floored) and B's eigenvalues have σ > 0.
-                modal.solve_shifted_all(rate, s, &mut [jr, jv1, jv2]);
+                modal.solve_shifted_all(rate, s, [jr, jv1, jv2]);
                 let dw34_dg: Row = std::array::from_fn(|c| dinp[1][c] + dinp[2][c] * b);
                 let du_dg: Row =
                     std::array::from_fn(|c| dinp[0][c] * du_du0 + dw34_dg[c] * du_dw34);

@@ -21,10 +21,75 @@ pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
-/// Rotation for the rotation vector ψ.
+/// Rotation for the rotation vector ψ. Below θ = 1 from the power series of cos(θ/2) and
+/// sin(θ/2)/θ in θ² (no root, no division, no trigonometric call: the air stations and beam nodes
+/// turn by far less than a radian per element or step); above it nalgebra's closed form.
 #[inline]
 pub fn so3_exp(psi: &Vector3<f64>) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_scaled_axis(*psi)
+    let s = psi.norm_squared();
+    if s < SERIES_ANGLE * SERIES_ANGLE {
+        half_angle_quaternion(psi, s)
+    } else {
+        UnitQuaternion::from_scaled_axis(*psi)
+    }
+}
+
+/// Terms of the power series in s = θ² used below θ = 1 (`SERIES_ANGLE`): the k-th is
+/// (−1)ᵏ pre/(scaleᵏ (2k + first)!), and the tenth is below 1e-18 of the first there.
+const fn trig_series(first: u64, scale: f64, pre: f64) -> [f64; 10] {
+    let mut out = [0.0; 10];
+    let mut k = 0;
+    while k < 10 {
+        let mut factorial = 1.0;
+        let mut i = 2;
+        while i <= 2 * k as u64 + first {
+            factorial *= i as f64;
+            i += 1;
+        }
+        let mut power = 1.0;
+        let mut j = 0;
+        while j < k {
+            power *= scale;
+            j += 1;
+        }
+        let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+        out[k] = sign * pre / (power * factorial);
+        k += 1;
+    }
+    out
+}
+
+/// cos(θ/2) = Σ (−1)ᵏ sᵏ/(4ᵏ(2k)!).
+const COS_HALF: [f64; 10] = trig_series(0, 4.0, 1.0);
+/// sin(θ/2)/θ = Σ (−1)ᵏ sᵏ/(2·4ᵏ(2k+1)!).
+const SINC_HALF: [f64; 10] = trig_series(1, 4.0, 0.5);
+/// (1 − cos θ)/θ² = Σ (−1)ᵏ sᵏ/(2k+2)!.
+const VERSINE_OVER_S: [f64; 10] = trig_series(2, 1.0, 1.0);
+/// (θ − sin θ)/θ³ = Σ (−1)ᵏ sᵏ/(2k+3)!.
+const SINE_DEFECT_OVER_S: [f64; 10] = trig_series(3, 1.0, 1.0);
+
+/// Σ c_k sᵏ by Estrin's scheme: the pairs and powers are independent, so the dependency chain is
+/// four multiply-adds long instead of Horner's nine.
+#[inline]
+fn series_sum(c: &[f64; 10], s: f64) -> f64 {
+    let s2 = s * s;
+    let s4 = s2 * s2;
+    let s8 = s4 * s4;
+    let low = (c[0] + c[1] * s) + s2 * (c[2] + c[3] * s);
+    let mid = (c[4] + c[5] * s) + s2 * (c[6] + c[7] * s);
+    low + s4 * mid + s8 * (c[8] + c[9] * s)
+}
+
+/// exp(ψ) from the half-angle series, s = |ψ|² < 1.
+#[inline]
+fn half_angle_quaternion(psi: &Vector3<f64>, s: f64) -> UnitQuaternion<f64> {
+    let v = psi * series_sum(&SINC_HALF, s);
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(
+        series_sum(&COS_HALF, s),
+        v.x,
+        v.y,
+        v.z,
+    ))
 }
 
 /// Rotation vector of R with angle in [0, π].
@@ -102,16 +167,20 @@ pub fn so3_tangent(psi: &Vector3<f64>) -> Matrix3<f64> {
     so3_exp_and_tangent(psi).1
 }
 
-/// exp(ψ) and T(ψ) together, from one sine and cosine of θ/2: 1 − cos θ = 2 sin²(θ/2) and
-/// sin θ = 2 sin(θ/2) cos(θ/2).
+/// exp(ψ) and T(ψ) together: below θ = 1 from power series in θ² (as `so3_exp`), above it from
+/// one sine and cosine of θ/2: 1 − cos θ = 2 sin²(θ/2) and sin θ = 2 sin(θ/2) cos(θ/2).
 pub fn so3_exp_and_tangent(psi: &Vector3<f64>) -> (UnitQuaternion<f64>, Matrix3<f64>) {
     let s = psi.norm_squared();
     let k = skew(psi);
-    if s < 1e-4 {
-        // Taylor series of (1−cosθ)/θ² and (θ−sinθ)/θ³ to O(θ⁶).
-        let c1 = 0.5 - s / 24.0 + s * s / 720.0 - s * s * s / 40320.0;
-        let c2 = 1.0 / 6.0 - s / 120.0 + s * s / 5040.0 - s * s * s / 362880.0;
-        return (so3_exp(psi), Matrix3::identity() - c1 * k + c2 * k * k);
+    if s < SERIES_ANGLE * SERIES_ANGLE {
+        let (c1, c2) = (
+            series_sum(&VERSINE_OVER_S, s),
+            series_sum(&SINE_DEFECT_OVER_S, s),
+        );
+        return (
+            half_angle_quaternion(psi, s),
+            Matrix3::identity() - c1 * k + c2 * k * k,
+        );
     }
     let t = s.sqrt();
     let (sh, ch) = (0.5 * t).sin_cos();
@@ -241,15 +310,28 @@ fn lambda(v: &Vector6<f64>) -> Matrix6<f64> {
 mod tests {
     use super::*;
 
-    /// The fused map equals nalgebra's exponential (1e-15) and the tangent's closed form
-    /// (1 − cos θ)/θ², (θ − sin θ)/θ³ evaluated directly (its Taylor series below θ = 5e-3, where
-    /// the direct form cancels), to 1e-13, on both sides of the implementation's series switch.
+    /// The fused map and `so3_exp` equal nalgebra's closed-form exponential (2e-16 per quaternion
+    /// component, one rounding) and the tangent the closed form (1 − cos θ)/θ², (θ − sin θ)/θ³
+    /// evaluated directly (its Taylor series below θ = 5e-3, where the direct form cancels), to
+    /// 1e-13, on both sides of the series switch at θ = 1 and at θ = 0.
     #[test]
     fn fused_exponential_and_tangent_match_their_definitions() {
-        for scale in [1e-9, 1e-3, 9e-3, 1.1e-2, 0.3, 1.0, 3.0] {
+        for scale in [
+            0.0, 1e-9, 1e-3, 9e-3, 1.1e-2, 0.3, 0.999_999, 1.0, 1.000_001, 3.0,
+        ] {
             let psi = Vector3::new(0.3, -0.5, 0.8).normalize() * scale;
             let (q, t) = so3_exp_and_tangent(&psi);
-            assert!(q.angle_to(&UnitQuaternion::from_scaled_axis(psi)) < 1e-15);
+            let reference = UnitQuaternion::from_scaled_axis(psi);
+            for (name, q) in [("fused", q), ("alone", so3_exp(&psi))] {
+                let q = q.into_inner();
+                // Unit to round-off, and the same rotation component by component.
+                assert!((q.norm() - 1.0).abs() < 2e-16, "{name} {scale}");
+                assert!(
+                    (q.coords - reference.coords).amax() < 2e-16,
+                    "{name} {scale}: {}",
+                    (q.coords - reference.coords).amax()
+                );
+            }
             let th = scale;
             let k = skew(&psi);
             let t2 = th * th;
