@@ -141,6 +141,7 @@ struct Circulation {
     values: SectionValues,
 }
 
+#[inline(always)]
 fn circulation(
     data: &SectionData,
     inflow: &PetersInflow,

@@ -329,6 +329,7 @@ impl ElementKinematics {
     }
 
     /// The station's kinematics; its frame rate only `with_frame_rate` (zero otherwise).
+    #[inline(always)]
     fn station(&mut self, st: &Station, with_frame_rate: bool) -> Kinematics {
         let (wa, wb) = (1.0 - st.xi, st.xi);
         let (rot, frame_rate) = if with_frame_rate {
@@ -505,6 +506,7 @@ impl LiftingSurface {
     }
 
     /// Section motion of a station and its aero axes (e_s, e_t, e_n), without derivatives.
+    #[inline(always)]
     fn section_motion(
         st: &Station,
         kin: &Kinematics,
@@ -654,13 +656,15 @@ impl LoadProvider for LiftingSurface {
             let (value, alpha, lambda0, d_lambda0, linearization) = if linearize {
                 let dinp = Self::input_derivatives(st, &kin, air, [e_s, e_t, e_n], want);
                 let l = section::loads(&data, &self.inflow, self.model.as_ref(), &m, induced);
-                let s = u_w / b;
+                let (s, inv_b) = (u_w / b, b.recip());
                 let (wf, dwf_du0, dwf_dw34) = l.forcing;
-                for i in 0..n {
-                    let v1 = (nu[i] + modal.forcing[i] * wf) / b;
-                    jr[i] = b_rate[i] + u_w * v1;
-                    jv1[i] = v1;
-                    jv2[i] = s * modal.forcing[i];
+                let rows = jr.iter_mut().zip(jv1.iter_mut()).zip(jv2.iter_mut());
+                let given = b_rate[..n].iter().zip(nu).zip(modal.forcing.iter());
+                for (((r, v1_out), v2_out), ((&bn, &nu_i), &f)) in rows.zip(given) {
+                    let v1 = (nu_i + f * wf) * inv_b;
+                    *r = bn + u_w * v1;
+                    *v1_out = v1;
+                    *v2_out = s * f;
                 }
                 // J is regular: s > 0 (the wake speed is floored) and B's eigenvalues have σ > 0.
                 modal.solve_shifted_all(rate, s, [jr, jv1, jv2]);
@@ -692,8 +696,10 @@ impl LoadProvider for LiftingSurface {
             } else {
                 let l = section::load_values(&data, &self.inflow, self.model.as_ref(), &m, induced);
                 let lin = &self.lin[k];
-                for i in 0..n {
-                    jr[i] = b_rate[i] + u_w * (nu[i] + modal.forcing[i] * l.forcing) / b;
+                let s = u_w / b;
+                let given = b_rate[..n].iter().zip(nu).zip(modal.forcing.iter());
+                for (r, ((&bn, &nu_i), &f)) in jr.iter_mut().zip(given) {
+                    *r = bn + s * (nu_i + f * l.forcing);
                 }
                 modal.solve_shifted(rate, lin.shift, jr);
                 (
