@@ -1,13 +1,12 @@
 //! The global sparse matrix: its pattern (fixed for a model, so the symbolic LU factorisation is
 //! computed once and reused for every Newton iteration and time step) and the faer LU solve.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::BTreeSet;
 
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::lu::{
-    factorize_symbolic_lu, LuRef, LuSymbolicParams, NumericLu, SymbolicLu,
-};
-use faer::sparse::linalg::SupernodalThreshold;
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::perm::PermRef;
+use faer::sparse::linalg::lu::supernodal::{self, SupernodalLu, SymbolicSupernodalLu};
+use faer::sparse::linalg::{colamd, qr};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par};
 
@@ -23,7 +22,9 @@ pub struct Pattern {
     node_count: usize,
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
-    blocks: HashMap<(usize, usize), BlockSlots>,
+    /// Per block column j, its node blocks (i, slots) sorted by i: a lookup is a search among a
+    /// handful (assembly asks for every element, constraint and load block each iteration).
+    blocks: Vec<Vec<(usize, BlockSlots)>>,
 }
 
 impl Pattern {
@@ -54,13 +55,15 @@ impl Pattern {
         }
         let mut col_ptr = Vec::with_capacity(size + 1);
         let mut row_idx = Vec::new();
-        let mut blocks = HashMap::new();
+        let mut blocks: Vec<Vec<(usize, BlockSlots)>> = col_blocks
+            .iter()
+            .map(|rows| rows.iter().map(|&i| (i, [0; 6])).collect())
+            .collect();
         col_ptr.push(0);
         for j in 0..node_count {
             for c in 0..6 {
-                for &i in &col_blocks[j] {
-                    let slot = row_idx.len();
-                    blocks.entry((i, j)).or_insert([0; 6])[c] = slot;
+                for (b, &i) in col_blocks[j].iter().enumerate() {
+                    blocks[j][b].1[c] = row_idx.len();
                     row_idx.extend(6 * i..6 * i + 6);
                 }
                 for &k in &col_eqs[j] {
@@ -107,7 +110,11 @@ impl Pattern {
     }
 
     pub fn block(&self, i: usize, j: usize) -> Option<BlockSlots> {
-        self.blocks.get(&(i, j)).copied()
+        let column = self.blocks.get(j)?;
+        column
+            .binary_search_by_key(&i, |&(row, _)| row)
+            .ok()
+            .map(|k| column[k].1)
     }
 
     /// Slot of entry (row, col), by binary search in the column.
@@ -135,11 +142,20 @@ impl Pattern {
     }
 }
 
-/// Sparse LU with the symbolic analysis done once per pattern.
+/// Sparse LU with the symbolic analysis done once per pattern: faer's supernodal LU with partial
+/// pivoting, driven through its lower-level functions so that Aᵀ, which the numeric
+/// factorisation reads beside A, is gathered through a map built once instead of transposed at
+/// every factorisation (the same column ordering, COLAMD, as faer's `factorize_symbolic_lu`).
 pub struct SparseLu {
-    symbolic: SymbolicLu<usize>,
     structure: SymbolicSparseColMat<usize>,
-    numeric: NumericLu<usize, f64>,
+    transpose: SymbolicSparseColMat<usize>,
+    /// Slot in A's value array of each entry of Aᵀ, in Aᵀ's column-compressed order.
+    transpose_source: Vec<usize>,
+    transpose_values: Vec<f64>,
+    col_perm: [Vec<usize>; 2],
+    row_perm: [Vec<usize>; 2],
+    symbolic: SymbolicSupernodalLu<usize>,
+    numeric: SupernodalLu<usize, f64>,
     scratch: MemBuffer,
     factored: bool,
 }
@@ -149,29 +165,103 @@ pub struct SingularMatrix;
 
 impl SparseLu {
     pub fn new(pattern: &Pattern) -> Self {
+        let n = pattern.size;
+        let nnz = pattern.row_idx.len();
         let structure = SymbolicSparseColMat::new_checked(
-            pattern.size,
-            pattern.size,
+            n,
+            n,
             pattern.col_ptr.clone(),
             None,
             pattern.row_idx.clone(),
         );
+        // Aᵀ by a counting sort over A's columns in order, so each of its columns is sorted too.
+        let mut t_ptr = vec![0usize; n + 1];
+        for &r in &pattern.row_idx {
+            t_ptr[r + 1] += 1;
+        }
+        for r in 0..n {
+            t_ptr[r + 1] += t_ptr[r];
+        }
+        let mut next = t_ptr.clone();
+        let mut t_idx = vec![0usize; nnz];
+        let mut transpose_source = vec![0usize; nnz];
+        for c in 0..n {
+            for slot in pattern.col_ptr[c]..pattern.col_ptr[c + 1] {
+                let r = pattern.row_idx[slot];
+                t_idx[next[r]] = c;
+                transpose_source[next[r]] = slot;
+                next[r] += 1;
+            }
+        }
+        let transpose = SymbolicSparseColMat::new_checked(n, n, t_ptr, None, t_idx);
         // The pattern is valid by construction (sorted, in-range rows), so the analysis cannot fail
         // except by exhausting memory, which is not recoverable here either.
-        let params = LuSymbolicParams {
-            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-            ..Default::default()
-        };
-        let symbolic = factorize_symbolic_lu(structure.as_ref(), params)
-            .expect("symbolic LU of a well-formed pattern");
-        let par = Par::Seq;
-        let req = symbolic
-            .factorize_numeric_lu_scratch::<f64>(par, Default::default())
-            .or(symbolic.solve_in_place_scratch::<f64>(1, par));
+        let (mut fwd, mut inv) = (vec![0usize; n], vec![0usize; n]);
+        let mut etree = vec![0usize; n];
+        let mut post = vec![0usize; n];
+        let mut col_counts = vec![0usize; n];
+        let mut min_col = vec![0usize; n];
+        let analysis = StackReq::any_of(&[
+            colamd::order_scratch::<usize>(n, n, nnz),
+            qr::col_etree_scratch::<usize>(n, n),
+            qr::postorder_scratch::<usize>(n),
+            qr::column_counts_aat_scratch::<usize>(n, n),
+            supernodal::factorize_supernodal_symbolic_lu_scratch::<usize>(n, n),
+        ]);
+        let mut buffer = MemBuffer::new(analysis);
+        colamd::order(
+            &mut fwd,
+            &mut inv,
+            structure.as_ref(),
+            Default::default(),
+            MemStack::new(&mut buffer),
+        )
+        .expect("column ordering of a well-formed pattern");
+        let col_perm = PermRef::new_checked(&fwd, &inv, n);
+        let tree = qr::col_etree(
+            structure.as_ref(),
+            Some(col_perm),
+            &mut etree,
+            MemStack::new(&mut buffer),
+        );
+        qr::postorder(&mut post, tree, MemStack::new(&mut buffer));
+        qr::column_counts_ata(
+            &mut col_counts,
+            &mut min_col,
+            transpose.as_ref(),
+            Some(col_perm),
+            tree,
+            &post,
+            MemStack::new(&mut buffer),
+        );
+        let symbolic = supernodal::factorize_supernodal_symbolic_lu(
+            structure.as_ref(),
+            Some(col_perm),
+            &min_col,
+            tree,
+            &col_counts,
+            MemStack::new(&mut buffer),
+            Default::default(),
+        )
+        .expect("symbolic LU of a well-formed pattern");
+        let req = supernodal::factorize_supernodal_numeric_lu_scratch::<usize, f64>(
+            &symbolic,
+            Default::default(),
+        )
+        .or(supernodal::solve_in_place_scratch::<usize, f64>(
+            n,
+            1,
+            Par::Seq,
+        ));
         Self {
-            symbolic,
             structure,
-            numeric: NumericLu::new(),
+            transpose,
+            transpose_source,
+            transpose_values: vec![0.0; nnz],
+            col_perm: [fwd, inv],
+            row_perm: [vec![0; n], vec![0; n]],
+            symbolic,
+            numeric: SupernodalLu::new(),
             scratch: MemBuffer::new(req),
             factored: false,
         }
@@ -180,11 +270,27 @@ impl SparseLu {
     /// Numeric factorisation of the matrix with the pattern's structure and these values.
     pub fn factor(&mut self, values: &[f64]) -> Result<(), SingularMatrix> {
         self.factored = false;
-        let mat = SparseColMatRef::new(self.structure.as_ref(), values);
-        let stack = MemStack::new(&mut self.scratch);
-        self.symbolic
-            .factorize_numeric_lu(&mut self.numeric, mat, Par::Seq, stack, Default::default())
-            .map_err(|_| SingularMatrix)?;
+        for (t, &slot) in self.transpose_values.iter_mut().zip(&self.transpose_source) {
+            *t = values[slot];
+        }
+        let n = self.structure.nrows();
+        let a = SparseColMatRef::new(self.structure.as_ref(), values);
+        let at = SparseColMatRef::new(self.transpose.as_ref(), &self.transpose_values);
+        let [fwd, inv] = &self.col_perm;
+        let [row_fwd, row_inv] = &mut self.row_perm;
+        supernodal::factorize_supernodal_numeric_lu(
+            row_fwd,
+            row_inv,
+            &mut self.numeric,
+            a,
+            at,
+            PermRef::new_checked(fwd, inv, n),
+            &self.symbolic,
+            Par::Seq,
+            MemStack::new(&mut self.scratch),
+            Default::default(),
+        )
+        .map_err(|_| SingularMatrix)?;
         self.factored = true;
         Ok(())
     }
@@ -193,9 +299,15 @@ impl SparseLu {
     pub fn solve(&mut self, rhs: &mut [f64]) {
         assert!(self.factored, "solve before a successful factorisation");
         let n = rhs.len();
-        let lu = LuRef::<usize, f64>::new_unchecked(&self.symbolic, &self.numeric);
-        let stack = MemStack::new(&mut self.scratch);
-        let mat = MatMut::from_column_major_slice_mut(rhs, n, 1);
-        lu.solve_in_place_with_conj(Conj::No, mat, Par::Seq, stack);
+        let [fwd, inv] = &self.col_perm;
+        let [row_fwd, row_inv] = &self.row_perm;
+        self.numeric.solve_in_place_with_conj(
+            PermRef::new_checked(row_fwd, row_inv, n),
+            PermRef::new_checked(fwd, inv, n),
+            Conj::No,
+            MatMut::from_column_major_slice_mut(rhs, n, 1),
+            Par::Seq,
+            MemStack::new(&mut self.scratch),
+        );
     }
 }
