@@ -194,9 +194,16 @@ impl Constraints {
     }
 
     /// Visits every group with its linearisation at time t, given the multipliers λ (actual, not
-    /// scaled). `pose` returns an endpoint's pose.
-    pub fn for_each<'a, F, P>(&self, t: f64, lambda: &[f64], pose: P, mut visit: F)
-    where
+    /// scaled). `pose` returns an endpoint's pose. Without `with_stiffness` the blocks
+    /// ∂(Bᵀλ)/∂(x, θ) stay zero: a residual needs only the values and the rows of B.
+    pub fn for_each<'a, F, P>(
+        &self,
+        t: f64,
+        lambda: &[f64],
+        with_stiffness: bool,
+        pose: P,
+        mut visit: F,
+    ) where
         P: Fn(Endpoint) -> Pose<'a>,
         F: FnMut(Endpoint, Endpoint, usize, &Linearization),
     {
@@ -209,13 +216,16 @@ impl Constraints {
                         lambda[g.first_equation + 1],
                         lambda[g.first_equation + 2],
                     );
-                    point(&a, &b, ra, rb, &l)
+                    point(&a, &b, ra, rb, &l, with_stiffness)
                 }
-                Primitive::Dot { p, q } => dot(&a, &b, p, q, lambda[g.first_equation]),
+                Primitive::Dot { p, q } => {
+                    dot(&a, &b, p, q, lambda[g.first_equation], with_stiffness)
+                }
                 Primitive::Angle { p, e1, e2, motion } => {
                     let phi = motion.angle(t);
-                    let q = phi.sin() * e1 + phi.cos() * e2;
-                    dot(&a, &b, p, &q, lambda[g.first_equation])
+                    let (sin, cos) = phi.sin_cos();
+                    let q = sin * e1 + cos * e2;
+                    dot(&a, &b, p, &q, lambda[g.first_equation], with_stiffness)
                 }
             };
             visit(g.a, g.b, g.first_equation, &lin);
@@ -229,7 +239,7 @@ impl Constraints {
     {
         let zeros = vec![0.0; self.count];
         let mut out = vec![0.0; self.count];
-        self.for_each(t, &zeros, pose, |_, _, k, lin| {
+        self.for_each(t, &zeros, false, pose, |_, _, k, lin| {
             out[k..k + lin.rows].copy_from_slice(&lin.value[..lin.rows]);
         });
         out
@@ -242,6 +252,7 @@ fn point(
     ra: &Vector3<f64>,
     rb: &Vector3<f64>,
     lambda: &Vector3<f64>,
+    with_stiffness: bool,
 ) -> Linearization {
     let wa = a.r * ra;
     let wb = b.r * rb;
@@ -258,21 +269,29 @@ fn point(
             jac[1][r][3 + c] = tb[(r, c)];
         }
     }
-    let mut kaa = Matrix6::zeros();
-    kaa.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(-skew(ra) * skew(&a.r.inverse_transform_vector(lambda))));
-    let mut kbb = Matrix6::zeros();
-    kbb.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(skew(rb) * skew(&b.r.inverse_transform_vector(lambda))));
+    let mut k = [Matrix6::zeros(); 4];
+    if with_stiffness {
+        k[0].fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(-skew(ra) * skew(&a.r.inverse_transform_vector(lambda))));
+        k[3].fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(skew(rb) * skew(&b.r.inverse_transform_vector(lambda))));
+    }
     Linearization {
         rows: 3,
         value: value.into(),
         jac,
-        k: [kaa, Matrix6::zeros(), Matrix6::zeros(), kbb],
+        k,
     }
 }
 
-fn dot(a: &Pose, b: &Pose, p: &Vector3<f64>, q: &Vector3<f64>, lambda: f64) -> Linearization {
+fn dot(
+    a: &Pose,
+    b: &Pose,
+    p: &Vector3<f64>,
+    q: &Vector3<f64>,
+    lambda: f64,
+    with_stiffness: bool,
+) -> Linearization {
     let va = a.r * p;
     let vb = b.r * q;
     let a_b = a.r.inverse_transform_vector(&vb); // R_aᵀ b
@@ -280,17 +299,19 @@ fn dot(a: &Pose, b: &Pose, p: &Vector3<f64>, q: &Vector3<f64>, lambda: f64) -> L
     let mut jac = [[Vector6::zeros(); 3]; 2];
     jac[0][0].fixed_rows_mut::<3>(3).copy_from(&p.cross(&a_b));
     jac[1][0].fixed_rows_mut::<3>(3).copy_from(&q.cross(&b_a));
-    let rab = (a.r.inverse() * b.r).to_rotation_matrix().into_inner();
-    let (sp, sq) = (skew(p), skew(q));
     let mut k = [Matrix6::zeros(); 4];
-    k[0].fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(lambda * sp * skew(&a_b)));
-    k[1].fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(-lambda * sp * rab * sq));
-    k[2].fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(-lambda * sq * rab.transpose() * sp));
-    k[3].fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(lambda * sq * skew(&b_a)));
+    if with_stiffness {
+        let rab = (a.r.inverse() * b.r).to_rotation_matrix().into_inner();
+        let (sp, sq) = (skew(p), skew(q));
+        k[0].fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(lambda * sp * skew(&a_b)));
+        k[1].fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(-lambda * sp * rab * sq));
+        k[2].fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(-lambda * sq * rab.transpose() * sp));
+        k[3].fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(lambda * sq * skew(&b_a)));
+    }
     Linearization {
         rows: 1,
         value: [va.dot(&vb), 0.0, 0.0],

@@ -434,6 +434,7 @@ impl System {
         self.constraints.for_each(
             c.time,
             &state.multipliers,
+            matrix,
             |e| state.pose(e),
             |ea, eb, k0, lin| {
                 let ends = [ea, eb];
