@@ -22,7 +22,7 @@ use crate::aero::coefficients::CoefficientModel;
 use crate::aero::peters::PetersInflow;
 use crate::aero::section::{self, SectionData, SectionMotion, WakeForcing};
 use crate::solver::functions::TimeFunction;
-use crate::solver::lie::{skew, so3_exp, so3_exp_and_tangent, so3_log, so3_tangent_inv};
+use crate::solver::lie::{skew, so3_alpha, so3_exp, so3_exp_and_tangent_coefficients, so3_log};
 use crate::solver::model::Model;
 use crate::solver::system::{AppliedLoads, LoadJacobian, LoadProvider, State, StepParameters};
 
@@ -281,11 +281,11 @@ struct Kinematics {
 struct ElementKinematics {
     nodes: [usize; 2],
     ra: UnitQuaternion<f64>,
-    /// ψ = log(R_Aᵀ R_B), and T⁻¹(ψ) and T⁻¹(ψ) R(ψ)ᵀ, the element's parts of the frame-rate
-    /// chain, formed when a station first needs them (residual-only evaluations keep the frame
-    /// rates of the last linearisation).
+    /// ψ = log(R_Aᵀ R_B), and the element's parts of the frame-rate chain, formed when a station
+    /// first needs them (residual-only evaluations keep the frame rates of the last
+    /// linearisation).
     rel: Vector3<f64>,
-    frame_parts: Option<[Matrix3<f64>; 2]>,
+    frame_parts: Option<FrameParts>,
     /// Node rotation matrices (body to global).
     rot: [Matrix3<f64>; 2],
     x: [Vector3<f64>; 2],
@@ -293,6 +293,30 @@ struct ElementKinematics {
     a: [Vector3<f64>; 2],
     omega: [Vector3<f64>; 2],
     alpha: [Vector3<f64>; 2],
+}
+
+/// An element's parts of its stations' frame rates: ψ~ and ψ~² for ψ = log(R_Aᵀ R_B), θ² and
+/// T⁻¹(ψ)'s coefficient α(θ²), and R(ψ)ᵀ = R_Bᵀ R_A.
+struct FrameParts {
+    k: Matrix3<f64>,
+    k2: Matrix3<f64>,
+    theta2: f64,
+    alpha: f64,
+    r_rel_t: Matrix3<f64>,
+}
+
+impl FrameParts {
+    fn new(rel: &Vector3<f64>, ra: &Matrix3<f64>, rb: &Matrix3<f64>) -> Self {
+        let k = skew(rel);
+        let theta2 = rel.norm_squared();
+        Self {
+            k,
+            k2: k * k,
+            theta2,
+            alpha: so3_alpha(theta2),
+            r_rel_t: rb.transpose() * ra,
+        }
+    }
 }
 
 impl ElementKinematics {
@@ -333,19 +357,23 @@ impl ElementKinematics {
     fn station(&mut self, st: &Station, with_frame_rate: bool) -> Kinematics {
         let (wa, wb) = (1.0 - st.xi, st.xi);
         let (rot, frame_rate) = if with_frame_rate {
-            let (part, tangent) = so3_exp_and_tangent(&(self.rel * st.xi));
+            let xi = st.xi;
+            let (part, c1, c2) = so3_exp_and_tangent_coefficients(&(self.rel * xi));
             let rs: UnitQuaternion<f64> = self.ra * part;
             let rot = rs.to_rotation_matrix().into_inner();
             let (rel, [ra, rb]) = (self.rel, self.rot);
-            // R(ψ) = R_Aᵀ R_B, so T⁻¹(ψ) R(ψ)ᵀ = T⁻¹(ψ) R_Bᵀ R_A.
-            let [tangent_inv_rel, tangent_inv_r_rel_t] =
-                *self.frame_parts.get_or_insert_with(|| {
-                    let t = so3_tangent_inv(&rel);
-                    [t, t * rb.transpose() * ra]
-                });
-            // R_s R(ξψ)ᵀ = R_A, so M_A = R_A − R_s ξT(ξψ) T⁻¹(ψ) R(ψ)ᵀ and M_B = R_s ξT(ξψ) T⁻¹(ψ).
-            let lead = rot * (tangent * st.xi);
-            let frame_rate = [ra - lead * tangent_inv_r_rel_t, lead * tangent_inv_rel];
+            let parts = self
+                .frame_parts
+                .get_or_insert_with(|| FrameParts::new(&rel, &ra, &rb));
+            // M_B = R_s ξ T(ξψ) T⁻¹(ψ) and, as R_s R(ξψ)ᵀ = R_A, M_A = R_A − M_B R(ψ)ᵀ. T(ξψ) =
+            // I − c1ξψ~ + c2ξ²ψ~² and T⁻¹(ψ) = I + ½ψ~ + αψ~² are polynomials in ψ~, and
+            // ψ~³ = −θ²ψ~, so their product is I + p1ψ~ + p2ψ~².
+            let (a, t2) = (parts.alpha, parts.theta2);
+            let q = 1.0 - a * t2;
+            let p1 = 0.5 - c1 * xi * q - 0.5 * c2 * xi * xi * t2;
+            let p2 = a - 0.5 * c1 * xi + c2 * xi * xi * q;
+            let m_b = rot * ((Matrix3::identity() + p1 * parts.k + p2 * parts.k2) * xi);
+            let frame_rate = [ra - m_b * parts.r_rel_t, m_b];
             (rot, frame_rate)
         } else {
             let rs: UnitQuaternion<f64> = self.ra * so3_exp(&(self.rel * st.xi));

@@ -155,9 +155,10 @@ pub fn inverse_tangent_coefficients(s: f64) -> (f64, f64, f64, f64) {
     }
 }
 
-/// α(θ) = (1 − (θ/2)cot(θ/2))/θ², the ψ~² coefficient of the SO(3) inverse tangent.
+/// α(θ) = (1 − (θ/2)cot(θ/2))/θ², the ψ~² coefficient of the SO(3) inverse tangent, as a function
+/// of s = θ².
 #[inline]
-fn so3_alpha(s: f64) -> f64 {
+pub fn so3_alpha(s: f64) -> f64 {
     let (a, b, _, _) = inverse_tangent_coefficients(s);
     a - b * s
 }
@@ -170,25 +171,29 @@ pub fn so3_tangent(psi: &Vector3<f64>) -> Matrix3<f64> {
 /// exp(ψ) and T(ψ) together: below θ = 1 from power series in θ² (as `so3_exp`), above it from
 /// one sine and cosine of θ/2: 1 − cos θ = 2 sin²(θ/2) and sin θ = 2 sin(θ/2) cos(θ/2).
 pub fn so3_exp_and_tangent(psi: &Vector3<f64>) -> (UnitQuaternion<f64>, Matrix3<f64>) {
-    let s = psi.norm_squared();
+    let (q, c1, c2) = so3_exp_and_tangent_coefficients(psi);
     let k = skew(psi);
+    (q, Matrix3::identity() - c1 * k + c2 * k * k)
+}
+
+/// exp(ψ) and the coefficients of T(ψ) = I − c1 ψ~ + c2 ψ~²: c1 = (1 − cos θ)/θ² and
+/// c2 = (θ − sin θ)/θ³, for callers that combine T with other polynomials in ψ~.
+pub fn so3_exp_and_tangent_coefficients(psi: &Vector3<f64>) -> (UnitQuaternion<f64>, f64, f64) {
+    let s = psi.norm_squared();
     if s < SERIES_ANGLE * SERIES_ANGLE {
-        let (c1, c2) = (
-            series_sum(&VERSINE_OVER_S, s),
-            series_sum(&SINE_DEFECT_OVER_S, s),
-        );
         return (
             half_angle_quaternion(psi, s),
-            Matrix3::identity() - c1 * k + c2 * k * k,
+            series_sum(&VERSINE_OVER_S, s),
+            series_sum(&SINE_DEFECT_OVER_S, s),
         );
     }
     let t = s.sqrt();
     let (sh, ch) = (0.5 * t).sin_cos();
-    let (c1, c2) = (2.0 * sh * sh / s, (t - 2.0 * sh * ch) / (s * t));
     let v = psi * (sh / t);
     (
         UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(ch, v.x, v.y, v.z)),
-        Matrix3::identity() - c1 * k + c2 * k * k,
+        2.0 * sh * sh / s,
+        (t - 2.0 * sh * ch) / (s * t),
     )
 }
 
