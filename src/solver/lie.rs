@@ -68,8 +68,8 @@ const VERSINE_OVER_S: [f64; 10] = trig_series(2, 1.0, 1.0);
 /// (θ − sin θ)/θ³ = Σ (−1)ᵏ sᵏ/(2k+3)!.
 const SINE_DEFECT_OVER_S: [f64; 10] = trig_series(3, 1.0, 1.0);
 
-/// Σ c_k sᵏ by Estrin's scheme: the pairs and powers are independent, so the dependency chain is
-/// four multiply-adds long instead of Horner's nine.
+/// Σ c_k sᵏ by Estrin's scheme: the pairs and powers are independent, so the longest dependency
+/// chain is five operations (s², s⁴, s⁸, then two multiply-adds) instead of Horner's nine.
 #[inline]
 fn series_sum(c: &[f64; 10], s: f64) -> f64 {
     let s2 = s * s;
