@@ -61,17 +61,8 @@ pub struct SectionLoads {
 }
 
 /// What drives the Peters wake states (docs/aero.md, "Wake forcing").
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Default,
-    serde::Serialize,
-    serde::Deserialize,
-    utoipa::ToSchema,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum WakeForcing {
     /// Peters' linear theory: the 3/4-chord normal velocity w₃/₄, i.e. the bound circulation of a

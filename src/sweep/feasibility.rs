@@ -20,7 +20,8 @@ pub struct PointThrust {
     pub weight_g: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
     /// Thrust exceeds the weight plus the required margin.
@@ -31,10 +32,11 @@ pub enum Verdict {
     Insufficient,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct PointFeasibility {
     pub point_id: i64,
-    #[schema(value_type = Object)]
+    #[cfg_attr(feature = "service", schema(value_type = Object))]
     pub params: BTreeMap<String, Value>,
     pub thrust_gf: f64,
     pub weight_g: f64,
@@ -49,15 +51,16 @@ pub struct PointFeasibility {
 }
 
 /// Where thrust crosses the required thrust along one parameter.
-#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Threshold {
     pub parameter: String,
     /// The other varied parameters' values on this line of the sweep.
-    #[schema(value_type = Object)]
+    #[cfg_attr(feature = "service", schema(value_type = Object))]
     pub at: BTreeMap<String, Value>,
     pub value: f64,
     /// `rising`: thrust exceeds the requirement above `value` (e.g. the minimum frequency to climb).
-    #[schema(value_type = String)]
+    #[cfg_attr(feature = "service", schema(value_type = String))]
     pub direction: &'static str,
 }
 

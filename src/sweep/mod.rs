@@ -57,13 +57,14 @@ impl SweepError {
 }
 
 /// The base design: a vehicle config by name (configs/vehicles/NAME.toml) or an inline design.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(untagged)]
 pub enum BaseDesign {
     /// A file name in configs/vehicles without `.toml`, e.g. `"seed"`.
     Named(String),
     /// Design fields over the seed's values.
-    #[schema(value_type = Object)]
+    #[cfg_attr(feature = "service", schema(value_type = Object))]
     Inline(Box<Map<String, Value>>),
 }
 
@@ -74,11 +75,12 @@ impl Default for BaseDesign {
 }
 
 /// The values one parameter takes.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(untagged)]
 pub enum Levels {
     /// The values themselves: numbers, or names (`vein_layout`), or booleans (`rigid_wing`).
-    #[schema(value_type = Vec<Object>)]
+    #[cfg_attr(feature = "service", schema(value_type = Vec<Object>))]
     List(Vec<Value>),
     /// `count` values evenly from `start` to `stop`, both included.
     Count { start: f64, stop: f64, count: usize },
@@ -87,7 +89,8 @@ pub enum Levels {
 }
 
 /// How the levels are combined.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Doe {
     /// Every combination of every parameter's levels.
@@ -100,7 +103,8 @@ pub enum Doe {
 }
 
 /// A sweep as submitted (`POST /api/sweeps`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SweepRequest {
     pub name: String,
@@ -108,7 +112,7 @@ pub struct SweepRequest {
     pub base: BaseDesign,
     /// Design fields set on the base before varying.
     #[serde(default)]
-    #[schema(value_type = Object)]
+    #[cfg_attr(feature = "service", schema(value_type = Object))]
     pub overrides: Map<String, Value>,
     #[serde(default)]
     pub vary: BTreeMap<String, Levels>,

@@ -12,7 +12,8 @@ use crate::vehicle::VehicleError;
 
 /// A vein: where it leaves the root (fraction of the root chord behind the leading edge) and its
 /// angle from the span axis towards the trailing edge.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Vein {
     pub root_chord_fraction: f64,
@@ -20,7 +21,8 @@ pub struct Vein {
 }
 
 /// The vein layout: a named preset or the veins themselves.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(untagged)]
 pub enum VeinLayout {
     Preset(String),
@@ -30,7 +32,8 @@ pub enum VeinLayout {
 /// Names accepted as `vein_layout` presets.
 pub const VEIN_PRESETS: [&str; 2] = ["three_region", "none"];
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct Design {
     pub name: String,
