@@ -215,7 +215,7 @@ fn validate(config: &std::path::Path, out_dir: &std::path::Path, threads: usize)
     use flapsweep::vehicle::simulate::{low_pass, simulate, VehicleResult};
     let text = read_deck(config)?;
     let base = Design::from_toml(&text).with_context(|| format!("in {}", config.display()))?;
-    // physics.md Gaps 13: the 12 sweep frequencies; §12: the climb study.
+    // docs/physics.md Gaps 13: the 12 sweep frequencies; §12: the climb study.
     let sweep: Vec<f64> = (0..12).map(|i| 9.0 + 4.5 * i as f64 / 11.0).collect();
     let climb: Vec<f64> = (0..7).map(|i| 12.5 + 0.5 * i as f64).collect();
     let mut jobs: Vec<(f64, bool)> = sweep

@@ -8,7 +8,7 @@ use flapsweep::aero::peters::PetersInflow;
 use flapsweep::aero::section::{SectionData, WakeForcing};
 use flapsweep::aero::simulate::{run, SectionCase, SectionHistory, Signal};
 
-/// Theodorsen's function C(k) = F + iG, from physics.md §4 (Hankel functions, scipy), which agrees
+/// Theodorsen's function C(k) = F + iG, from docs/physics.md §4 (Hankel functions, scipy), which agrees
 /// with the classical tables (e.g. Bisplinghoff, Ashley & Halfman, Aeroelasticity, Table 5-1).
 const THEODORSEN: [(f64, f64, f64); 4] = [
     (0.1, 0.8319, -0.1723),

@@ -1,4 +1,4 @@
-//! The seed vehicle against the paper's numbers (physics.md §12; docs/validation.md). One
+//! The seed vehicle against the paper's numbers (docs/physics.md §12; docs/validation.md). One
 //! parameter, the stroke amplitude, is calibrated on the 10.6 Hz thrust; every other band is a
 //! prediction. Bands the model does not reach are `#[ignore]`d with the reason, as the issue asks,
 //! not forced by tuning.
@@ -46,7 +46,7 @@ fn maxima_per_half_stroke(r: &VehicleResult) -> Vec<usize> {
 /// 14 Hz: the flexible wing out-lifts the rigid one by the paper's 23.05/18.69 = 1.23 ± 0.08; the
 /// flexible tip deflects by millimetres while the rigid one stays within 1e-2 mm of rigid flapping;
 /// the flexible tip's angular velocity has at least two maxima per half stroke, the rigid wing's
-/// one (physics.md §12, items 2 and 5). The rigid wing's rod is part of its hub, so its tip
+/// one (docs/physics.md §12, items 2 and 5). The rigid wing's rod is part of its hub, so its tip
 /// displacement is zero and its angular velocity the prescribed flapping rate by construction:
 /// those two checks guard the reading of the rigid model, the contrast is the flexible wing's.
 #[test]
@@ -126,9 +126,9 @@ fn seed_runs(cases: &[(f64, bool)]) -> Vec<VehicleResult> {
     on_two_threads(cases, |&(f, rigid)| seed_at(f, rigid))
 }
 
-/// The 9–13.5 Hz sweep, 12 points (physics.md Gaps 13): flexible thrust rises monotonically, the
+/// The 9–13.5 Hz sweep, 12 points (docs/physics.md Gaps 13): flexible thrust rises monotonically, the
 /// rigid wing is below the flexible one at every frequency, and the gap grows with frequency (the
-/// last point's gap larger than the first's; physics.md §12 item 3).
+/// last point's gap larger than the first's; docs/physics.md §12 item 3).
 #[test]
 fn frequency_sweep_flexible_above_rigid() {
     let freqs: Vec<f64> = (0..12).map(|i| 9.0 + 4.5 * i as f64 / 11.0).collect();
@@ -153,7 +153,7 @@ fn frequency_sweep_flexible_above_rigid() {
 }
 
 /// Climb: over 12.5–15.5 Hz in 0.5 Hz steps thrust crosses the vehicle's 23.2 g between 13.5 and
-/// 14.5 Hz (physics.md §12 item 4).
+/// 14.5 Hz (docs/physics.md §12 item 4).
 #[test]
 fn climb_crosses_the_weight_near_14_hz() {
     let freqs: Vec<f64> = (0..7).map(|i| 12.5 + 0.5 * i as f64).collect();
@@ -184,7 +184,7 @@ fn control_moments(cases: &[(&str, f64)]) -> Vec<[f64; 3]> {
     })
 }
 
-/// Trailing-edge control (physics.md Gaps 11–12): inputs of 3° and 15° move the axis's mean moment
+/// Trailing-edge control (docs/physics.md Gaps 11–12): inputs of 3° and 15° move the axis's mean moment
 /// the same way and −9° the other way (consistent sign); roll and yaw respond nearly linearly, the
 /// 15° change within 20 % of five times the 3° one.
 #[test]

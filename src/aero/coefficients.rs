@@ -201,7 +201,7 @@ impl CoefficientModel for TableModel {
 mod tests {
     use super::*;
 
-    /// physics.md §3 sanity values: α = 0°: C_D = 0.39; α = 45°: C_L = 1.80, C_D = 1.70.
+    /// docs/physics.md §3 sanity values: α = 0°: C_D = 0.39; α = 45°: C_L = 1.80, C_D = 1.70.
     #[test]
     fn dickinson_sanity_values() {
         let c45 = Dickinson.coefficients(45f64.to_radians());

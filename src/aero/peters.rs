@@ -289,7 +289,7 @@ impl PetersInflow {
 mod tests {
     use super::*;
 
-    /// Coefficients and limits listed in physics.md §4: N = 4 gives b = [12, −30, 20, −1] and
+    /// Coefficients and limits listed in docs/physics.md §4: N = 4 gives b = [12, −30, 20, −1] and
     /// c = [2, 1, 2/3, ½]; ½bᵀA⁻¹c = 0.487 at N = 4 and 0.49995 at N = 8 (→ C(∞) = ½).
     #[test]
     fn constants_match_the_published_values() {

@@ -1,7 +1,7 @@
 //! The 2D section model: given the section's motion relative to the air and its inflow states,
 //! the aerodynamic force at the quarter chord and the moment about it, with their derivatives.
 //!
-//! Circulatory part (the hybrid of physics.md §6): the 3/4-chord normal velocity w₃/₄ is corrected
+//! Circulatory part (the hybrid of docs/physics.md §6): the 3/4-chord normal velocity w₃/₄ is corrected
 //! by the Peters induced inflow λ0; the coefficient model is evaluated at α = atan2(w₃/₄ − λ0, u0)
 //! with V² = u0² + (w₃/₄ − λ0)², lift normal and drag along that effective flow, acting at c/4.
 //! Non-circulatory part (apparent mass, Peters 2008): πρb² ẇ0 normal to the chord at midchord and

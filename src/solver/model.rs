@@ -695,9 +695,6 @@ impl JointKind {
 mod tests {
     use super::{skew, HingeStop, Matrix3, NodeInertia, UnitQuaternion, Vector3};
 
-    /// The stop moment is odd, vanishes inside the stops to O(ε²/φ_s), grows as k(|φ| − φ_s) well
-    /// beyond them (exact limits of s(x) → 0 and s(x) → x), and its reported derivative matches
-    /// central differences (1e-7 relative).
     /// `moved` against point masses: m at q in the old frame is m at p + Rq in the new one, whose
     /// inertia is −m[p + Rq]×² by definition; a body about its own centre moved by the offset is
     /// `from_centre` (parallel axes). Exact up to rounding, 1e-15 relative.
@@ -743,6 +740,9 @@ mod tests {
         assert_eq!((half.mass, half.inertia), (0.2, cg * 0.5));
     }
 
+    /// The stop moment is odd, vanishes inside the stops to O(ε²/φ_s), grows as k(|φ| − φ_s) well
+    /// beyond them (exact limits of s(x) → 0 and s(x) → x), and its reported derivative matches
+    /// central differences (1e-7 relative).
     #[test]
     fn hinge_stop_limits_and_derivative() {
         let stop = HingeStop {

@@ -1,4 +1,4 @@
-//! Design → multibody model: the paper's vehicle on its load cell (physics.md §1).
+//! Design → multibody model: the paper's vehicle on its load cell (docs/physics.md §1).
 //!
 //! Axes: x forward, y to the right, z up; the vehicle reference point (its mass centre) is the
 //! origin and is fixed (the load-cell test). Per wing (the left one mirrors the right):
@@ -25,7 +25,7 @@
 //! The wing's chord hangs along −z at rest (section axis 2 from the leading to the trailing edge),
 //! so the geometric angle of attack is 90° minus the pitch about the leading edge.
 //!
-//! Control (physics.md Gaps 11–12): a rod turned by δ moves the root trailing edge by r_op sin δ,
+//! Control (docs/physics.md Gaps 11–12): a rod turned by δ moves the root trailing edge by r_op sin δ,
 //! a root twist β = atan(r_op sin δ / c_root). Pitch turns the two rods as mirror images (a
 //! constant β, the left wing's the mirror of the right's); yaw turns them oppositely (constant β,
 //! anti-mirrored); roll modulates an anti-mirrored twist with the stroke, β(t) = β_roll cos 2πft
@@ -469,7 +469,7 @@ pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
             name: format!("{tag} wing"),
             stations,
             inflow_states: d.inflow_states,
-            // physics.md Gaps 15: u_eff ≥ 0.05 U_tip.
+            // docs/physics.md Gaps 15: u_eff ≥ 0.05 U_tip.
             wake_speed_floor: 0.05 * tip_speed,
             wake_forcing: d.wake_forcing,
         };

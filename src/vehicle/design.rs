@@ -1,5 +1,5 @@
 //! The design of a flapping-wing vehicle: every parameter a sweep can vary, with units in the
-//! field names, the seed vehicle's values as defaults (physics.md §1, §2 and its Gaps table), and
+//! field names, the seed vehicle's values as defaults (docs/physics.md §1, §2 and its Gaps table), and
 //! validation that names the field, its value and the allowed range.
 //!
 //! `Design::with_overrides` sets any field by its name from a JSON value (what `--set` and the
@@ -345,7 +345,7 @@ impl Design {
             crate::aero::peters::MAX_STATES,
         )?;
         // Below about 200 steps per cycle the passive pitch at stroke reversal (the wing turning
-        // over in a few per cent of the period) is not resolved and the run diverges (physics.md
+        // over in a few per cent of the period) is not resolved and the run diverges (docs/physics.md
         // Gaps 18 asks for at least 200).
         count("steps_per_cycle", self.steps_per_cycle, 200, 100_000)?;
         count("min_cycles", self.min_cycles, 2, 1000)?;
@@ -361,7 +361,7 @@ impl Design {
             VeinLayout::Preset(name) if name == "none" => Vec::new(),
             // Three radial veins leaving the root at ¼, ½ and ¾ chord and meeting the trailing edge
             // near ⅓, ⅔ and 0.9 of the span (for the seed planform), so that the root third
-            // crosses three veins, the middle third two and the outer third one (physics.md Gaps 7).
+            // crosses three veins, the middle third two and the outer third one (docs/physics.md Gaps 7).
             VeinLayout::Preset(_) => vec![
                 Vein {
                     root_chord_fraction: 0.25,

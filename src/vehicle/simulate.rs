@@ -5,7 +5,7 @@
 //! `max_cycles` with a warning. Outputs are those of the last cycle:
 //!
 //! - thrust: the z component (stroke-plane normal) of the aerodynamic force on both wings, in gf
-//!   (1 gf = 9.80665e-3 N), physics.md Gaps 21; the load cell's mean is the same, since the wings'
+//!   (1 gf = 9.80665e-3 N), docs/physics.md Gaps 21; the load cell's mean is the same, since the wings'
 //!   inertial forces average to zero over a periodic cycle;
 //! - roll, pitch and yaw moments: the aerodynamic moment about the vehicle reference point about
 //!   x (forward), y (right) and z (up), N·mm;
@@ -175,7 +175,7 @@ pub fn system_of(vm: &mut VehicleModel) -> (System, Vec<SharedOutputs>) {
     (System::new(vm.model.clone(), providers), shared)
 }
 
-/// The time integration of a design: Δt = T/steps_per_cycle, ρ∞ = 0.7 (physics.md Gaps 17).
+/// The time integration of a design: Δt = T/steps_per_cycle, ρ∞ = 0.7 (docs/physics.md Gaps 17).
 /// Newton stops at an (estimated) error of 1e-8 of the model size or 1e-8 rad: the 31 validation
 /// points are the same to 0.001 gf as at 1e-9, and four orders of magnitude below the time
 /// step's error (T/300 and T/400 differ by about 3e-4; docs/validation.md).

@@ -3,7 +3,7 @@
 //! leading-edge rod, about the rod axis (the beam's reference line).
 //!
 //! Each part is a thin rectangle (or the thin circular sleeve) with its own modulus, shear modulus
-//! and density; the section's properties are the sums of physics.md §8, taken about the reference
+//! and density; the section's properties are the sums of docs/physics.md §8, taken about the reference
 //! point with the parallel-axis terms, so axial–bending coupling (the tension centre behind the rod)
 //! and the mass-centre offset come out as off-diagonal terms instead of being dropped:
 //!
@@ -19,7 +19,7 @@
 //! twists under load (r reaches the whole chord).
 //!
 //! Shear stiffnesses are G A with the thin-strip factor 5/6. This is the closed-form replacement
-//! for VABS the paper used (physics.md §8): exact for the idealised thin parts, blind to warping
+//! for VABS the paper used (docs/physics.md §8): exact for the idealised thin parts, blind to warping
 //! coupling and to the membrane's wrinkling.
 
 use nalgebra::{Matrix3, Matrix6, Vector6};
@@ -254,11 +254,10 @@ mod tests {
         assert_eq!((p.es_y, p.es_z, p.mass_centre_y), (0.0, 0.0, 0.0));
     }
 
-    /// physics.md §8's magnitudes: membrane 30 µm × 29 mm at 4 GPa gives EI_flap ≈ 2.6e-7 N·m²;
+    /// docs/physics.md §8's magnitudes: membrane 30 µm × 29 mm at 4 GPa gives EI_flap ≈ 2.6e-7 N·m²;
     /// one 1.0 × 0.2 mm carbon vein (70 GPa, G = 5 GPa) gives EI_flap ≈ 4.7e-5 N·m² about its own
-    /// centroid and GJ ≈ 1.3e-5 N·m² (2 % for the two-digit figures quoted there). §8's lag figure
-    /// does not survive a hand check and is replaced by it: 10 mm from the rod the vein's EI_lag is
-    /// EA·y² = 1.4e4 N · 1e-4 m² = 1.4 N·m² (§8 says 1.4e-3).
+    /// centroid and GJ ≈ 1.3e-5 N·m² (2 % for the two-digit figures quoted there), and 10 mm from
+    /// the rod the vein's EI_lag is EA·y² = 1.4e4 N · 1e-4 m² = 1.4 N·m² (a hand check).
     #[test]
     fn physics_reference_magnitudes() {
         let membrane = SectionProperties::of(
