@@ -116,7 +116,9 @@ fn static_rollup(c: &mut Criterion) {
         b.iter(|| {
             let mut system = System::new(md.model.clone(), Vec::new());
             let mut state = State::reference(&system.model);
-            black_box(solve_static(&mut system, &mut state, &settings, |_, _| {}).expect("roll-up"))
+            black_box(
+                solve_static(&mut system, &mut state, &settings, |_, _, _| {}).expect("roll-up"),
+            )
         })
     });
 }

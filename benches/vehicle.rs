@@ -17,7 +17,7 @@ use flapsweep::vehicle::simulate::{dynamic_settings, simulate, system_of};
 fn step_and_parts(c: &mut Criterion) {
     let design = Design::default();
     let mut vm = build(&design).expect("seed model");
-    let (mut system, _) = system_of(&mut vm);
+    let mut system = system_of(&mut vm);
     let mut state = State::reference(&system.model);
     let settings = dynamic_settings(&design);
     let mut integrator = Integrator::new(&mut system, &mut state, &settings).expect("start");

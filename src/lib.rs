@@ -35,8 +35,8 @@ pub mod prelude {
     pub use crate::deck::Deck;
     pub use crate::run::{run_deck, RunOutput};
     pub use crate::solver::analysis::{
-        solve_dynamic, solve_modal, solve_static, DynamicSettings, Integrator, Modes, NewtonSettings,
-        StaticSettings,
+        solve_dynamic, solve_modal, solve_static, DynamicSettings, Integrator, Modes,
+        NewtonSettings, StaticSettings,
     };
     pub use crate::solver::error::{ModelError, SolveError};
     pub use crate::solver::model::Model;

@@ -7,7 +7,7 @@ use std::time::Instant;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
-use crate::aero::surface::{LiftingSurface, StationOutput};
+use crate::aero::surface::LiftingSurface;
 use crate::deck::{Analysis, ModelDeck};
 use crate::solver::analysis::{solve_dynamic, solve_modal, solve_static, Diagnostics};
 use crate::solver::error::SolveError;
@@ -74,14 +74,13 @@ pub struct RunOutput {
     pub diagnostics: RunDiagnostics,
 }
 
-type SharedStations = std::sync::Arc<std::sync::Mutex<Vec<StationOutput>>>;
-
 struct Recorder<'a> {
     probes: &'a BTreeMap<String, usize>,
     reference: Vec<(Vector3<f64>, UnitQuaternion<f64>)>,
     steps: Vec<f64>,
     histories: BTreeMap<String, ProbeHistory>,
-    aero: Vec<(String, SharedStations, usize)>,
+    /// Aero probes: name, the surface's index among the system's providers, the station.
+    aero: Vec<(String, usize, usize)>,
     aero_histories: BTreeMap<String, AeroProbeHistory>,
 }
 
@@ -134,7 +133,7 @@ impl<'a> Recorder<'a> {
         }
     }
 
-    fn record(&mut self, step: f64, state: &State) {
+    fn record(&mut self, step: f64, system: &System, state: &State) {
         self.steps.push(step);
         for (name, &node) in self.probes {
             let h = self.histories.get_mut(name).expect("history per probe");
@@ -146,14 +145,16 @@ impl<'a> Recorder<'a> {
             h.displacement.push((x - x0).into());
             h.rotation.push(rot.into());
         }
-        for (name, shared, station) in &self.aero {
+        for (name, provider, station) in &self.aero {
             let h = self
                 .aero_histories
                 .get_mut(name)
                 .expect("history per aero probe");
-            let out = match shared.lock() {
-                Ok(g) => g[*station],
-                Err(p) => p.into_inner()[*station],
+            let Some(&out) = system
+                .provider::<LiftingSurface>(*provider)
+                .and_then(|s| s.outputs().get(*station))
+            else {
+                continue;
             };
             h.alpha_deg.push(out.alpha.to_degrees());
             h.lambda0.push(out.lambda0);
@@ -172,7 +173,7 @@ pub fn run_deck(
 ) -> Result<RunOutput, SolveError> {
     let start = Instant::now();
     let mut providers = providers;
-    let mut shared = Vec::new();
+    let mut surface_index = Vec::new();
     for s in &deck.surfaces {
         let model = s.coefficients.build(&s.spec.name).map_err(|e| {
             SolveError::Model(crate::solver::error::ModelError::invalid(
@@ -184,7 +185,7 @@ pub fn run_deck(
             LiftingSurface::new(s.spec.clone(), deck.air.clone(), model).map_err(|e| {
                 SolveError::Model(crate::solver::error::ModelError::invalid(&s.spec.name, e))
             })?;
-        shared.push(surface.shared_outputs());
+        surface_index.push(providers.len());
         providers.push(Box::new(surface));
     }
     let mut system = System::new(deck.model.clone(), providers);
@@ -193,7 +194,7 @@ pub fn run_deck(
     for (name, &(k, station)) in &deck.aero_probes {
         recorder
             .aero
-            .push((name.clone(), shared[k].clone(), station));
+            .push((name.clone(), surface_index[k], station));
         recorder.aero_histories.insert(
             name.clone(),
             AeroProbeHistory {
@@ -205,8 +206,8 @@ pub fn run_deck(
     let mut modes = None;
     let (name, diag): (&str, Diagnostics) = match &deck.analysis {
         Analysis::Static(settings) => {
-            let d = solve_static(&mut system, &mut state, settings, |f, s| {
-                recorder.record(f, s);
+            let d = solve_static(&mut system, &mut state, settings, |f, system, s| {
+                recorder.record(f, system, s);
                 progress(f);
             })?;
             ("static", d)
@@ -218,9 +219,9 @@ pub fn run_deck(
             let mut count = 0usize;
             let every = *output_every;
             let t_end = settings.t_end;
-            let d = solve_dynamic(&mut system, &mut state, settings, |t, s| {
+            let d = solve_dynamic(&mut system, &mut state, settings, |t, system, s| {
                 if count % every == 0 {
-                    recorder.record(t, s);
+                    recorder.record(t, system, s);
                 }
                 count += 1;
                 progress(t / t_end);
@@ -234,9 +235,12 @@ pub fn run_deck(
             let mut d = Diagnostics::default();
             let time = about_static.map(|s| s.time).unwrap_or(0.0);
             if let Some(settings) = about_static {
-                d = solve_static(&mut system, &mut state, settings, |f, _| progress(0.5 * f))?;
+                d = solve_static(&mut system, &mut state, settings, |f, _, _| {
+                    progress(0.5 * f)
+                })?;
             }
-            recorder.record(if about_static.is_some() { 1.0 } else { 0.0 }, &state);
+            let load_factor = if about_static.is_some() { 1.0 } else { 0.0 };
+            recorder.record(load_factor, &system, &state);
             let m = solve_modal(&mut system, &state, *count, time, about_static.is_some())?;
             let mut shapes = BTreeMap::new();
             for (probe, &node) in &deck.probes {

@@ -31,11 +31,10 @@ fn revolving_wing_matches_quasi_steady_blade_element_theory() {
         s.coefficients.build("wing").expect("model"),
     )
     .expect("surface");
-    let stations = surface.shared_outputs();
     let mut system = System::new(md.model.clone(), vec![Box::new(surface)]);
     let mut state = State::reference(&system.model);
     let (mut sum_t, mut sum_q, mut count) = (0.0, 0.0, 0.0);
-    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
+    solve_dynamic(&mut system, &mut state, &settings, |t, _, s| {
         if t > 0.4 {
             sum_t += s.multipliers[2];
             sum_q += s.multipliers[5];
@@ -56,7 +55,11 @@ fn revolving_wing_matches_quasi_steady_blade_element_theory() {
     // Mid-span section: lift per span ½ρ(Ωr)²cC_L upward (+z), drag against the motion (−y).
     let (_, k) = md.aero_probes["mid"];
     let r = s.spec.stations[k].s;
-    let f = stations.lock().expect("station outputs")[k].force;
+    let f = system
+        .provider::<LiftingSurface>(0)
+        .expect("the surface is provider 0")
+        .outputs()[k]
+        .force;
     let q = 0.5 * rho * (omega * r).powi(2) * c;
     assert!(
         (f.z - q * cl).abs() < 5e-3 * q * cl,

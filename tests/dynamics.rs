@@ -34,7 +34,7 @@ fn undamped_vibration_conserves_energy() {
     let mut state = State::reference(&system.model);
     let mut energies = Vec::new();
     let mut peak_strain = 0.0f64;
-    solve_dynamic(&mut system, &mut state, &settings, |_, s| {
+    solve_dynamic(&mut system, &mut state, &settings, |_, _, s| {
         let strain = energy_model.strain_energy(s);
         peak_strain = peak_strain.max(strain);
         let work = force.dot(&(s.position[probe] - x0));
@@ -68,7 +68,7 @@ fn time_step_convergence_is_second_order() {
         };
         let mut system = System::new(md.model.clone(), Vec::new());
         let mut state = State::reference(&system.model);
-        solve_dynamic(&mut system, &mut state, &settings, |_, _| {}).expect("dynamic run");
+        solve_dynamic(&mut system, &mut state, &settings, |_, _, _| {}).expect("dynamic run");
         state.position[probe]
     };
     let reference = tip_at(1e-3 / 32.0);
@@ -114,7 +114,7 @@ fn pendulum_period(
     let mut system = System::new(model.clone(), Vec::new());
     let mut state = State::reference(&system.model);
     let mut history: Vec<(f64, f64)> = Vec::new();
-    solve_dynamic(&mut system, &mut state, settings, |t, s| {
+    solve_dynamic(&mut system, &mut state, settings, |t, _, s| {
         history.push((t, s.velocity[0][5]))
     })
     .expect("dynamic run");
@@ -160,7 +160,7 @@ fn prescribed_flapping_torque_and_reaction() {
     let mut worst_torque = 0.0f64;
     let mut worst_force = 0.0f64;
     let mut peak_torque = 0.0f64;
-    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
+    solve_dynamic(&mut system, &mut state, &settings, |t, _, s| {
         let phi = motion.angle(t);
         let (rate, accel) = motion.rate_and_acceleration(t);
         let angle = 2.0
@@ -211,7 +211,7 @@ fn sprung_revolute_oscillates_at_sqrt_k_over_j() {
     let mut system = System::new(md.model.clone(), Vec::new());
     let mut state = State::reference(&system.model);
     let mut worst = 0.0f64;
-    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
+    solve_dynamic(&mut system, &mut state, &settings, |t, _, s| {
         let q = s.rotation[0].quaternion();
         let theta = 2.0 * q.k.atan2(q.w);
         let exact = theta_static * (1.0 - (omega * t).cos());
@@ -268,7 +268,7 @@ fn stiffness_proportional_damping_ratio() {
     let mut system = System::new(md.model.clone(), Vec::new());
     let mut state = State::reference(&system.model);
     let mut y: Vec<(f64, f64)> = Vec::new();
-    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
+    solve_dynamic(&mut system, &mut state, &settings, |t, _, s| {
         y.push((t, s.position[probe].y))
     })
     .expect("dynamic run");
@@ -315,7 +315,7 @@ fn rotating_beam_centrifugal_stretch() {
     let mut system = System::new(md.model.clone(), Vec::new());
     let mut state = State::reference(&system.model);
     let mut stretch = Vec::new();
-    solve_dynamic(&mut system, &mut state, &settings, |t, s| {
+    solve_dynamic(&mut system, &mut state, &settings, |t, _, s| {
         if t > 3.0 {
             stretch.push(s.position[tip].norm() - 1.0);
         }

@@ -428,7 +428,7 @@ fn thin_strip_twist_stiffens_cubically() {
             tolerance: 1e-12,
         },
     };
-    solve_static(&mut system, &mut state, &settings, |_, _| {}).expect("static solve");
+    solve_static(&mut system, &mut state, &settings, |_, _, _| {}).expect("static solve");
     let twist = state.rotation[tip].scaled_axis().x;
     let kappa = twist / length;
     assert!(

@@ -135,8 +135,8 @@ pub struct LiftingSurface {
     lin: Vec<Linearization>,
     /// J⁻¹R, J⁻¹v1, J⁻¹v2 per station (3N each), from the latest evaluation.
     solved: Vec<f64>,
-    /// Station outputs of the latest evaluation, shared with whoever records probes.
-    outputs: std::sync::Arc<std::sync::Mutex<Vec<StationOutput>>>,
+    /// Station outputs of the latest evaluation.
+    outputs: Vec<StationOutput>,
     /// The coupled node pairs (row, column), sorted, and each station's four pair indices (AA,
     /// AB, BA, BB).
     pairs: Vec<(usize, usize)>,
@@ -423,10 +423,7 @@ impl LiftingSurface {
             start_nu_dot: zeros,
             lin: vec![Linearization::default(); count],
             solved: vec![0.0; 3 * n * count],
-            outputs: std::sync::Arc::new(std::sync::Mutex::new(vec![
-                StationOutput::default();
-                count
-            ])),
+            outputs: vec![StationOutput::default(); count],
             pairs: Vec::new(),
             station_blocks: Vec::new(),
             pair_sums: Vec::new(),
@@ -455,9 +452,11 @@ impl LiftingSurface {
         self
     }
 
-    /// A handle on the station outputs of the latest evaluation.
-    pub fn shared_outputs(&self) -> std::sync::Arc<std::sync::Mutex<Vec<StationOutput>>> {
-        self.outputs.clone()
+    /// The station outputs of the latest evaluation, one per station in `spec.stations`' order.
+    /// A surface moved into a [`System`](crate::solver::system::System) is read back through
+    /// `System::provider::<LiftingSurface>`.
+    pub fn outputs(&self) -> &[StationOutput] {
+        &self.outputs
     }
 
     /// Section motion of a station and the derivatives of its inputs (u0, w_qc, rate, w0_dot,
@@ -623,271 +622,40 @@ impl LoadProvider for LiftingSurface {
     }
 
     fn evaluate(&mut self, time: f64, state: &State, rate: f64, out: &mut AppliedLoads) {
-        let density = self.air.density;
         let want = out.want_jacobian;
-        let shared = self.outputs.clone();
-        let mut outputs = match shared.lock() {
-            Ok(guard) => guard,
-            Err(poisoned) => poisoned.into_inner(),
-        };
         if want {
             for sum in self.pair_sums.iter_mut() {
                 sum.fresh = true;
             }
         }
-        let n = self.inflow.len();
-        let modal = &self.inflow.modal;
-        let mut b_rate = [0.0; crate::aero::peters::MAX_STATES];
         let air = self.air.velocity_at(time);
         let mut element: Option<ElementKinematics> = None;
         let mut sums = ElementSums::new();
         for k in 0..self.spec.stations.len() {
-            let st = &self.spec.stations[k];
+            let nodes = self.spec.stations[k].nodes;
             // Stations run along the beam, so an element's are consecutive.
-            if element.as_ref().is_none_or(|e| e.nodes != st.nodes) {
-                element = Some(ElementKinematics::new(st.nodes, state));
+            if element.as_ref().is_none_or(|e| e.nodes != nodes) {
+                element = Some(ElementKinematics::new(nodes, state));
             }
             let Some(elem) = element.as_mut() else {
                 continue;
             };
-            // Linearise at every full evaluation, and whenever there is no linearisation of this
-            // step to keep (the first evaluation, or a new rate coefficient).
-            let frozen = self.lin[k].shift > 0.0 && self.lin[k].rate == rate;
-            let linearize = want || !frozen;
-            let kin = elem.station(st, linearize);
-            let rotations = elem.rot;
-            let b = st.semichord;
-            let states = k * n..(k + 1) * n;
-            let data = SectionData {
-                semichord: b,
-                air_density: density,
-                wake_forcing: self.spec.wake_forcing,
-            };
-            let (m, [e_s, e_t, e_n]) = Self::section_motion(st, &kin, air);
-            let w34 = m.w_qc + b * m.rate;
-            if rate == 0.0 {
-                // Statics: steady inflow for the current motion.
-                let (wf, _, _) = data.wake_forcing.velocity(self.model.as_ref(), m.u0, w34);
-                for (v, f) in self.nu[states.clone()].iter_mut().zip(modal.forcing.iter()) {
-                    *v = -f * wf;
-                }
-            }
-            let nu = &self.nu[states.clone()];
-            let induced = modal.induced(nu);
-            // Inflow equation R = B ν̇ + (u/b)(ν + f w_f) and its elimination with J = rB + (u/b)I:
-            // δν = −J⁻¹(R + (v1 du + v2 dw_f)), v1 = (ν + f w_f)/b, v2 = (u/b) f.
-            let (u_w, du_du0, du_dw34) = section::wake_speed(m.u0, w34, self.spec.wake_speed_floor);
-            modal.apply(&self.nu_dot[states.clone()], &mut b_rate[..n]);
-            let solved = &mut self.solved[3 * n * k..3 * n * (k + 1)];
-            let (jr, rest) = solved.split_at_mut(n);
-            let (jv1, jv2) = rest.split_at_mut(n);
-            let (value, alpha, lambda0, d_lambda0, linearization) = if linearize {
-                let dinp = Self::input_derivatives(st, &kin, air, [e_s, e_t, e_n], want);
-                let l = section::loads(&data, &self.inflow, self.model.as_ref(), &m, induced);
-                let (s, inv_b) = (u_w / b, b.recip());
-                let (wf, dwf_du0, dwf_dw34) = l.forcing;
-                let rows = jr.iter_mut().zip(jv1.iter_mut()).zip(jv2.iter_mut());
-                let given = b_rate[..n].iter().zip(nu).zip(modal.forcing.iter());
-                for (((r, v1_out), v2_out), ((&bn, &nu_i), &f)) in rows.zip(given) {
-                    let v1 = (nu_i + f * wf) * inv_b;
-                    *r = bn + u_w * v1;
-                    *v1_out = v1;
-                    *v2_out = s * f;
-                }
-                // J is regular: s > 0 (the wake speed is floored) and B's eigenvalues have σ > 0.
-                modal.solve_shifted_all(rate, s, [jr, jv1, jv2]);
-                let dw34_dg: Row = std::array::from_fn(|c| dinp[1][c] + dinp[2][c] * b);
-                let du_dg: Row =
-                    std::array::from_fn(|c| dinp[0][c] * du_du0 + dw34_dg[c] * du_dw34);
-                let dwf_dg: Row =
-                    std::array::from_fn(|c| dinp[0][c] * dwf_du0 + dw34_dg[c] * dwf_dw34);
-                // δλ0 = outputᵀδν = −outputᵀJ⁻¹R − (outputᵀJ⁻¹v1) du − (outputᵀJ⁻¹v2) dw_f, and du,
-                // dw_f combine the rows of u0, w_qc and rate: ∂λ0/∂g = Σ_i λ_i ∂(u0, w_qc, rate)_i/∂g.
-                let (p1, p2) = (modal.induced(jv1), modal.induced(jv2));
-                let dl0_dw34 = -(p1 * du_dw34 + p2 * dwf_dw34);
-                let dl0_dinputs = [-(p1 * du_du0 + p2 * dwf_du0), dl0_dw34, dl0_dw34 * b];
-                self.lin[k] = Linearization {
-                    du_dg,
-                    dw_dg: dwf_dg,
-                    rate,
-                    frame_rate: kin.frame_rate,
-                    shift: s,
-                    d_lambda0: l.d_lambda0,
-                };
-                (
-                    [l.force_t, l.force_n, l.moment],
-                    l.alpha,
-                    l.lambda0,
-                    l.d_lambda0,
-                    Some((l, dinp, dl0_dinputs)),
-                )
-            } else {
-                let l = section::load_values(&data, &self.inflow, self.model.as_ref(), &m, induced);
-                let lin = &self.lin[k];
-                let s = u_w / b;
-                let given = b_rate[..n].iter().zip(nu).zip(modal.forcing.iter());
-                for (r, ((&bn, &nu_i), &f)) in jr.iter_mut().zip(given) {
-                    *r = bn + s * (nu_i + f * l.forcing);
-                }
-                modal.solve_shifted(rate, lin.shift, jr);
-                (
-                    [l.force_t, l.force_n, l.moment],
-                    l.alpha,
-                    l.lambda0,
-                    lin.d_lambda0,
-                    None,
-                )
-            };
-            let dl0_const = -modal.induced(jr);
-            let eff: [f64; 3] = std::array::from_fn(|row| value[row] + d_lambda0[row] * dl0_const);
-            let width = st.width;
-            let force = (e_t * eff[0] + e_n * eff[1]) * width;
-            let moment = -e_s * eff[2] * width;
-            outputs[k] = StationOutput {
-                alpha,
-                lambda0,
-                force: e_t * value[0] + e_n * value[1],
-                moment: -e_s * value[2],
-                position: elem.position(st) + kin.rho,
-                velocity: kin.v_p,
-                angular_velocity: kin.omega,
-                width: st.width,
-            };
-            let total_moment = moment + kin.rho.cross(&force);
-            let weights = [1.0 - st.xi, st.xi];
-            let mut body_moments = [Vector3::zeros(); 2];
-            for ia in 0..2 {
-                let wi = weights[ia];
-                body_moments[ia] = rotations[ia].transpose() * total_moment * wi;
-                let f = force * wi;
-                out.force[st.nodes[ia]] += Vector6::new(
-                    f.x,
-                    f.y,
-                    f.z,
-                    body_moments[ia].x,
-                    body_moments[ia].y,
-                    body_moments[ia].z,
-                );
-            }
-            if let (true, Some((l, dinp, dl0_dinputs))) = (want, linearization) {
-                // ∂(F, M + ρ×F)/∂g = T D G: G stacks the inputs' g-derivatives and δλ0's (condensed
-                // over ν), D the section outputs' derivatives by them (per unit span), T takes the
-                // outputs to global force and moment about the reference line. δλ0's row is a
-                // combination of the first three, so D folds it into their coefficients; and the
-                // rows of u0, w_qc and rate depend on (v_s, ω_s, φ_s) only, rate_dot's on
-                // (α_s, φ_s) only (`input_derivatives`), so their products skip the other blocks.
-                // Plain row-major arrays: the products stream along the columns.
-                let mut dout = [[0.0; 15]; 3];
-                for (r, out_row) in dout.iter_mut().enumerate() {
-                    let d = &l.d_motion[r];
-                    let a: [f64; 3] =
-                        std::array::from_fn(|i| d[i] + l.d_lambda0[r] * dl0_dinputs[i]);
-                    let circulatory =
-                        |c: usize| a[0] * dinp[0][c] + a[1] * dinp[1][c] + a[2] * dinp[2][c];
-                    for (c, o) in out_row[..6].iter_mut().enumerate() {
-                        *o = circulatory(c);
-                    }
-                    for (c, o) in out_row[12..].iter_mut().enumerate() {
-                        *o = circulatory(12 + c);
-                    }
-                    for (o, v) in out_row.iter_mut().zip(&dinp[3]) {
-                        *o += d[3] * v;
-                    }
-                    for (o, v) in out_row[9..].iter_mut().zip(&dinp[4][9..]) {
-                        *o += d[4] * v;
-                    }
-                }
-                let (ft, fn_) = (e_t * width, e_n * width);
-                let (mt, mn, ms) = (kin.rho.cross(&ft), kin.rho.cross(&fn_), -e_s * width);
-                let mut dline = [[0.0; 15]; 6];
-                for (row, line) in dline.iter_mut().enumerate() {
-                    if row < 3 {
-                        let (t, n) = (ft[row], fn_[row]);
-                        for (c, o) in line.iter_mut().enumerate() {
-                            *o = t * dout[0][c] + n * dout[1][c];
-                        }
-                    } else {
-                        let (t, n, m) = (mt[row - 3], mn[row - 3], ms[row - 3]);
-                        for (c, o) in line.iter_mut().enumerate() {
-                            *o = t * dout[0][c] + n * dout[1][c] + m * dout[2][c];
-                        }
-                    }
-                }
-                // The output axes turn with φ, and so does the lever arm: δF = δφ×F and
-                // δ(M + ρ×F) = δφ×M + (δφ×ρ)×F + ρ×(δφ×F) = δφ×(M + ρ×F) (Jacobi's identity).
-                let phi_f = -skew(&force);
-                let phi_m = -skew(&total_moment);
-                for r in 0..3 {
-                    for c in 0..3 {
-                        dline[r][12 + c] += phi_f[(r, c)];
-                        dline[3 + r][12 + c] += phi_m[(r, c)];
-                    }
-                }
+            if let Some(rows) = self.station(k, elem, air, rate, want, &mut out.force) {
                 let slots = self.station_blocks[k];
-                let mut phi_by_node = [[[0.0; 3]; 6]; 2];
-                for (by_node, m) in phi_by_node.iter_mut().zip(&kin.frame_rate) {
-                    for (out_row, line) in by_node.iter_mut().zip(&dline) {
-                        let (x, y, z) = (line[12], line[13], line[14]);
-                        for (c, o) in out_row.iter_mut().enumerate() {
-                            *o = x * m[(0, c)] + y * m[(1, c)] + z * m[(2, c)];
-                        }
-                    }
-                }
                 if sums.slots != slots {
                     sums.flush(&mut self.pair_sums, slots);
                 }
-                sums.add(&dline, &phi_by_node, weights, &body_moments);
+                sums.add(
+                    &rows.lines,
+                    &rows.phi_by_node,
+                    rows.weights,
+                    &rows.body_moments,
+                );
             }
         }
         if want {
             sums.flush(&mut self.pair_sums, [usize::MAX; 4]);
-            for (&(i, j), sum) in self.pairs.iter().zip(self.pair_sums.iter_mut()) {
-                if std::mem::take(&mut sum.fresh) {
-                    // Every pair has stations, so this only keeps a stale sum from being used.
-                    *sum = PairSum {
-                        fresh: false,
-                        ..PairSum::default()
-                    };
-                }
-                let mut g = SMatrix::<f64, 6, 12>::from_fn(|r, c| sum.g[r][c]);
-                let mut phi = SMatrix::<f64, 6, 3>::from_fn(|r, c| sum.phi[r][c]);
-                let ri_t = state.rotation[i]
-                    .to_rotation_matrix()
-                    .into_inner()
-                    .transpose();
-                let rj = state.rotation[j].to_rotation_matrix().into_inner();
-                // Moment rows to node i's body frame.
-                let gm = ri_t * g.fixed_view::<3, 12>(3, 0);
-                g.fixed_view_mut::<3, 12>(3, 0).copy_from(&gm);
-                let pm = ri_t * phi.fixed_view::<3, 3>(3, 0);
-                phi.fixed_view_mut::<3, 3>(3, 0).copy_from(&pm);
-                let block = |k: usize| g.fixed_view::<6, 3>(0, 3 * k).into_owned();
-                let angular = |v: &Vector6<f64>| Vector3::new(v[3], v[4], v[5]);
-                let (om, om_dot) = (angular(&state.velocity[j]), angular(&state.acceleration[j]));
-                // ω_s and α_s are R_j times body components.
-                let (w_body, al_body) = (block(1) * rj, block(3) * rj);
-                let mut blk = LoadJacobian {
-                    row: i,
-                    col: j,
-                    dq: Matrix6::zeros(),
-                    dv: Matrix6::zeros(),
-                    da: Matrix6::zeros(),
-                };
-                blk.dv.fixed_view_mut::<6, 3>(0, 0).copy_from(&block(0));
-                blk.dv.fixed_view_mut::<6, 3>(0, 3).copy_from(&w_body);
-                blk.da.fixed_view_mut::<6, 3>(0, 0).copy_from(&block(2));
-                blk.da.fixed_view_mut::<6, 3>(0, 3).copy_from(&al_body);
-                // φ_s = Σ M_j δθ_j; ω_s and α_s turn with R_j: δ(RΩ) = −R Ω~ δθ.
-                blk.dq
-                    .fixed_view_mut::<6, 3>(0, 3)
-                    .copy_from(&(phi - w_body * skew(&om) - al_body * skew(&om_dot)));
-                if i == j {
-                    // Rᵢᵀ turning with node i: +(Rᵢᵀ M)~.
-                    let mut view = blk.dq.fixed_view_mut::<3, 3>(3, 3);
-                    view += skew(&sum.body_moment);
-                }
-                out.jacobian.push(blk);
-            }
+            self.push_pair_jacobians(state, &mut out.jacobian);
         }
     }
 
@@ -969,6 +737,371 @@ pub struct StripLayout<'a> {
     pub reference_chord_fraction: f64,
     /// +1: the upper normal is section axis 3; −1: its opposite (the chord is always axis 2).
     pub normal_sign: f64,
+}
+
+impl LiftingSurface {
+    /// One station of an evaluation: its kinematics, section loads and inflow solve, its output
+    /// record and its loads on the element's nodes (added to `force`); on a full evaluation
+    /// (`want`) also its derivative rows.
+    #[inline(always)]
+    fn station(
+        &mut self,
+        k: usize,
+        elem: &mut ElementKinematics,
+        air: (Vector3<f64>, Vector3<f64>),
+        rate: f64,
+        want: bool,
+        force: &mut [Vector6<f64>],
+    ) -> Option<StationRows> {
+        // Linearise at every full evaluation, and whenever there is no linearisation of this
+        // step to keep (the first evaluation, or a new rate coefficient).
+        let frozen = self.lin[k].shift > 0.0 && self.lin[k].rate == rate;
+        let linearize = want || !frozen;
+        let st = &self.spec.stations[k];
+        let kin = elem.station(st, linearize);
+        let (m, axes) = Self::section_motion(st, &kin, air);
+        let inputs = linearize.then(|| Self::input_derivatives(st, &kin, air, axes, want));
+        let loads = self.station_loads(k, &m, inputs.as_ref(), rate, &kin);
+        let [e_s, e_t, e_n] = axes;
+        let dl0_const = -self.inflow.modal.induced(self.inverse_residual(k));
+        let value = loads.value;
+        let eff: [f64; 3] = std::array::from_fn(|r| value[r] + loads.d_lambda0[r] * dl0_const);
+        let st = &self.spec.stations[k];
+        self.outputs[k] = StationOutput {
+            alpha: loads.alpha,
+            lambda0: loads.lambda0,
+            force: e_t * value[0] + e_n * value[1],
+            moment: -e_s * value[2],
+            position: elem.position(st) + kin.rho,
+            velocity: kin.v_p,
+            angular_velocity: kin.omega,
+            width: st.width,
+        };
+        let applied = StationForce::of(st, &kin, axes, eff);
+        let body_moments = applied.body_moments(&elem.rot);
+        applied.add_to_nodes(st, &body_moments, force);
+        match (want, loads.linearization, inputs) {
+            (true, Some((l, dl0_dinputs)), Some(dinp)) => Some(StationRows::of(
+                st,
+                &kin,
+                axes,
+                (&applied, body_moments),
+                (&l, &dinp, &dl0_dinputs),
+            )),
+            _ => None,
+        }
+    }
+
+    /// J⁻¹R of station `k`'s inflow equations, from its latest solve.
+    fn inverse_residual(&self, k: usize) -> &[f64] {
+        let n = self.inflow.len();
+        &self.solved[3 * n * k..3 * n * k + n]
+    }
+
+    /// Station `k`'s section loads for motion `m`, and the solve of its inflow equations
+    /// R = B ν̇ + (u/b)(ν + f w_f) with J = rB + (u/b)I: J⁻¹R always; with the input derivatives
+    /// `inputs` (a linearising evaluation) also J⁻¹v1 and J⁻¹v2, v1 = (ν + f w_f)/b,
+    /// v2 = (u/b) f, so that δν = −J⁻¹(R + v1 du + v2 dw_f), and the linearisation `correct` and
+    /// the residual-only evaluations use. In statics (`rate` 0) the states are first set to the
+    /// steady inflow of the current motion.
+    #[inline(always)]
+    fn station_loads(
+        &mut self,
+        k: usize,
+        m: &SectionMotion,
+        inputs: Option<&[Row; 5]>,
+        rate: f64,
+        kin: &Kinematics,
+    ) -> StationLoads {
+        let n = self.inflow.len();
+        let st = &self.spec.stations[k];
+        let b = st.semichord;
+        let data = SectionData {
+            semichord: b,
+            air_density: self.air.density,
+            wake_forcing: self.spec.wake_forcing,
+        };
+        let modal = &self.inflow.modal;
+        let states = k * n..(k + 1) * n;
+        let w34 = m.w_qc + b * m.rate;
+        if rate == 0.0 {
+            let (wf, _, _) = data.wake_forcing.velocity(self.model.as_ref(), m.u0, w34);
+            for (v, f) in self.nu[states.clone()].iter_mut().zip(modal.forcing.iter()) {
+                *v = -f * wf;
+            }
+        }
+        let nu = &self.nu[states.clone()];
+        let induced = modal.induced(nu);
+        let (u_w, du_du0, du_dw34) = section::wake_speed(m.u0, w34, self.spec.wake_speed_floor);
+        let mut b_rate = [0.0; crate::aero::peters::MAX_STATES];
+        modal.apply(&self.nu_dot[states], &mut b_rate[..n]);
+        let solved = &mut self.solved[3 * n * k..3 * n * (k + 1)];
+        let (jr, rest) = solved.split_at_mut(n);
+        let (jv1, jv2) = rest.split_at_mut(n);
+        let given = b_rate[..n].iter().zip(nu).zip(modal.forcing.iter());
+        let Some(dinp) = inputs else {
+            let l = section::load_values(&data, &self.inflow, self.model.as_ref(), m, induced);
+            let lin = &self.lin[k];
+            let s = u_w / b;
+            for (r, ((&bn, &nu_i), &f)) in jr.iter_mut().zip(given) {
+                *r = bn + s * (nu_i + f * l.forcing);
+            }
+            modal.solve_shifted(rate, lin.shift, jr);
+            return StationLoads {
+                value: [l.force_t, l.force_n, l.moment],
+                alpha: l.alpha,
+                lambda0: l.lambda0,
+                d_lambda0: lin.d_lambda0,
+                linearization: None,
+            };
+        };
+        let l = section::loads(&data, &self.inflow, self.model.as_ref(), m, induced);
+        let (s, inv_b) = (u_w / b, b.recip());
+        let (wf, dwf_du0, dwf_dw34) = l.forcing;
+        let rows = jr.iter_mut().zip(jv1.iter_mut()).zip(jv2.iter_mut());
+        for (((r, v1_out), v2_out), ((&bn, &nu_i), &f)) in rows.zip(given) {
+            let v1 = (nu_i + f * wf) * inv_b;
+            *r = bn + u_w * v1;
+            *v1_out = v1;
+            *v2_out = s * f;
+        }
+        // J is regular: s > 0 (the wake speed is floored) and B's eigenvalues have σ > 0.
+        modal.solve_shifted_all(rate, s, [jr, jv1, jv2]);
+        let dw34_dg: Row = std::array::from_fn(|c| dinp[1][c] + dinp[2][c] * b);
+        let du_dg: Row = std::array::from_fn(|c| dinp[0][c] * du_du0 + dw34_dg[c] * du_dw34);
+        let dwf_dg: Row = std::array::from_fn(|c| dinp[0][c] * dwf_du0 + dw34_dg[c] * dwf_dw34);
+        // δλ0 = outputᵀδν = −outputᵀJ⁻¹R − (outputᵀJ⁻¹v1) du − (outputᵀJ⁻¹v2) dw_f, and du,
+        // dw_f combine the rows of u0, w_qc and rate: ∂λ0/∂g = Σ_i λ_i ∂(u0, w_qc, rate)_i/∂g.
+        let (p1, p2) = (modal.induced(jv1), modal.induced(jv2));
+        let dl0_dw34 = -(p1 * du_dw34 + p2 * dwf_dw34);
+        let dl0_dinputs = [-(p1 * du_du0 + p2 * dwf_du0), dl0_dw34, dl0_dw34 * b];
+        self.lin[k] = Linearization {
+            du_dg,
+            dw_dg: dwf_dg,
+            rate,
+            frame_rate: kin.frame_rate,
+            shift: s,
+            d_lambda0: l.d_lambda0,
+        };
+        StationLoads {
+            value: [l.force_t, l.force_n, l.moment],
+            alpha: l.alpha,
+            lambda0: l.lambda0,
+            d_lambda0: l.d_lambda0,
+            linearization: Some((l, dl0_dinputs)),
+        }
+    }
+
+    /// The pairs' derivative sums as node-block Jacobians: moment rows to node i's body frame,
+    /// ω_s and α_s columns through R_j, and the φ-columns with the turning of R_j and Rᵢᵀ.
+    fn push_pair_jacobians(&mut self, state: &State, jacobian: &mut Vec<LoadJacobian>) {
+        for (&(i, j), sum) in self.pairs.iter().zip(self.pair_sums.iter_mut()) {
+            if std::mem::take(&mut sum.fresh) {
+                // Every pair has stations, so this only keeps a stale sum from being used.
+                *sum = PairSum {
+                    fresh: false,
+                    ..PairSum::default()
+                };
+            }
+            let mut g = SMatrix::<f64, 6, 12>::from_fn(|r, c| sum.g[r][c]);
+            let mut phi = SMatrix::<f64, 6, 3>::from_fn(|r, c| sum.phi[r][c]);
+            let ri_t = state.rotation[i]
+                .to_rotation_matrix()
+                .into_inner()
+                .transpose();
+            let rj = state.rotation[j].to_rotation_matrix().into_inner();
+            // Moment rows to node i's body frame.
+            let gm = ri_t * g.fixed_view::<3, 12>(3, 0);
+            g.fixed_view_mut::<3, 12>(3, 0).copy_from(&gm);
+            let pm = ri_t * phi.fixed_view::<3, 3>(3, 0);
+            phi.fixed_view_mut::<3, 3>(3, 0).copy_from(&pm);
+            let block = |k: usize| g.fixed_view::<6, 3>(0, 3 * k).into_owned();
+            let angular = |v: &Vector6<f64>| Vector3::new(v[3], v[4], v[5]);
+            let (om, om_dot) = (angular(&state.velocity[j]), angular(&state.acceleration[j]));
+            // ω_s and α_s are R_j times body components.
+            let (w_body, al_body) = (block(1) * rj, block(3) * rj);
+            let mut blk = LoadJacobian {
+                row: i,
+                col: j,
+                dq: Matrix6::zeros(),
+                dv: Matrix6::zeros(),
+                da: Matrix6::zeros(),
+            };
+            blk.dv.fixed_view_mut::<6, 3>(0, 0).copy_from(&block(0));
+            blk.dv.fixed_view_mut::<6, 3>(0, 3).copy_from(&w_body);
+            blk.da.fixed_view_mut::<6, 3>(0, 0).copy_from(&block(2));
+            blk.da.fixed_view_mut::<6, 3>(0, 3).copy_from(&al_body);
+            // φ_s = Σ M_j δθ_j; ω_s and α_s turn with R_j: δ(RΩ) = −R Ω~ δθ.
+            blk.dq
+                .fixed_view_mut::<6, 3>(0, 3)
+                .copy_from(&(phi - w_body * skew(&om) - al_body * skew(&om_dot)));
+            if i == j {
+                // Rᵢᵀ turning with node i: +(Rᵢᵀ M)~.
+                let mut view = blk.dq.fixed_view_mut::<3, 3>(3, 3);
+                view += skew(&sum.body_moment);
+            }
+            jacobian.push(blk);
+        }
+    }
+}
+
+/// One station's section loads in an evaluation: the loads per unit span before the inflow
+/// correction (t, n, moment), α and λ0, ∂loads/∂λ0, and on a linearising evaluation the section
+/// loads with their derivatives and δλ0's derivatives by (u0, w_qc, rate).
+struct StationLoads {
+    value: [f64; 3],
+    alpha: f64,
+    lambda0: f64,
+    d_lambda0: [f64; 3],
+    linearization: Option<(section::SectionLoads, [f64; 3])>,
+}
+
+/// A station's load on the reference line (global): the force, the moment about the reference
+/// line, and its shares on the element's two nodes (weights 1 − ξ and ξ; moments in each node's
+/// body frame).
+struct StationForce {
+    force: Vector3<f64>,
+    total_moment: Vector3<f64>,
+    weights: [f64; 2],
+}
+
+impl StationForce {
+    /// The strip's load from the corrected section loads `eff` (t, n, moment per unit span).
+    #[inline(always)]
+    fn of(
+        st: &Station,
+        kin: &Kinematics,
+        [e_s, e_t, e_n]: [Vector3<f64>; 3],
+        eff: [f64; 3],
+    ) -> Self {
+        let force = (e_t * eff[0] + e_n * eff[1]) * st.width;
+        let moment = -e_s * eff[2] * st.width;
+        Self {
+            force,
+            total_moment: moment + kin.rho.cross(&force),
+            weights: [1.0 - st.xi, st.xi],
+        }
+    }
+
+    /// The nodes' body moments (weighted).
+    #[inline(always)]
+    fn body_moments(&self, rotations: &[Matrix3<f64>; 2]) -> [Vector3<f64>; 2] {
+        std::array::from_fn(|ia| rotations[ia].transpose() * self.total_moment * self.weights[ia])
+    }
+
+    /// Adds the load to the element's nodes, with their `body_moments`.
+    #[inline(always)]
+    fn add_to_nodes(
+        &self,
+        st: &Station,
+        body_moments: &[Vector3<f64>; 2],
+        force: &mut [Vector6<f64>],
+    ) {
+        for (ia, m) in body_moments.iter().enumerate() {
+            let f = self.force * self.weights[ia];
+            force[st.nodes[ia]] += Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
+        }
+    }
+}
+
+/// One station's derivative rows, before they are summed into its node pairs:
+/// ∂(F, M + ρ×F)/∂g (global rows, g = (v_s, ω_s, a_s, α_s, φ_s)), the φ-part through each
+/// node's frame rate, the node weights and the nodes' body moments.
+struct StationRows {
+    lines: [[f64; 15]; 6],
+    phi_by_node: [[[f64; 3]; 6]; 2],
+    weights: [f64; 2],
+    body_moments: [Vector3<f64>; 2],
+}
+
+impl StationRows {
+    /// ∂(F, M + ρ×F)/∂g = T D G: G stacks the inputs' g-derivatives `dinp` and δλ0's (condensed
+    /// over ν), D the section outputs' derivatives by them (per unit span), T takes the outputs to
+    /// global force and moment about the reference line.
+    #[inline(always)]
+    fn of(
+        st: &Station,
+        kin: &Kinematics,
+        [e_s, e_t, e_n]: [Vector3<f64>; 3],
+        (applied, body_moments): (&StationForce, [Vector3<f64>; 2]),
+        (l, dinp, dl0_dinputs): (&section::SectionLoads, &[Row; 5], &[f64; 3]),
+    ) -> Self {
+        let dout = Self::section_rows(l, dinp, dl0_dinputs);
+        let width = st.width;
+        let (ft, fn_) = (e_t * width, e_n * width);
+        let (mt, mn, ms) = (kin.rho.cross(&ft), kin.rho.cross(&fn_), -e_s * width);
+        let mut lines = [[0.0; 15]; 6];
+        for (row, line) in lines.iter_mut().enumerate() {
+            if row < 3 {
+                let (t, n) = (ft[row], fn_[row]);
+                for (c, o) in line.iter_mut().enumerate() {
+                    *o = t * dout[0][c] + n * dout[1][c];
+                }
+            } else {
+                let (t, n, m) = (mt[row - 3], mn[row - 3], ms[row - 3]);
+                for (c, o) in line.iter_mut().enumerate() {
+                    *o = t * dout[0][c] + n * dout[1][c] + m * dout[2][c];
+                }
+            }
+        }
+        // The output axes turn with φ, and so does the lever arm: δF = δφ×F and
+        // δ(M + ρ×F) = δφ×M + (δφ×ρ)×F + ρ×(δφ×F) = δφ×(M + ρ×F) (Jacobi's identity).
+        let phi_f = -skew(&applied.force);
+        let phi_m = -skew(&applied.total_moment);
+        for r in 0..3 {
+            for c in 0..3 {
+                lines[r][12 + c] += phi_f[(r, c)];
+                lines[3 + r][12 + c] += phi_m[(r, c)];
+            }
+        }
+        let mut phi_by_node = [[[0.0; 3]; 6]; 2];
+        for (by_node, m) in phi_by_node.iter_mut().zip(&kin.frame_rate) {
+            for (out_row, line) in by_node.iter_mut().zip(&lines) {
+                let (x, y, z) = (line[12], line[13], line[14]);
+                for (c, o) in out_row.iter_mut().enumerate() {
+                    *o = x * m[(0, c)] + y * m[(1, c)] + z * m[(2, c)];
+                }
+            }
+        }
+        Self {
+            lines,
+            phi_by_node,
+            weights: applied.weights,
+            body_moments,
+        }
+    }
+
+    /// D G: the section loads' (t, n, moment) derivatives by g. δλ0's row is a combination of
+    /// the first three input rows, so D folds it into their coefficients; and the rows of u0,
+    /// w_qc and rate depend on (v_s, ω_s, φ_s) only, rate_dot's on (α_s, φ_s) only
+    /// (`input_derivatives`), so their products skip the other blocks. Plain row-major arrays:
+    /// the products stream along the columns.
+    #[inline(always)]
+    fn section_rows(
+        l: &section::SectionLoads,
+        dinp: &[Row; 5],
+        dl0_dinputs: &[f64; 3],
+    ) -> [[f64; 15]; 3] {
+        let mut dout = [[0.0; 15]; 3];
+        for (r, out_row) in dout.iter_mut().enumerate() {
+            let d = &l.d_motion[r];
+            let a: [f64; 3] = std::array::from_fn(|i| d[i] + l.d_lambda0[r] * dl0_dinputs[i]);
+            let circulatory = |c: usize| a[0] * dinp[0][c] + a[1] * dinp[1][c] + a[2] * dinp[2][c];
+            for (c, o) in out_row[..6].iter_mut().enumerate() {
+                *o = circulatory(c);
+            }
+            for (c, o) in out_row[12..].iter_mut().enumerate() {
+                *o = circulatory(12 + c);
+            }
+            for (o, v) in out_row.iter_mut().zip(&dinp[3]) {
+                *o += d[3] * v;
+            }
+            for (o, v) in out_row[9..].iter_mut().zip(&dinp[4][9..]) {
+                *o += d[4] * v;
+            }
+        }
+        dout
+    }
 }
 
 /// The strips of `layout` on a span of length `total`: each station's arc length, width,

@@ -290,13 +290,13 @@ fn static_newton(
 }
 
 /// Static analysis: load factors k/N, k = 1..N; a step that fails is retried with half the
-/// increment, up to `max_cutbacks` halvings. `observe(load_factor, state)` is called after every
-/// planned load step.
+/// increment, up to `max_cutbacks` halvings. `observe(load_factor, system, state)` is called after
+/// every planned load step; the system lends its load providers back (`System::provider`).
 pub fn solve_static(
     system: &mut System,
     state: &mut State,
     settings: &StaticSettings,
-    mut observe: impl FnMut(f64, &State),
+    mut observe: impl FnMut(f64, &System, &State),
 ) -> Result<Diagnostics, SolveError> {
     let steps = settings.load_steps.max(1);
     let mut lu = SparseLu::new(&system.pattern);
@@ -335,7 +335,7 @@ pub fn solve_static(
             }
         }
         diag.steps += 1;
-        observe(target, state);
+        observe(target, system, state);
     }
     Ok(diag)
 }
@@ -469,33 +469,8 @@ impl Integrator {
         system: &mut System,
         state: &mut State,
     ) -> Result<StepReport, SolveError> {
-        let h = self.settings.dt;
-        let p = self.params;
-        let n = state.position.len();
-        self.step += 1;
+        let step_parameters = self.predict(system, state);
         let t = self.time();
-        self.start_position.clone_from(&state.position);
-        self.start_rotation.clone_from(&state.rotation);
-        self.start_velocity.clone_from(&state.velocity);
-        self.start_acceleration.clone_from(&state.acceleration);
-        let step_parameters = StepParameters {
-            dt: h,
-            alpha_m: p.alpha_m,
-            alpha_f: p.alpha_f,
-            gamma: p.gamma,
-        };
-        system.begin_step(&step_parameters);
-        // Predictor: unchanged acceleration.
-        for i in 0..n {
-            let (v0, vd0, aux) = (
-                self.start_velocity[i],
-                self.start_acceleration[i],
-                self.aux[i],
-            );
-            let a_new = (vd0 - p.alpha_m * aux) / (1.0 - p.alpha_m);
-            self.increments[i] = h * v0 + h * h * ((0.5 - p.beta) * aux + p.beta * a_new);
-            state.velocity[i] = v0 + h * ((1.0 - p.gamma) * aux + p.gamma * a_new);
-        }
         let mut residuals = Vec::new();
         let mut increment_norms = Vec::new();
         // After a full Newton correction, the next residual is first solved with the factorisation
@@ -508,39 +483,12 @@ impl Integrator {
         let mut chord_iterations = 0;
         let mut previous_increment = f64::INFINITY;
         while iteration < self.settings.newton.max_iterations {
-            self.set_configuration(state);
-            let coeffs = Coefficients {
-                row_scale: self.row_scale,
-                mass: self.beta_prime,
-                damping: self.gamma_prime,
-                stiffness: 1.0,
-                rotation_tangent: Some(&self.tangents),
-                time: t,
-                load_factor: 1.0,
-                inertia: true,
-                first_order_rate: step_parameters.rate_coefficient(),
-            };
             let full = !check_with_previous;
-            system.assemble(state, &coeffs, full);
             if full {
                 iteration += 1;
-                residuals.push(inf_norm(&system.residual));
-                self.lu
-                    .factor(&system.values)
-                    .map_err(|_| SolveError::Singular {
-                        stage: format!("time {t}"),
-                    })?;
             }
-            for (r, v) in self.rhs.iter_mut().zip(&system.residual) {
-                *r = -v;
-            }
-            self.lu.solve(&mut self.rhs);
-            let inc = increment_norm(&self.rhs, n, self.length);
-            if !inc.is_finite() {
-                return Err(SolveError::NonFinite {
-                    stage: format!("time {t}"),
-                });
-            }
+            let inc =
+                self.solve_correction(system, state, &step_parameters, full, &mut residuals)?;
             if !full {
                 chord_iterations += 1;
                 let contracting = inc <= CHORD_CONTRACTION * previous_increment
@@ -551,16 +499,7 @@ impl Integrator {
                     continue;
                 }
             }
-            for i in 0..n {
-                let d = Vector6::from_column_slice(&self.rhs[6 * i..6 * i + 6]);
-                self.increments[i] += d;
-                state.velocity[i] += self.gamma_prime * d;
-                state.acceleration[i] += self.beta_prime * d;
-            }
-            system.correct_providers(state, &self.rhs[..6 * n], self.gamma_prime, self.beta_prime);
-            for (l, d) in state.multipliers.iter_mut().zip(&self.rhs[6 * n..]) {
-                *l += d / self.row_scale;
-            }
+            self.apply_correction(system, state);
             increment_norms.push(inc);
             // The step's iterations contract linearly (chord iterations, or Newton on the cubic
             // twist stiffness of wide sections), so the correction just applied overstates the
@@ -570,14 +509,7 @@ impl Integrator {
                 || remaining_error(inc, previous_increment) <= self.settings.newton.tolerance;
             previous_increment = inc;
             if converged {
-                self.set_configuration(state);
-                system.end_step(&step_parameters);
-                for i in 0..n {
-                    self.aux[i] = (p.alpha_f * self.start_acceleration[i]
-                        + (1.0 - p.alpha_f) * state.acceleration[i]
-                        - p.alpha_m * self.aux[i])
-                        / (1.0 - p.alpha_m);
-                }
+                self.finish(system, state, &step_parameters);
                 return Ok(StepReport {
                     newton_iterations: iteration,
                     chord_iterations,
@@ -595,26 +527,133 @@ impl Integrator {
             },
         })
     }
+
+    /// Starts a step: keeps the start state, tells the providers, and predicts the increment and
+    /// velocities with unchanged accelerations.
+    fn predict(&mut self, system: &mut System, state: &mut State) -> StepParameters {
+        let h = self.settings.dt;
+        let p = self.params;
+        self.step += 1;
+        self.start_position.clone_from(&state.position);
+        self.start_rotation.clone_from(&state.rotation);
+        self.start_velocity.clone_from(&state.velocity);
+        self.start_acceleration.clone_from(&state.acceleration);
+        let step_parameters = StepParameters {
+            dt: h,
+            alpha_m: p.alpha_m,
+            alpha_f: p.alpha_f,
+            gamma: p.gamma,
+        };
+        system.begin_step(&step_parameters);
+        for i in 0..state.position.len() {
+            let (v0, vd0, aux) = (
+                self.start_velocity[i],
+                self.start_acceleration[i],
+                self.aux[i],
+            );
+            let a_new = (vd0 - p.alpha_m * aux) / (1.0 - p.alpha_m);
+            self.increments[i] = h * v0 + h * h * ((0.5 - p.beta) * aux + p.beta * a_new);
+            state.velocity[i] = v0 + h * ((1.0 - p.gamma) * aux + p.gamma * a_new);
+        }
+        step_parameters
+    }
+
+    /// One iteration's correction into `rhs`: the residual at the current increment and, when
+    /// `full`, the iteration matrix assembled and factorised (its residual norm pushed to
+    /// `residuals`); otherwise the last factorisation solves (a chord iteration). Returns the
+    /// correction's scaled norm.
+    fn solve_correction(
+        &mut self,
+        system: &mut System,
+        state: &mut State,
+        step_parameters: &StepParameters,
+        full: bool,
+        residuals: &mut Vec<f64>,
+    ) -> Result<f64, SolveError> {
+        let t = self.time();
+        self.set_configuration(state);
+        let coeffs = Coefficients {
+            row_scale: self.row_scale,
+            mass: self.beta_prime,
+            damping: self.gamma_prime,
+            stiffness: 1.0,
+            rotation_tangent: Some(&self.tangents),
+            time: t,
+            load_factor: 1.0,
+            inertia: true,
+            first_order_rate: step_parameters.rate_coefficient(),
+        };
+        system.assemble(state, &coeffs, full);
+        if full {
+            residuals.push(inf_norm(&system.residual));
+            self.lu
+                .factor(&system.values)
+                .map_err(|_| SolveError::Singular {
+                    stage: format!("time {t}"),
+                })?;
+        }
+        for (r, v) in self.rhs.iter_mut().zip(&system.residual) {
+            *r = -v;
+        }
+        self.lu.solve(&mut self.rhs);
+        let inc = increment_norm(&self.rhs, state.position.len(), self.length);
+        if !inc.is_finite() {
+            return Err(SolveError::NonFinite {
+                stage: format!("time {t}"),
+            });
+        }
+        Ok(inc)
+    }
+
+    /// Applies the correction in `rhs` to the increment, velocities, accelerations, multipliers
+    /// and the providers' states.
+    fn apply_correction(&mut self, system: &mut System, state: &mut State) {
+        let n = state.position.len();
+        for i in 0..n {
+            let d = Vector6::from_column_slice(&self.rhs[6 * i..6 * i + 6]);
+            self.increments[i] += d;
+            state.velocity[i] += self.gamma_prime * d;
+            state.acceleration[i] += self.beta_prime * d;
+        }
+        system.correct_providers(state, &self.rhs[..6 * n], self.gamma_prime, self.beta_prime);
+        for (l, d) in state.multipliers.iter_mut().zip(&self.rhs[6 * n..]) {
+            *l += d / self.row_scale;
+        }
+    }
+
+    /// Ends a converged step: the final configuration, the providers' commit, and the auxiliary
+    /// accelerations for the next step.
+    fn finish(&mut self, system: &mut System, state: &mut State, step_parameters: &StepParameters) {
+        let p = self.params;
+        self.set_configuration(state);
+        system.end_step(step_parameters);
+        for i in 0..state.position.len() {
+            self.aux[i] = (p.alpha_f * self.start_acceleration[i]
+                + (1.0 - p.alpha_f) * state.acceleration[i]
+                - p.alpha_m * self.aux[i])
+                / (1.0 - p.alpha_m);
+        }
+    }
 }
 
-/// Dynamic analysis from `state` at t = 0 to `t_end` with fixed steps. `observe(t, state)` is called
-/// at t = 0 and after every step.
+/// Dynamic analysis from `state` at t = 0 to `t_end` with fixed steps. `observe(t, system, state)`
+/// is called at t = 0 and after every step.
 pub fn solve_dynamic(
     system: &mut System,
     state: &mut State,
     settings: &DynamicSettings,
-    mut observe: impl FnMut(f64, &State),
+    mut observe: impl FnMut(f64, &System, &State),
 ) -> Result<Diagnostics, SolveError> {
     let mut integrator = Integrator::new(system, state, settings)?;
     let mut diag = Diagnostics::default();
-    observe(0.0, state);
+    observe(0.0, system, state);
     let steps = (settings.t_end / settings.dt - 1e-9).ceil().max(0.0) as usize;
     for _ in 0..steps {
         let report = integrator.step(system, state)?;
         diag.newton_iterations += report.newton_iterations;
         diag.chord_iterations += report.chord_iterations;
         diag.steps += 1;
-        observe(integrator.time(), state);
+        observe(integrator.time(), system, state);
     }
     Ok(diag)
 }

@@ -505,52 +505,7 @@ impl Model {
                 "must be at least 1",
             ));
         }
-        let keys = match &spec.line {
-            ReferenceLine::Polyline(p) => {
-                if p.len() < 2 {
-                    return Err(ModelError::invalid(
-                        format!("{what}.points"),
-                        "a reference line needs at least two key points",
-                    ));
-                }
-                for (i, w) in p.windows(2).enumerate() {
-                    if (w[1] - w[0]).norm() <= 0.0 {
-                        return Err(ModelError::invalid(
-                            format!("{what}.points"),
-                            format!("key points {i} and {} coincide", i + 1),
-                        ));
-                    }
-                }
-                p.len()
-            }
-            ReferenceLine::Arc {
-                center,
-                start,
-                sweep_rad,
-                normal,
-            } => {
-                let r0 = start - center;
-                if r0.norm() <= 0.0 || normal.norm() <= 0.0 {
-                    return Err(ModelError::invalid(
-                        format!("{what}.arc"),
-                        "start must differ from center and normal must be non-zero",
-                    ));
-                }
-                if r0.normalize().dot(&normal.normalize()).abs() > 1e-9 {
-                    return Err(ModelError::invalid(
-                        format!("{what}.arc"),
-                        "normal must be perpendicular to start − center",
-                    ));
-                }
-                if *sweep_rad == 0.0 || !sweep_rad.is_finite() {
-                    return Err(ModelError::invalid(
-                        format!("{what}.arc.sweep_deg"),
-                        "must be non-zero",
-                    ));
-                }
-                2
-            }
-        };
+        let keys = key_points(&what, &spec.line)?;
         if !spec.twist_rad.is_empty() && spec.twist_rad.len() != keys {
             return Err(ModelError::invalid(
                 format!("{what}.twist_deg"),
@@ -573,59 +528,18 @@ impl Model {
                     .map(|inertia| (*end, section, inertia))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let total = spec.line.length();
-        let mut stations: Vec<f64> = (0..=spec.elements)
-            .map(|i| total * i as f64 / spec.elements as f64)
-            .collect();
-        for &s in &spec.stations {
-            if !(0.0..=total * (1.0 + 1e-12)).contains(&s) {
-                return Err(ModelError::invalid(
-                    what.clone(),
-                    format!("station s={s} lies outside the beam (length {total})"),
-                ));
-            }
-            stations.push(s.min(total));
-        }
-        stations.sort_by(f64::total_cmp);
-        let tol = 1e-9 * total.max(1.0);
-        stations.dedup_by(|b, a| (*b - *a).abs() <= tol);
-
+        let stations = mesh_stations(&what, spec)?;
         let base = self.nodes.len();
         let mut node_ids = Vec::with_capacity(stations.len());
         for (i, &s) in stations.iter().enumerate() {
-            let p = spec.line.at(s, &spec.twist_rad);
-            let axis2 = match (spec.section_axis2, p.inward) {
-                (Some(a), _) => a,
-                (None, Some(inward)) => inward,
-                (None, None) => {
-                    if p.tangent.y.abs() < 0.99 {
-                        Vector3::y()
-                    } else {
-                        Vector3::z()
-                    }
-                }
-            };
-            let e1 = p.tangent;
-            let proj = axis2 - e1 * e1.dot(&axis2);
-            if proj.norm() < 1e-6 * axis2.norm().max(1e-300) {
-                return Err(ModelError::invalid(
-                    format!("{what}.section_axis2"),
-                    format!(
-                        "is parallel to the reference line at s={s}; choose a direction across it"
-                    ),
-                ));
-            }
-            let e2 = proj.normalize();
-            let e3 = e1.cross(&e2);
-            let frame = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[e1, e2, e3]));
-            let twist = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), p.twist);
-            let orientation = UnitQuaternion::from_rotation_matrix(&frame) * twist;
+            let (position, orientation) = node_pose(&what, spec, s)?;
             node_ids.push(self.add_node(
                 format!("{} node {i} (s={s})", spec.name),
-                p.position,
+                position,
                 orientation,
             ));
         }
+        let total = spec.line.length();
         let mut element_ids = Vec::new();
         for w in 0..node_ids.len() - 1 {
             let (a, b) = (node_ids[w], node_ids[w + 1]);
@@ -689,6 +603,115 @@ impl JointKind {
             JointKind::Spherical => 3,
         }
     }
+}
+
+/// The number of key points of a reference line (an arc counts two), after checking that it is
+/// well formed.
+fn key_points(what: &str, line: &ReferenceLine) -> Result<usize, ModelError> {
+    match line {
+        ReferenceLine::Polyline(p) => {
+            if p.len() < 2 {
+                return Err(ModelError::invalid(
+                    format!("{what}.points"),
+                    "a reference line needs at least two key points",
+                ));
+            }
+            for (i, w) in p.windows(2).enumerate() {
+                if (w[1] - w[0]).norm() <= 0.0 {
+                    return Err(ModelError::invalid(
+                        format!("{what}.points"),
+                        format!("key points {i} and {} coincide", i + 1),
+                    ));
+                }
+            }
+            Ok(p.len())
+        }
+        ReferenceLine::Arc {
+            center,
+            start,
+            sweep_rad,
+            normal,
+        } => {
+            let r0 = start - center;
+            if r0.norm() <= 0.0 || normal.norm() <= 0.0 {
+                return Err(ModelError::invalid(
+                    format!("{what}.arc"),
+                    "start must differ from center and normal must be non-zero",
+                ));
+            }
+            if r0.normalize().dot(&normal.normalize()).abs() > 1e-9 {
+                return Err(ModelError::invalid(
+                    format!("{what}.arc"),
+                    "normal must be perpendicular to start − center",
+                ));
+            }
+            if *sweep_rad == 0.0 || !sweep_rad.is_finite() {
+                return Err(ModelError::invalid(
+                    format!("{what}.arc.sweep_deg"),
+                    "must be non-zero",
+                ));
+            }
+            Ok(2)
+        }
+    }
+}
+
+/// A beam's node stations in arc length: its uniform elements' ends and its required stations,
+/// sorted, coincident ones merged.
+fn mesh_stations(what: &str, spec: &BeamSpec) -> Result<Vec<f64>, ModelError> {
+    let total = spec.line.length();
+    let mut stations: Vec<f64> = (0..=spec.elements)
+        .map(|i| total * i as f64 / spec.elements as f64)
+        .collect();
+    for &s in &spec.stations {
+        if !(0.0..=total * (1.0 + 1e-12)).contains(&s) {
+            return Err(ModelError::invalid(
+                what,
+                format!("station s={s} lies outside the beam (length {total})"),
+            ));
+        }
+        stations.push(s.min(total));
+    }
+    stations.sort_by(f64::total_cmp);
+    let tol = 1e-9 * total.max(1.0);
+    stations.dedup_by(|b, a| (*b - *a).abs() <= tol);
+    Ok(stations)
+}
+
+/// The position and orientation of a beam node at arc length `s`: axis 1 along the reference
+/// line, axis 2 the section axis (given, the arc's inward normal, or global y or z) made normal to
+/// it, then the twist about axis 1.
+fn node_pose(
+    what: &str,
+    spec: &BeamSpec,
+    s: f64,
+) -> Result<(Vector3<f64>, UnitQuaternion<f64>), ModelError> {
+    let p = spec.line.at(s, &spec.twist_rad);
+    let axis2 = match (spec.section_axis2, p.inward) {
+        (Some(a), _) => a,
+        (None, Some(inward)) => inward,
+        (None, None) => {
+            if p.tangent.y.abs() < 0.99 {
+                Vector3::y()
+            } else {
+                Vector3::z()
+            }
+        }
+    };
+    let e1 = p.tangent;
+    let proj = axis2 - e1 * e1.dot(&axis2);
+    if proj.norm() < 1e-6 * axis2.norm().max(1e-300) {
+        return Err(ModelError::invalid(
+            format!("{what}.section_axis2"),
+            format!("is parallel to the reference line at s={s}; choose a direction across it"),
+        ));
+    }
+    let e2 = proj.normalize();
+    let e3 = e1.cross(&e2);
+    let frame = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[e1, e2, e3]));
+    let twist = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), p.twist);
+    let orientation = UnitQuaternion::from_rotation_matrix(&frame) * twist;
+    Ok((p.position, orientation))
 }
 
 #[cfg(test)]

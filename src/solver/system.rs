@@ -123,7 +123,10 @@ impl StepParameters {
 /// over z (Schur complement), and `correct` receives the nodal corrections δ of that iteration and
 /// updates z by the same linearisation, so z is a Newton unknown like any other. In statics
 /// (`rate_coefficient` = 0) the states are kept at their steady value.
-pub trait LoadProvider: Send {
+///
+/// A provider is owned by its [`System`]; [`System::provider`] lends it back as its concrete type,
+/// so a caller can read what it recorded (the lifting surfaces' station outputs).
+pub trait LoadProvider: Send + std::any::Any {
     /// Node blocks (row node, column node) whose derivatives `evaluate` may report.
     fn couplings(&self) -> Vec<(usize, usize)>;
     /// Fills `out.force` (already sized and zeroed) and pushes derivatives into `out.jacobian`.
@@ -263,9 +266,20 @@ impl System {
         if matrix {
             self.values.iter_mut().for_each(|v| *v = 0.0);
         }
+        self.assemble_elements(state, c, matrix);
+        self.assemble_inertia(state, c, matrix);
+        self.assemble_point_loads(state, c, matrix);
+        self.assemble_distributed_loads(state, c, matrix);
+        self.assemble_providers(state, c, matrix);
+        self.assemble_springs(state, c, matrix);
+        self.assemble_constraints(state, c, matrix);
+    }
+
+    /// Beam elements: internal forces, stiffness and damping.
+    #[inline(always)]
+    fn assemble_elements(&mut self, state: &State, c: &Coefficients, matrix: bool) {
         let s = c.row_scale;
         let tcol = |j: usize| c.rotation_tangent.map(|t| &t[j]);
-        // Beam elements.
         for (e, slots) in self.model.elements.iter().zip(&self.element_slots) {
             let [a, b] = e.nodes;
             let out = beam::evaluate(e, &state.node(a), &state.node(b), matrix);
@@ -281,7 +295,13 @@ impl System {
                 }
             }
         }
-        // Nodal inertia and gravity.
+    }
+
+    /// Nodal inertia and gravity.
+    #[inline(always)]
+    fn assemble_inertia(&mut self, state: &State, c: &Coefficients, matrix: bool) {
+        let s = c.row_scale;
+        let tcol = |j: usize| c.rotation_tangent.map(|t| &t[j]);
         let gravity = self.model.gravity * c.load_factor;
         for (i, node) in self.model.nodes.iter().enumerate() {
             let lin = inertia(
@@ -301,7 +321,13 @@ impl System {
                 add_block(&mut self.values, &self.node_slots[i], &m);
             }
         }
-        // Prescribed point and distributed loads.
+    }
+
+    /// Prescribed point loads (follower or fixed in space).
+    #[inline(always)]
+    fn assemble_point_loads(&mut self, state: &State, c: &Coefficients, matrix: bool) {
+        let s = c.row_scale;
+        let tcol = |j: usize| c.rotation_tangent.map(|t| &t[j]);
         for load in &self.model.point_loads {
             let f = c.load_factor * load.time.value(c.time);
             let i = load.node;
@@ -338,6 +364,13 @@ impl System {
                 );
             }
         }
+    }
+
+    /// Prescribed distributed loads, lumped half to each node of an element.
+    #[inline(always)]
+    fn assemble_distributed_loads(&mut self, state: &State, c: &Coefficients, matrix: bool) {
+        let s = c.row_scale;
+        let tcol = |j: usize| c.rotation_tangent.map(|t| &t[j]);
         for load in &self.model.distributed_loads {
             let f = c.load_factor * load.time.value(c.time);
             for &e in &load.elements {
@@ -364,7 +397,13 @@ impl System {
                 }
             }
         }
-        // State-dependent loads.
+    }
+
+    /// State-dependent loads from the providers, with their Jacobians when `matrix`.
+    #[inline(always)]
+    fn assemble_providers(&mut self, state: &State, c: &Coefficients, matrix: bool) {
+        let s = c.row_scale;
+        let tcol = |j: usize| c.rotation_tangent.map(|t| &t[j]);
         if !self.providers.is_empty() {
             let n = self.model.nodes.len();
             self.applied
@@ -393,7 +432,13 @@ impl System {
                 }
             }
         }
-        // Hinge springs and dampers.
+    }
+
+    /// Hinge springs and dampers.
+    #[inline(always)]
+    fn assemble_springs(&mut self, state: &State, c: &Coefficients, matrix: bool) {
+        let s = c.row_scale;
+        let tcol = |j: usize| c.rotation_tangent.map(|t| &t[j]);
         for spring in &self.constraints.springs {
             let zero = Vector6::zeros();
             let vel = |e: Endpoint| match e {
@@ -424,7 +469,12 @@ impl System {
                 }
             }
         }
-        // Constraints: Bᵀλ in the node rows, Φ in the equation rows, B·T and Bᵀ in the matrix.
+    }
+
+    /// Constraints: Bᵀλ in the node rows, Φ in the equation rows, B·T and Bᵀ in the matrix.
+    #[inline(always)]
+    fn assemble_constraints(&mut self, state: &State, c: &Coefficients, matrix: bool) {
+        let s = c.row_scale;
         let base = 6 * self.model.nodes.len();
         let residual = &mut self.residual;
         let values = &mut self.values;
@@ -514,6 +564,13 @@ impl System {
         for p in self.providers.iter_mut() {
             p.initialize(time, state);
         }
+    }
+
+    /// The load provider at `index` (in the order given to [`System::new`]) as its concrete type
+    /// `T`; `None` if there is no provider at `index` or it is of another type.
+    pub fn provider<T: LoadProvider>(&self, index: usize) -> Option<&T> {
+        let provider: &dyn std::any::Any = self.providers.get(index)?.as_ref();
+        provider.downcast_ref::<T>()
     }
 
     /// Describes the unknown or equation with index `dof`, for diagnostics.

@@ -35,7 +35,9 @@
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use crate::aero::coefficients::Dickinson;
-use crate::aero::surface::{body_strips, strips, Air, LiftingSurface, StripLayout, SurfaceSpec};
+use crate::aero::surface::{
+    body_strips, strips, Air, LiftingSurface, Station, StripLayout, SurfaceSpec,
+};
 use crate::solver::functions::{Motion, MotionKind, TimeFunction};
 use crate::solver::model::{
     frame_with_axis, BeamSpec, Endpoint, HingeStop, Joint, JointKind, Model, NodeInertia,
@@ -250,233 +252,35 @@ fn control_motions(d: &Design) -> [Motion; 2] {
 }
 
 /// Builds the vehicle model of a validated design.
+/// Builds the design's model: per wing a hub on its prescribed flapping revolute, the connecting
+/// rod carrying the control twist, and the rod and main wing (beams on pitch hinges, or one rigid
+/// body) on an elastic-stop root attachment, with one lifting surface per wing.
 pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
-    let err = |e: crate::solver::error::ModelError| VehicleError::Model(e.to_string());
-    let period = d.period_s();
     let mut model = Model::default();
-    let (s, h) = (1e-3 * d.hinge_half_spacing_mm, 1e-3 * d.wing_height_mm);
-    let (r0, r_tip) = (1e-3 * d.root_offset_mm, 1e-3 * d.wing_length_mm);
-    let span = r_tip - r0;
-    let rod = rod_section(d);
-    let n = d.elements;
-    // Section axis 3 is −x on the right wing and +x on the left (frames stay right-handed), so the
-    // left wing's veins and upper normal take the opposite sign to mirror the right wing's.
-    let graded = |side: f64| -> Vec<(f64, Section)> {
-        (0..n)
-            .map(|e| {
-                let x = (e as f64 + 0.5) / n as f64;
-                let section =
-                    wing_section_properties(d, x, side).to_section(d.structural_damping_s);
-                ((e as f64 + 1.0) / n as f64, section)
-            })
-            .collect()
-    };
-    let amplitude = d.stroke_amplitude_deg.to_radians();
     let controls = control_motions(d);
     let mut wing_mass = 0.0;
     let mut handles = Vec::new();
     let mut surfaces = Vec::new();
-    let tip_speed = 2.0 * std::f64::consts::PI * d.frequency_hz * amplitude * r_tip;
-    let air = Air {
-        density: d.air_density_kg_m3,
-        velocity: Vector3::zeros(),
-        gust_velocity: Vector3::zeros(),
-        gust_time: TimeFunction::Constant,
-    };
-    let chord = |x: f64| d.chord_m(x);
-    let no_twist = |_: f64| 0.0;
     for (side_index, side) in [1.0f64, -1.0].into_iter().enumerate() {
-        let tag = if side > 0.0 { "right" } else { "left" };
-        let span_axis = Vector3::new(0.0, side, 0.0);
-        let hinge = Vector3::new(0.0, side * s, h);
-        let root = hinge + span_axis * r0;
-        let tip = hinge + span_axis * r_tip;
-        let chord_down = Vector3::new(0.0, 0.0, -1.0);
-        // The beams' section frame (BeamSpec::section_axis2 = chord_down): span, chord, normal.
-        let section_frame =
-            Matrix3::from_columns(&[span_axis, chord_down, span_axis.cross(&chord_down)]);
-        let hub = model.add_body(
-            &format!("{tag} hub"),
-            1e-4,
-            Matrix3::identity() * 1e-10,
-            hinge,
-            hinge,
-            UnitQuaternion::identity(),
-        );
-        model.joints.push(revolute(
-            format!("{tag} flapping"),
-            Endpoint::Ground,
-            Endpoint::Node(hub),
-            hinge,
-            Vector3::z(),
-            JointKind::Revolute {
-                stiffness: 0.0,
-                damping: 0.0,
-                prescribed: Some(Motion {
-                    kind: MotionKind::Sinusoid {
-                        amplitude_rad: side * amplitude,
-                        frequency_hz: d.frequency_hz,
-                        phase_rad: 0.0,
-                        offset_rad: 0.0,
-                    },
-                    ramp_s: FADE_IN_CYCLES * period,
-                }),
-                stop: None,
-            },
-        ));
-        let rod_inertia =
-            span_inertia(&section_frame, root - hinge, span, INERTIA_SAMPLES, &|_| {
-                rod_properties(d).inertia_per_length()
-            });
-        let wing_inertia = span_inertia(
-            &Matrix3::identity(),
-            Vector3::zeros(),
-            span,
-            INERTIA_SAMPLES,
-            &|x| wing_section_properties(d, x, side).inertia_per_length(),
-        );
+        let frame = WingFrame::new(d, side);
+        let hub = add_hub(&mut model, d, &frame);
+        let conrod = add_connecting_rod(&mut model, &frame, hub, &controls[side_index]);
+        let (rod_inertia, wing_inertia) = wing_inertias(d, &frame);
         wing_mass = rod_inertia.mass + wing_inertia.mass;
-        let conrod = model.add_body(
-            &format!("{tag} connecting rod"),
-            1e-5,
-            Matrix3::identity() * 1e-11,
-            root,
-            root,
-            UnitQuaternion::identity(),
-        );
-        model.joints.push(revolute(
-            format!("{tag} control"),
-            Endpoint::Node(hub),
-            Endpoint::Node(conrod),
-            root,
-            span_axis,
-            JointKind::Revolute {
-                stiffness: 0.0,
-                damping: 0.0,
-                prescribed: Some(controls[side_index].clone()),
-                stop: None,
-            },
-        ));
-        let root_attachment = |wing_root: usize, damping: f64| {
-            revolute(
-                format!("{tag} root attachment"),
-                Endpoint::Node(conrod),
-                Endpoint::Node(wing_root),
-                root,
-                span_axis,
-                JointKind::Revolute {
-                    stiffness: 1e-3 * d.root_slack_stiffness_nmm_per_rad,
-                    damping,
-                    prescribed: None,
-                    stop: Some(HingeStop {
-                        angle_rad: d.wing_incidence_deg.to_radians(),
-                        stiffness: 1e-3 * d.root_stop_stiffness_nmm_per_rad,
-                        smoothing_rad: 0.02,
-                    }),
-                },
-            )
-        };
         let layout = StripLayout {
             count: d.aero_stations,
-            chord: &chord,
-            twist: &no_twist,
+            chord: &|x: f64| d.chord_m(x),
+            twist: &|_: f64| 0.0,
             reference_chord_fraction: 0.0,
             normal_sign: side,
         };
-        let hinge_damping = 1e-3 * d.pitch_damping_nmms_per_rad;
         let (rod_nodes, wing_nodes, stations) = if d.rigid_wing {
-            // The paper's rigid wing: rigid elements in place of the beams. The rod becomes part
-            // of the hub; the main wing one body at the root, in the beams' section frame, so
-            // that it pitches about the rod axis on the root attachment alone. That hinge takes
-            // the damping of all n + 1 hinges of the flexible wing, so at zero or constant control
-            // twist the two differ in flexibility only (under roll control the flexible wing's rod
-            // hinges damp relative to the hub instead; docs/validation.md).
             model.nodes[hub].inertia.add(&rod_inertia);
-            let body = model.add_node(
-                format!("body {tag} wing"),
-                root,
-                UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-                    section_frame,
-                )),
-            );
-            model.nodes[body].inertia = wing_inertia;
-            model.bodies.push((format!("{tag} wing"), body));
-            model
-                .joints
-                .push(root_attachment(body, (n + 1) as f64 * hinge_damping));
-            let stations = body_strips(body, span, &layout).map_err(VehicleError::Model)?;
-            (Vec::new(), vec![body], stations)
+            add_rigid_wing(&mut model, d, &frame, conrod, wing_inertia, &layout)?
         } else {
-            let line = ReferenceLine::Polyline(vec![root, tip]);
-            let rod_beam = model
-                .add_beam(&BeamSpec {
-                    graded_sections: Vec::new(),
-                    name: format!("{tag} rod"),
-                    line: line.clone(),
-                    elements: n,
-                    section_axis2: Some(chord_down),
-                    twist_rad: Vec::new(),
-                    section: rod.clone(),
-                    stations: Vec::new(),
-                })
-                .map_err(err)?;
-            let sections = graded(side);
-            let wing_beam = model
-                .add_beam(&BeamSpec {
-                    graded_sections: sections.clone(),
-                    name: format!("{tag} wing"),
-                    line,
-                    elements: n,
-                    section_axis2: Some(chord_down),
-                    twist_rad: Vec::new(),
-                    section: sections[n - 1].1.clone(),
-                    stations: Vec::new(),
-                })
-                .map_err(err)?;
-            let rod_nodes = model.beams[rod_beam].nodes.clone();
-            let wing_nodes = model.beams[wing_beam].nodes.clone();
-            model.joints.push(Joint {
-                name: format!("{tag} rod root"),
-                kind: JointKind::Rigid,
-                a: Endpoint::Node(hub),
-                b: Endpoint::Node(rod_nodes[0]),
-                point: root,
-                frame: Matrix3::identity(),
-            });
-            model
-                .joints
-                .push(root_attachment(wing_nodes[0], hinge_damping));
-            for (k, (&a, &b)) in rod_nodes.iter().zip(&wing_nodes).enumerate().skip(1) {
-                model.joints.push(revolute(
-                    format!("{tag} pitch hinge {k}"),
-                    Endpoint::Node(a),
-                    Endpoint::Node(b),
-                    model.nodes[a].position,
-                    span_axis,
-                    JointKind::Revolute {
-                        stiffness: 0.0,
-                        damping: hinge_damping,
-                        prescribed: None,
-                        stop: None,
-                    },
-                ));
-            }
-            let stations =
-                strips(&model, &format!("{tag} wing"), &layout).map_err(VehicleError::Model)?;
-            (rod_nodes, wing_nodes, stations)
+            add_flexible_wing(&mut model, d, &frame, (hub, conrod), &layout)?
         };
-        let spec = SurfaceSpec {
-            name: format!("{tag} wing"),
-            stations,
-            inflow_states: d.inflow_states,
-            // docs/physics.md Gaps 15: u_eff ≥ 0.05 U_tip.
-            wake_speed_floor: 0.05 * tip_speed,
-            wake_forcing: d.wake_forcing,
-        };
-        surfaces.push(
-            LiftingSurface::new(spec, air.clone(), Box::new(Dickinson))
-                .map_err(VehicleError::Model)?,
-        );
+        surfaces.push(lifting_surface(d, &frame, stations)?);
         handles.push(WingHandles {
             hub,
             rod_nodes,
@@ -493,4 +297,300 @@ pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
         wings: [right, left],
         wing_mass_kg: wing_mass,
     })
+}
+
+/// Where one wing sits: its side (+1 right, −1 left), span axis, flapping hinge, root and tip,
+/// and the beams' section frame (span, chord down, normal).
+struct WingFrame {
+    tag: &'static str,
+    side: f64,
+    span_axis: Vector3<f64>,
+    hinge: Vector3<f64>,
+    root: Vector3<f64>,
+    tip: Vector3<f64>,
+    chord_down: Vector3<f64>,
+    section_frame: Matrix3<f64>,
+    /// Root to tip, m.
+    span: f64,
+}
+
+impl WingFrame {
+    fn new(d: &Design, side: f64) -> Self {
+        let (s, h) = (1e-3 * d.hinge_half_spacing_mm, 1e-3 * d.wing_height_mm);
+        let (r0, r_tip) = (1e-3 * d.root_offset_mm, 1e-3 * d.wing_length_mm);
+        let span_axis = Vector3::new(0.0, side, 0.0);
+        let hinge = Vector3::new(0.0, side * s, h);
+        let chord_down = Vector3::new(0.0, 0.0, -1.0);
+        Self {
+            tag: if side > 0.0 { "right" } else { "left" },
+            side,
+            span_axis,
+            hinge,
+            root: hinge + span_axis * r0,
+            tip: hinge + span_axis * r_tip,
+            chord_down,
+            span: r_tip - r0,
+            section_frame: Matrix3::from_columns(&[
+                span_axis,
+                chord_down,
+                span_axis.cross(&chord_down),
+            ]),
+        }
+    }
+}
+
+/// The hub on its prescribed flapping revolute about z, faded in over `FADE_IN_CYCLES`.
+fn add_hub(model: &mut Model, d: &Design, f: &WingFrame) -> usize {
+    let tag = f.tag;
+    let hub = model.add_body(
+        &format!("{tag} hub"),
+        1e-4,
+        Matrix3::identity() * 1e-10,
+        f.hinge,
+        f.hinge,
+        UnitQuaternion::identity(),
+    );
+    model.joints.push(revolute(
+        format!("{tag} flapping"),
+        Endpoint::Ground,
+        Endpoint::Node(hub),
+        f.hinge,
+        Vector3::z(),
+        JointKind::Revolute {
+            stiffness: 0.0,
+            damping: 0.0,
+            prescribed: Some(Motion {
+                kind: MotionKind::Sinusoid {
+                    amplitude_rad: f.side * d.stroke_amplitude_deg.to_radians(),
+                    frequency_hz: d.frequency_hz,
+                    phase_rad: 0.0,
+                    offset_rad: 0.0,
+                },
+                ramp_s: FADE_IN_CYCLES * d.period_s(),
+            }),
+            stop: None,
+        },
+    ));
+    hub
+}
+
+/// The connecting rod at the root, turned about the span axis by the control motion.
+fn add_connecting_rod(model: &mut Model, f: &WingFrame, hub: usize, control: &Motion) -> usize {
+    let tag = f.tag;
+    let conrod = model.add_body(
+        &format!("{tag} connecting rod"),
+        1e-5,
+        Matrix3::identity() * 1e-11,
+        f.root,
+        f.root,
+        UnitQuaternion::identity(),
+    );
+    model.joints.push(revolute(
+        format!("{tag} control"),
+        Endpoint::Node(hub),
+        Endpoint::Node(conrod),
+        f.root,
+        f.span_axis,
+        JointKind::Revolute {
+            stiffness: 0.0,
+            damping: 0.0,
+            prescribed: Some(control.clone()),
+            stop: None,
+        },
+    ));
+    conrod
+}
+
+/// The rod's inertia about the hinge (in the section frame) and the main wing's about its root,
+/// integrated from the sections.
+fn wing_inertias(d: &Design, f: &WingFrame) -> (NodeInertia, NodeInertia) {
+    let span = f.span;
+    let rod = span_inertia(
+        &f.section_frame,
+        f.root - f.hinge,
+        span,
+        INERTIA_SAMPLES,
+        &|_| rod_properties(d).inertia_per_length(),
+    );
+    let wing = span_inertia(
+        &Matrix3::identity(),
+        Vector3::zeros(),
+        span,
+        INERTIA_SAMPLES,
+        &|x| wing_section_properties(d, x, f.side).inertia_per_length(),
+    );
+    (rod, wing)
+}
+
+/// The root attachment of the main wing's root node to the connecting rod: a revolute about the
+/// span axis with a slack spring, `damping`, and the elastic stops at the wing incidence.
+fn root_attachment(
+    d: &Design,
+    f: &WingFrame,
+    conrod: usize,
+    wing_root: usize,
+    damping: f64,
+) -> Joint {
+    revolute(
+        format!("{} root attachment", f.tag),
+        Endpoint::Node(conrod),
+        Endpoint::Node(wing_root),
+        f.root,
+        f.span_axis,
+        JointKind::Revolute {
+            stiffness: 1e-3 * d.root_slack_stiffness_nmm_per_rad,
+            damping,
+            prescribed: None,
+            stop: Some(HingeStop {
+                angle_rad: d.wing_incidence_deg.to_radians(),
+                stiffness: 1e-3 * d.root_stop_stiffness_nmm_per_rad,
+                smoothing_rad: 0.02,
+            }),
+        },
+    )
+}
+
+/// Rod nodes, main-wing nodes and air stations of one wing.
+type WingParts = (Vec<usize>, Vec<usize>, Vec<Station>);
+
+/// The paper's rigid wing: rigid elements in place of the beams. The rod is part of the hub (the
+/// caller adds its inertia there); the main wing one body at the root, in the beams' section
+/// frame, so that it pitches about the rod axis on the root attachment alone. That hinge takes the
+/// damping of all n + 1 hinges of the flexible wing, so at zero or constant control twist the two
+/// differ in flexibility only (under roll control the flexible wing's rod hinges damp relative to
+/// the hub instead; docs/validation.md).
+fn add_rigid_wing(
+    model: &mut Model,
+    d: &Design,
+    f: &WingFrame,
+    conrod: usize,
+    wing_inertia: NodeInertia,
+    layout: &StripLayout,
+) -> Result<WingParts, VehicleError> {
+    let tag = f.tag;
+    let body = model.add_node(
+        format!("body {tag} wing"),
+        f.root,
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(f.section_frame)),
+    );
+    model.nodes[body].inertia = wing_inertia;
+    model.bodies.push((format!("{tag} wing"), body));
+    let hinge_damping = 1e-3 * d.pitch_damping_nmms_per_rad;
+    let damping = (d.elements + 1) as f64 * hinge_damping;
+    model
+        .joints
+        .push(root_attachment(d, f, conrod, body, damping));
+    let stations = body_strips(body, f.span, layout).map_err(VehicleError::Model)?;
+    Ok((Vec::new(), vec![body], stations))
+}
+
+/// The flexible wing: the rod beam fixed in the hub and the main-wing beam (graded sections) on
+/// the root attachment and one damped pitch hinge per further node pair, about the span axis.
+fn add_flexible_wing(
+    model: &mut Model,
+    d: &Design,
+    f: &WingFrame,
+    (hub, conrod): (usize, usize),
+    layout: &StripLayout,
+) -> Result<WingParts, VehicleError> {
+    let err = |e: crate::solver::error::ModelError| VehicleError::Model(e.to_string());
+    let (tag, n) = (f.tag, d.elements);
+    let line = ReferenceLine::Polyline(vec![f.root, f.tip]);
+    let rod_beam = model
+        .add_beam(&BeamSpec {
+            graded_sections: Vec::new(),
+            name: format!("{tag} rod"),
+            line: line.clone(),
+            elements: n,
+            section_axis2: Some(f.chord_down),
+            twist_rad: Vec::new(),
+            section: rod_section(d),
+            stations: Vec::new(),
+        })
+        .map_err(err)?;
+    let sections = graded_wing_sections(d, f.side);
+    let wing_beam = model
+        .add_beam(&BeamSpec {
+            graded_sections: sections.clone(),
+            name: format!("{tag} wing"),
+            line,
+            elements: n,
+            section_axis2: Some(f.chord_down),
+            twist_rad: Vec::new(),
+            section: sections[n - 1].1.clone(),
+            stations: Vec::new(),
+        })
+        .map_err(err)?;
+    let rod_nodes = model.beams[rod_beam].nodes.clone();
+    let wing_nodes = model.beams[wing_beam].nodes.clone();
+    model.joints.push(Joint {
+        name: format!("{tag} rod root"),
+        kind: JointKind::Rigid,
+        a: Endpoint::Node(hub),
+        b: Endpoint::Node(rod_nodes[0]),
+        point: f.root,
+        frame: Matrix3::identity(),
+    });
+    let hinge_damping = 1e-3 * d.pitch_damping_nmms_per_rad;
+    model
+        .joints
+        .push(root_attachment(d, f, conrod, wing_nodes[0], hinge_damping));
+    for (k, (&a, &b)) in rod_nodes.iter().zip(&wing_nodes).enumerate().skip(1) {
+        model.joints.push(revolute(
+            format!("{tag} pitch hinge {k}"),
+            Endpoint::Node(a),
+            Endpoint::Node(b),
+            model.nodes[a].position,
+            f.span_axis,
+            JointKind::Revolute {
+                stiffness: 0.0,
+                damping: hinge_damping,
+                prescribed: None,
+                stop: None,
+            },
+        ));
+    }
+    let stations = strips(model, &format!("{tag} wing"), layout).map_err(VehicleError::Model)?;
+    Ok((rod_nodes, wing_nodes, stations))
+}
+
+/// The main wing's sections, one per element (at its midpoint), each up to its end as a fraction
+/// of the span. Section axis 3 is −x on the right wing and +x on the left (frames stay
+/// right-handed), so the left wing's veins and upper normal take the opposite sign to mirror the
+/// right wing's.
+fn graded_wing_sections(d: &Design, side: f64) -> Vec<(f64, Section)> {
+    let n = d.elements;
+    (0..n)
+        .map(|e| {
+            let x = (e as f64 + 0.5) / n as f64;
+            let section = wing_section_properties(d, x, side).to_section(d.structural_damping_s);
+            ((e as f64 + 1.0) / n as f64, section)
+        })
+        .collect()
+}
+
+/// The wing's lifting surface on its air stations, in still air, with Dickinson's coefficients.
+fn lifting_surface(
+    d: &Design,
+    f: &WingFrame,
+    stations: Vec<Station>,
+) -> Result<LiftingSurface, VehicleError> {
+    let r_tip = 1e-3 * d.wing_length_mm;
+    let tip_speed =
+        2.0 * std::f64::consts::PI * d.frequency_hz * d.stroke_amplitude_deg.to_radians() * r_tip;
+    let air = Air {
+        density: d.air_density_kg_m3,
+        velocity: Vector3::zeros(),
+        gust_velocity: Vector3::zeros(),
+        gust_time: TimeFunction::Constant,
+    };
+    let spec = SurfaceSpec {
+        name: format!("{} wing", f.tag),
+        stations,
+        inflow_states: d.inflow_states,
+        // docs/physics.md Gaps 15: u_eff ≥ 0.05 U_tip.
+        wake_speed_floor: 0.05 * tip_speed,
+        wake_forcing: d.wake_forcing,
+    };
+    LiftingSurface::new(spec, air, Box::new(Dickinson)).map_err(VehicleError::Model)
 }

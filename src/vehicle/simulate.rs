@@ -21,6 +21,7 @@
 use nalgebra::Vector3;
 use serde::Serialize;
 
+use crate::aero::surface::{LiftingSurface, StationOutput};
 use crate::solver::analysis::{DynamicSettings, Integrator, NewtonSettings};
 use crate::solver::system::{LoadProvider, State, System};
 use crate::vehicle::builder::{build, VehicleModel};
@@ -111,16 +112,21 @@ struct Sample {
     tip_offset: f64,
 }
 
-fn sample(
-    vm: &VehicleModel,
-    state: &State,
-    outputs: &[Vec<crate::aero::surface::StationOutput>],
-) -> Sample {
+/// The station outputs of the system's lifting surfaces (its providers, in order), as the last
+/// evaluation left them.
+fn surface_outputs(system: &System) -> Vec<&[StationOutput]> {
+    (0..)
+        .map_while(|k| system.provider::<LiftingSurface>(k))
+        .map(LiftingSurface::outputs)
+        .collect()
+}
+
+fn sample(vm: &VehicleModel, state: &State, outputs: &[&[StationOutput]]) -> Sample {
     let mut force = Vector3::zeros();
     let mut moment = Vector3::zeros();
     let mut power = 0.0;
     for out in outputs {
-        for o in out {
+        for o in out.iter() {
             let f = o.force * o.width;
             let m = o.moment * o.width;
             force += f;
@@ -149,8 +155,7 @@ fn sample(
     let pitch_75 = (-chord.x).atan2(-chord.z);
     let station = outputs
         .first()
-        .map(|o| o.len() * 3 / 4)
-        .and_then(|k| outputs[0].get(k))
+        .and_then(|o| o.get(o.len() * 3 / 4))
         .map_or(0.0, |o| o.alpha);
     Sample {
         stroke,
@@ -164,15 +169,14 @@ fn sample(
     }
 }
 
-/// The system of a built vehicle, its lifting surfaces moved in as load providers, and handles
-/// on their station outputs.
-pub fn system_of(vm: &mut VehicleModel) -> (System, Vec<SharedOutputs>) {
-    let shared = vm.surfaces.iter().map(|s| s.shared_outputs()).collect();
+/// The system of a built vehicle, its lifting surfaces moved in as load providers 0 and 1 (right
+/// and left wing); `System::provider::<LiftingSurface>` reads their station outputs back.
+pub fn system_of(vm: &mut VehicleModel) -> System {
     let providers: Vec<Box<dyn LoadProvider>> = std::mem::take(&mut vm.surfaces)
         .into_iter()
         .map(|s| Box::new(s) as Box<dyn LoadProvider>)
         .collect();
-    (System::new(vm.model.clone(), providers), shared)
+    System::new(vm.model.clone(), providers)
 }
 
 /// The time integration of a design: Δt = T/steps_per_cycle, ρ∞ = 0.7 (docs/physics.md Gaps 17).
@@ -191,148 +195,194 @@ pub fn dynamic_settings(design: &Design) -> DynamicSettings {
     }
 }
 
-type SharedOutputs = std::sync::Arc<std::sync::Mutex<Vec<crate::aero::surface::StationOutput>>>;
+/// A run in progress: the built vehicle, its system and state, the integrator, and what has been
+/// recorded so far.
+struct Run<'a> {
+    design: &'a Design,
+    vm: VehicleModel,
+    system: System,
+    state: State,
+    integrator: Integrator,
+    diag: Diagnostics,
+    history: History,
+    tip_offsets: Vec<f64>,
+}
+
+impl<'a> Run<'a> {
+    fn start(design: &'a Design) -> Result<Self, VehicleError> {
+        design.validate()?;
+        let mut vm = build(design)?;
+        let mut system = system_of(&mut vm);
+        let mut state = State::reference(&system.model);
+        let integrator = Integrator::new(&mut system, &mut state, &dynamic_settings(design))?;
+        let diag = Diagnostics {
+            degrees_of_freedom: 6 * system.model.nodes.len(),
+            ..Diagnostics::default()
+        };
+        Ok(Self {
+            design,
+            vm,
+            system,
+            state,
+            integrator,
+            diag,
+            history: History::default(),
+            tip_offsets: Vec::new(),
+        })
+    }
+
+    /// One cycle of steps, recorded; its range in the histories.
+    fn cycle(&mut self, cancel: &dyn Fn() -> bool) -> Result<std::ops::Range<usize>, VehicleError> {
+        let start = self.history.t_s.len();
+        for _ in 0..self.design.steps_per_cycle {
+            if cancel() {
+                return Err(VehicleError::Cancelled {
+                    steps: self.diag.steps,
+                });
+            }
+            let report = self.integrator.step(&mut self.system, &mut self.state)?;
+            self.diag.steps += 1;
+            self.diag.newton_iterations += report.newton_iterations;
+            self.diag.chord_iterations += report.chord_iterations;
+            let s = sample(&self.vm, &self.state, &surface_outputs(&self.system));
+            if !(s.force.iter().chain(s.moment.iter()).all(|v| v.is_finite())
+                && s.pitch_75.is_finite())
+            {
+                return Err(VehicleError::Diverged {
+                    time_s: self.integrator.time(),
+                });
+            }
+            self.record(&s);
+        }
+        Ok(start..self.history.t_s.len())
+    }
+
+    fn record(&mut self, s: &Sample) {
+        let history = &mut self.history;
+        history.t_s.push(self.integrator.time());
+        history.stroke_deg.push(s.stroke.to_degrees());
+        history.thrust_gf.push(s.force.z * GF_PER_N);
+        history.roll_nmm.push(s.moment.x * 1e3);
+        history.pitch_nmm.push(s.moment.y * 1e3);
+        history.yaw_nmm.push(s.moment.z * 1e3);
+        history.power_mw.push(s.power * 1e3);
+        history.tip_angular_velocity_rad_s.push(s.tip_omega);
+        history.pitch_75_deg.push(s.pitch_75.to_degrees());
+        history.aoa_75_deg.push(s.aoa_75.to_degrees());
+        self.tip_offsets.push(s.tip_offset);
+    }
+
+    /// The cycle-averaged outputs over `range` (the last cycle).
+    fn summary(&self, range: std::ops::Range<usize>) -> Summary {
+        let history = &self.history;
+        let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let pitch = &history.pitch_75_deg[range.clone()];
+        let (lo, hi) = pitch
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                (l.min(v), h.max(v))
+            });
+        // Mid-stroke: where the stroke angle changes sign.
+        let stroke = &history.stroke_deg[range.clone()];
+        let aoa = &history.aoa_75_deg[range.clone()];
+        let crossings: Vec<f64> = (1..stroke.len())
+            .filter(|&i| stroke[i - 1].signum() != stroke[i].signum())
+            .map(|i| aoa[i].abs())
+            .collect();
+        let body_g = self.design.body_mass_g();
+        let wing_mass_g = 2.0 * self.vm.wing_mass_kg * 1e3;
+        Summary {
+            mean_thrust_gf: mean(&history.thrust_gf[range.clone()]),
+            mean_moment_nmm: Moments {
+                roll: mean(&history.roll_nmm[range.clone()]),
+                pitch: mean(&history.pitch_nmm[range.clone()]),
+                yaw: mean(&history.yaw_nmm[range.clone()]),
+            },
+            peak_moment_nmm: Moments {
+                roll: peak(&history.roll_nmm[range.clone()]),
+                pitch: peak(&history.pitch_nmm[range.clone()]),
+                yaw: peak(&history.yaw_nmm[range.clone()]),
+            },
+            power_mw: mean(&history.power_mw[range.clone()]),
+            tip_displacement_mm: 1e3 * peak(&self.tip_offsets[range.clone()]),
+            pitch_amplitude_deg: 0.5 * (hi - lo),
+            mid_stroke_aoa_deg: if crossings.is_empty() {
+                f64::NAN
+            } else {
+                mean(&crossings)
+            },
+            wing_mass_g,
+            vehicle_mass_g: body_g + wing_mass_g,
+        }
+    }
+}
 
 /// Runs a design to periodic steady state. `progress` is called after every cycle; returning
 /// false cancels the run (checked between cycles and, through `cancel`, between steps).
+///
+/// ```no_run
+/// use flapsweep::prelude::*;
+///
+/// // The seed vehicle (every field at its default) flapping at 14 Hz.
+/// let seed = Design::default();
+/// let mut changes = serde_json::Map::new();
+/// changes.insert("frequency_hz".into(), 14.0.into());
+/// let design = seed.with_overrides(&changes)?;
+/// let result = simulate(&design, &mut |_| true, &|| false)?;
+/// println!("{:.2} gf", result.summary.mean_thrust_gf);
+/// # Ok::<(), VehicleError>(())
+/// ```
 pub fn simulate(
     design: &Design,
     progress: &mut dyn FnMut(Progress) -> bool,
     cancel: &dyn Fn() -> bool,
 ) -> Result<VehicleResult, VehicleError> {
-    design.validate()?;
-    let mut vm = build(design)?;
-    let (mut system, shared) = system_of(&mut vm);
-    let mut state = State::reference(&system.model);
-    let settings = dynamic_settings(design);
-    let mut integrator = Integrator::new(&mut system, &mut state, &settings)?;
-    let mut diag = Diagnostics {
-        degrees_of_freedom: 6 * system.model.nodes.len(),
-        ..Diagnostics::default()
-    };
-    let mut history = History::default();
-    let read = |state: &State| {
-        let outputs: Vec<Vec<_>> = shared
-            .iter()
-            .map(|s| match s.lock() {
-                Ok(g) => g.clone(),
-                Err(p) => p.into_inner().clone(),
-            })
-            .collect();
-        sample(&vm, state, &outputs)
-    };
+    let mut run = Run::start(design)?;
     let mut cycle_means: Vec<f64> = Vec::new();
-    let mut last_cycle = (0usize, 0usize);
-    let mut tip_offsets = Vec::new();
+    let mut last_cycle = 0..0;
     for cycle in 1..=design.max_cycles {
-        let start = history.t_s.len();
-        for _ in 0..design.steps_per_cycle {
-            if cancel() {
-                return Err(VehicleError::Cancelled { steps: diag.steps });
-            }
-            let report = integrator.step(&mut system, &mut state)?;
-            diag.steps += 1;
-            diag.newton_iterations += report.newton_iterations;
-            diag.chord_iterations += report.chord_iterations;
-            let s = read(&state);
-            if !(s.force.iter().chain(s.moment.iter()).all(|v| v.is_finite())
-                && s.pitch_75.is_finite())
-            {
-                return Err(VehicleError::Diverged {
-                    time_s: integrator.time(),
-                });
-            }
-            history.t_s.push(integrator.time());
-            history.stroke_deg.push(s.stroke.to_degrees());
-            history.thrust_gf.push(s.force.z * GF_PER_N);
-            history.roll_nmm.push(s.moment.x * 1e3);
-            history.pitch_nmm.push(s.moment.y * 1e3);
-            history.yaw_nmm.push(s.moment.z * 1e3);
-            history.power_mw.push(s.power * 1e3);
-            history.tip_angular_velocity_rad_s.push(s.tip_omega);
-            history.pitch_75_deg.push(s.pitch_75.to_degrees());
-            history.aoa_75_deg.push(s.aoa_75.to_degrees());
-            tip_offsets.push(s.tip_offset);
-        }
-        let end = history.t_s.len();
-        let mean = mean(&history.thrust_gf[start..end]);
-        diag.cycles = cycle;
-        last_cycle = (start, end);
+        let range = run.cycle(cancel)?;
+        let mean = mean(&run.history.thrust_gf[range.clone()]);
+        run.diag.cycles = cycle;
+        last_cycle = range;
         if let Some(&previous) = cycle_means.last() {
-            diag.last_change = ((mean - previous) / mean.abs().max(1e-12)).abs();
+            run.diag.last_change = ((mean - previous) / mean.abs().max(1e-12)).abs();
         }
         cycle_means.push(mean);
         let keep_going = progress(Progress {
             cycle,
             max_cycles: design.max_cycles,
             mean_thrust_gf: mean,
-            steps: diag.steps,
+            steps: run.diag.steps,
         });
         if !keep_going {
-            return Err(VehicleError::Cancelled { steps: diag.steps });
+            return Err(VehicleError::Cancelled {
+                steps: run.diag.steps,
+            });
         }
         // The first cycle carries the fade-in; periodicity is judged from the second on.
         if cycle >= design.min_cycles
             && cycle_means.len() >= 3
-            && diag.last_change < design.periodic_tolerance
+            && run.diag.last_change < design.periodic_tolerance
         {
-            diag.periodic = true;
+            run.diag.periodic = true;
             break;
         }
     }
-    if !diag.periodic {
-        diag.warnings.push(format!(
+    if !run.diag.periodic {
+        let warning = format!(
             "not periodic after {} cycles: the cycle-mean thrust still changed by {:.2} % in the last cycle",
-            diag.cycles,
-            100.0 * diag.last_change
-        ));
+            run.diag.cycles,
+            100.0 * run.diag.last_change
+        );
+        run.diag.warnings.push(warning);
     }
-    let (a, b) = last_cycle;
-    let range = a..b;
-    let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let pitch = &history.pitch_75_deg[range.clone()];
-    let (lo, hi) = pitch
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
-            (l.min(v), h.max(v))
-        });
-    // Mid-stroke: where the stroke angle changes sign.
-    let stroke = &history.stroke_deg[range.clone()];
-    let aoa = &history.aoa_75_deg[range.clone()];
-    let crossings: Vec<f64> = (1..stroke.len())
-        .filter(|&i| stroke[i - 1].signum() != stroke[i].signum())
-        .map(|i| aoa[i].abs())
-        .collect();
-    let body_g = design.body_mass_g();
-    let wing_mass_g = 2.0 * vm.wing_mass_kg * 1e3;
-    let summary = Summary {
-        mean_thrust_gf: mean(&history.thrust_gf[range.clone()]),
-        mean_moment_nmm: Moments {
-            roll: mean(&history.roll_nmm[range.clone()]),
-            pitch: mean(&history.pitch_nmm[range.clone()]),
-            yaw: mean(&history.yaw_nmm[range.clone()]),
-        },
-        peak_moment_nmm: Moments {
-            roll: peak(&history.roll_nmm[range.clone()]),
-            pitch: peak(&history.pitch_nmm[range.clone()]),
-            yaw: peak(&history.yaw_nmm[range.clone()]),
-        },
-        power_mw: mean(&history.power_mw[range.clone()]),
-        tip_displacement_mm: 1e3 * peak(&tip_offsets[range.clone()]),
-        pitch_amplitude_deg: 0.5 * (hi - lo),
-        mid_stroke_aoa_deg: if crossings.is_empty() {
-            f64::NAN
-        } else {
-            mean(&crossings)
-        },
-        wing_mass_g,
-        vehicle_mass_g: body_g + wing_mass_g,
-    };
+    let summary = run.summary(last_cycle);
     Ok(VehicleResult {
         design: design.clone(),
         summary,
-        diagnostics: diag,
-        history,
+        diagnostics: run.diag,
+        history: run.history,
     })
 }
 
