@@ -9,7 +9,9 @@ use serde::Serialize;
 
 use crate::aero::surface::LiftingSurface;
 use crate::deck::{Analysis, ModelDeck};
-use crate::solver::analysis::{solve_dynamic, solve_modal, solve_static, Diagnostics};
+use crate::solver::analysis::{
+    solve_dynamic, solve_modal, solve_static, Diagnostics, StaticSettings,
+};
 use crate::solver::error::SolveError;
 use crate::solver::system::{LoadProvider, State, System};
 
@@ -232,39 +234,14 @@ pub fn run_deck(
             modes: count,
             about_static,
         } => {
-            let mut d = Diagnostics::default();
-            let time = about_static.map(|s| s.time).unwrap_or(0.0);
-            if let Some(settings) = about_static {
-                d = solve_static(&mut system, &mut state, settings, |f, _, _| {
-                    progress(0.5 * f)
-                })?;
-            }
-            let load_factor = if about_static.is_some() { 1.0 } else { 0.0 };
-            recorder.record(load_factor, &system, &state);
-            let m = solve_modal(&mut system, &state, *count, time, about_static.is_some())?;
-            let mut shapes = BTreeMap::new();
-            for (probe, &node) in &deck.probes {
-                let r = state.rotation[node];
-                let list = m
-                    .shapes
-                    .iter()
-                    .map(|s| {
-                        let t = Vector3::new(s[6 * node], s[6 * node + 1], s[6 * node + 2]);
-                        let th =
-                            r * Vector3::new(s[6 * node + 3], s[6 * node + 4], s[6 * node + 5]);
-                        ModeShapeAtProbe {
-                            translation: t.into(),
-                            rotation: th.into(),
-                        }
-                    })
-                    .collect();
-                shapes.insert(probe.clone(), list);
-            }
-            modes = Some(ModesOutput {
-                frequencies_hz: m.frequencies_hz,
-                shapes,
-            });
-            progress(1.0);
+            let (d, m) = run_modal(
+                (&mut system, &mut state),
+                (*count, about_static.as_ref()),
+                &deck.probes,
+                &mut recorder,
+                progress,
+            )?;
+            modes = Some(m);
             ("modal", d)
         }
     };
@@ -287,6 +264,50 @@ pub fn run_deck(
             constraint_equations: system.constraints.count,
         },
     })
+}
+
+/// A modal analysis, about a static equilibrium first if `about_static` is given: the recorded
+/// state and the frequencies with the mode shapes at the probes (rotations in global components).
+fn run_modal(
+    (system, state): (&mut System, &mut State),
+    (count, about_static): (usize, Option<&StaticSettings>),
+    probes: &BTreeMap<String, usize>,
+    recorder: &mut Recorder,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(Diagnostics, ModesOutput), SolveError> {
+    let mut d = Diagnostics::default();
+    let time = about_static.map(|s| s.time).unwrap_or(0.0);
+    if let Some(settings) = about_static {
+        d = solve_static(system, state, settings, |f, _, _| progress(0.5 * f))?;
+    }
+    let load_factor = if about_static.is_some() { 1.0 } else { 0.0 };
+    recorder.record(load_factor, system, state);
+    let m = solve_modal(system, state, count, time, about_static.is_some())?;
+    let mut shapes = BTreeMap::new();
+    for (probe, &node) in probes {
+        let r = state.rotation[node];
+        let list = m
+            .shapes
+            .iter()
+            .map(|s| {
+                let t = Vector3::new(s[6 * node], s[6 * node + 1], s[6 * node + 2]);
+                let th = r * Vector3::new(s[6 * node + 3], s[6 * node + 4], s[6 * node + 5]);
+                ModeShapeAtProbe {
+                    translation: t.into(),
+                    rotation: th.into(),
+                }
+            })
+            .collect();
+        shapes.insert(probe.clone(), list);
+    }
+    progress(1.0);
+    Ok((
+        d,
+        ModesOutput {
+            frequencies_hz: m.frequencies_hz,
+            shapes,
+        },
+    ))
 }
 
 #[cfg(test)]

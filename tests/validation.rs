@@ -5,15 +5,22 @@
 
 use flapsweep::vehicle::design::Design;
 use flapsweep::vehicle::simulate::{simulate, VehicleResult};
+use flapsweep::vehicle::validation::{self, Case};
 
 fn seed_at(frequency_hz: f64, rigid: bool) -> VehicleResult {
-    let mut overrides = serde_json::Map::new();
-    overrides.insert("frequency_hz".into(), frequency_hz.into());
-    overrides.insert("rigid_wing".into(), rigid.into());
-    let design = Design::default()
-        .with_overrides(&overrides)
-        .expect("valid design");
+    let case = Case {
+        frequency_hz,
+        rigid,
+    };
+    let design = case.design(&Design::default()).expect("valid design");
     simulate(&design, &mut |_| true, &|| false).expect("simulation")
+}
+
+fn two_threads() -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("thread pool")
 }
 
 /// Maxima of |ω_tip| above 20 % of the cycle's peak in each half stroke of the last cycle (half
@@ -60,8 +67,9 @@ fn flexible_and_rigid_wings_at_14_hz() {
     assert!(tr < tf, "rigid {tr} gf must be below flexible {tf} gf");
     let ratio = tf / tr;
     assert!(
-        (1.15..=1.31).contains(&ratio),
-        "flexible/rigid = {ratio:.3} ({tf:.2} / {tr:.2} gf), paper 1.23 ± 0.08"
+        validation::FLEXIBLE_TO_RIGID_14_HZ.holds_absolute(ratio),
+        "flexible/rigid = {ratio:.3} ({tf:.2} / {tr:.2} gf), paper {:?}",
+        validation::FLEXIBLE_TO_RIGID_14_HZ
     );
     assert!(flexible.summary.tip_displacement_mm > 1.0);
     assert!(rigid.summary.tip_displacement_mm < 1e-2);
@@ -81,14 +89,16 @@ fn flexible_and_rigid_wings_at_14_hz() {
 #[test]
 fn hover_thrust_at_10_6_hz() {
     let t = seed_at(10.6, false).summary.mean_thrust_gf;
-    assert!((t - 12.5).abs() <= 0.05 * 12.5, "{t} gf");
+    let target = validation::FLEXIBLE_THRUST_10_6_HZ_GF;
+    assert!(target.holds_relative(t), "{t} gf against {target:?}");
 }
 
 /// 14 Hz flexible: 23.05 gf ± 10 % (the paper's computation).
 #[test]
 fn flexible_thrust_at_14_hz() {
     let tf = seed_at(14.0, false).summary.mean_thrust_gf;
-    assert!((tf - 23.05).abs() <= 0.1 * 23.05, "{tf} gf");
+    let target = validation::FLEXIBLE_THRUST_14_HZ_GF;
+    assert!(target.holds_relative(tf), "{tf} gf against {target:?}");
 }
 
 /// 14 Hz rigid: 18.69 gf ± 10 % (the paper's computation).
@@ -96,34 +106,17 @@ fn flexible_thrust_at_14_hz() {
 #[ignore = "the model gives 20.62 gf, 10.3 % above 18.69 (20.64 gf when run to six cycles; converged in steps, stations and inflow states): docs/validation.md"]
 fn rigid_thrust_at_14_hz() {
     let tr = seed_at(14.0, true).summary.mean_thrust_gf;
-    assert!((tr - 18.69).abs() <= 0.1 * 18.69, "{tr} gf");
+    let target = validation::RIGID_THRUST_14_HZ_GF;
+    assert!(target.holds_relative(tr), "{tr} gf against {target:?}");
 }
 
-/// `run` over `cases` on two threads, results in the order of the cases.
-fn on_two_threads<C: Sync, R: Send + Clone>(cases: &[C], run: impl Fn(&C) -> R + Sync) -> Vec<R> {
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results = std::sync::Mutex::new(vec![None; cases.len()]);
-    std::thread::scope(|scope| {
-        for _ in 0..2 {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(case) = cases.get(i) else { break };
-                let r = run(case);
-                results.lock().expect("results")[i] = Some(r);
-            });
-        }
-    });
-    results
-        .into_inner()
-        .expect("results")
+/// Runs the seed at each case on two threads, results in the order of the cases.
+fn seed_runs(cases: &[Case]) -> Vec<VehicleResult> {
+    validation::run(&Design::default(), cases, &two_threads(), &|_, _| {})
+        .runs
         .into_iter()
-        .map(|r| r.expect("every case ran"))
+        .map(|(_, r)| r.expect("simulation"))
         .collect()
-}
-
-/// Runs the seed at each (frequency, rigid).
-fn seed_runs(cases: &[(f64, bool)]) -> Vec<VehicleResult> {
-    on_two_threads(cases, |&(f, rigid)| seed_at(f, rigid))
 }
 
 /// The 9–13.5 Hz sweep, 12 points (docs/physics.md Gaps 13): flexible thrust rises monotonically, the
@@ -131,10 +124,14 @@ fn seed_runs(cases: &[(f64, bool)]) -> Vec<VehicleResult> {
 /// last point's gap larger than the first's; docs/physics.md §12 item 3).
 #[test]
 fn frequency_sweep_flexible_above_rigid() {
-    let freqs: Vec<f64> = (0..12).map(|i| 9.0 + 4.5 * i as f64 / 11.0).collect();
-    let cases: Vec<(f64, bool)> = freqs
-        .iter()
-        .flat_map(|&f| [(f, false), (f, true)])
+    let cases: Vec<Case> = validation::sweep_frequencies_hz()
+        .into_iter()
+        .flat_map(|frequency_hz| {
+            [false, true].map(|rigid| Case {
+                frequency_hz,
+                rigid,
+            })
+        })
         .collect();
     let runs = seed_runs(&cases);
     let thrust: Vec<(f64, f64)> = runs
@@ -156,8 +153,14 @@ fn frequency_sweep_flexible_above_rigid() {
 /// 14.5 Hz (docs/physics.md §12 item 4).
 #[test]
 fn climb_crosses_the_weight_near_14_hz() {
-    let freqs: Vec<f64> = (0..7).map(|i| 12.5 + 0.5 * i as f64).collect();
-    let cases: Vec<(f64, bool)> = freqs.iter().map(|&f| (f, false)).collect();
+    let freqs = validation::climb_frequencies_hz();
+    let cases: Vec<Case> = freqs
+        .iter()
+        .map(|&frequency_hz| Case {
+            frequency_hz,
+            rigid: false,
+        })
+        .collect();
     let runs = seed_runs(&cases);
     let weight = runs[0].summary.vehicle_mass_g;
     let crossing = runs
@@ -165,22 +168,30 @@ fn climb_crosses_the_weight_near_14_hz() {
         .position(|w| w[0].summary.mean_thrust_gf < weight && w[1].summary.mean_thrust_gf >= weight)
         .map(|i| freqs[i]);
     assert!(
-        crossing.is_some_and(|f| (13.5..14.5).contains(&f)),
+        crossing.is_some_and(|f| {
+            (validation::CLIMB_ONSET_HZ - 0.5..validation::CLIMB_ONSET_HZ + 0.5).contains(&f)
+        }),
         "crossing after {crossing:?} Hz"
     );
 }
 
 /// Mean (roll, pitch, yaw) moments of the seed at 10.6 Hz with one control input set.
 fn control_moments(cases: &[(&str, f64)]) -> Vec<[f64; 3]> {
-    on_two_threads(cases, |&(field, deg)| {
-        let mut o = serde_json::Map::new();
-        o.insert(field.into(), deg.into());
-        let design = Design::default().with_overrides(&o).expect("valid");
-        let m = simulate(&design, &mut |_| true, &|| false)
-            .expect("simulation")
-            .summary
-            .mean_moment_nmm;
-        [m.roll, m.pitch, m.yaw]
+    use rayon::prelude::*;
+    two_threads().install(|| {
+        cases
+            .par_iter()
+            .map(|&(field, deg)| {
+                let mut o = serde_json::Map::new();
+                o.insert(field.into(), deg.into());
+                let design = Design::default().with_overrides(&o).expect("valid");
+                let m = simulate(&design, &mut |_| true, &|| false)
+                    .expect("simulation")
+                    .summary
+                    .mean_moment_nmm;
+                [m.roll, m.pitch, m.yaw]
+            })
+            .collect()
     })
 }
 

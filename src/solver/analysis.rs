@@ -397,6 +397,47 @@ pub fn initial_accelerations(
 /// right, q_{n+1} = q_n ∘ exp(hΔq)): predict with unchanged accelerations, then Newton on the
 /// correction δx of hΔq with v += γ′δx, v̇ += β′δx, the iteration matrix
 /// βh²(β′M + γ′G + K T(hΔq)) with Bᵀ and B T(hΔq) in the saddle-point blocks, and μ = βh²λ.
+///
+/// A pendulum of length 1 m released from the horizontal swings down through the bottom at
+/// √(2gL) (energy conservation; the numerical damping of ρ∞ = 0.9 costs little in a quarter
+/// period):
+///
+/// ```
+/// use flapsweep::prelude::*;
+/// use flapsweep::solver::model::{frame_with_axis, Endpoint, Joint, JointKind};
+/// use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+///
+/// let (g, length) = (9.81, 1.0);
+/// let mut model = Model::default();
+/// model.gravity = Vector3::new(0.0, 0.0, -g);
+/// let bob = Vector3::new(length, 0.0, 0.0);
+/// let body = model.add_body("bob", 1.0, Matrix3::identity() * 1e-6, bob, bob, UnitQuaternion::identity());
+/// model.joints.push(Joint {
+///     name: "pivot".into(),
+///     kind: JointKind::Revolute { stiffness: 0.0, damping: 0.0, prescribed: None, stop: None },
+///     a: Endpoint::Ground,
+///     b: Endpoint::Node(body),
+///     point: Vector3::zeros(),
+///     frame: frame_with_axis(&Vector3::y()),
+/// });
+/// let mut system = System::new(model, Vec::new());
+/// let mut state = State::reference(&system.model);
+/// let settings = DynamicSettings {
+///     t_end: 1.0,
+///     dt: 1e-3,
+///     rho_inf: 0.9,
+///     newton: NewtonSettings { max_iterations: 20, tolerance: 1e-10 },
+/// };
+/// let mut integrator = Integrator::new(&mut system, &mut state, &settings)?;
+/// let mut fastest = 0.0f64;
+/// while integrator.time() < 0.8 {
+///     integrator.step(&mut system, &mut state)?;
+///     fastest = fastest.max(state.velocity[body].fixed_rows::<3>(0).norm());
+/// }
+/// let bottom = (2.0 * g * length).sqrt();
+/// assert!((fastest - bottom).abs() < 1e-2 * bottom, "{fastest} against {bottom}");
+/// # Ok::<(), SolveError>(())
+/// ```
 pub struct Integrator {
     settings: DynamicSettings,
     params: GenAlpha,

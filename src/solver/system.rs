@@ -168,6 +168,40 @@ struct EquationSlots {
 }
 
 /// The assembled system of a model, with storage reused across evaluations.
+///
+/// A rigid pendulum from code: a 0.1 kg point-like body 0.5 m from a revolute about y, under
+/// gravity. At rest in the reference configuration the residual is the weight (in the scaled node
+/// rows) and the joint holds it; the constraint equations are satisfied exactly.
+///
+/// ```
+/// use flapsweep::prelude::*;
+/// use flapsweep::solver::model::{frame_with_axis, Endpoint, Joint, JointKind};
+/// use flapsweep::solver::system::Coefficients;
+/// use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+///
+/// let mut model = Model::default();
+/// model.gravity = Vector3::new(0.0, 0.0, -9.81);
+/// let bob = Vector3::new(0.5, 0.0, 0.0);
+/// let body = model.add_body("bob", 0.1, Matrix3::identity() * 1e-6, bob, bob, UnitQuaternion::identity());
+/// model.joints.push(Joint {
+///     name: "pivot".into(),
+///     kind: JointKind::Revolute { stiffness: 0.0, damping: 0.0, prescribed: None, stop: None },
+///     a: Endpoint::Ground,
+///     b: Endpoint::Node(body),
+///     point: Vector3::zeros(),
+///     frame: frame_with_axis(&Vector3::y()),
+/// });
+/// let mut system = System::new(model, Vec::new());
+/// let state = State::reference(&system.model);
+/// let statics = Coefficients {
+///     row_scale: 1.0, mass: 0.0, damping: 0.0, stiffness: 1.0, rotation_tangent: None,
+///     time: 0.0, load_factor: 1.0, inertia: false, first_order_rate: 0.0,
+/// };
+/// system.assemble(&state, &statics, true);
+/// // Node rows: gravity −m g on z enters as −f_ext, so +0.981 N; the constraint rows vanish.
+/// assert!((system.residual[2] - 0.981).abs() < 1e-12);
+/// assert!(system.residual[6..].iter().all(|r| r.abs() < 1e-12));
+/// ```
 pub struct System {
     pub model: Model,
     pub constraints: Constraints,
