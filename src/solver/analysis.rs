@@ -16,6 +16,8 @@ use crate::solver::system::{Coefficients, State, StepParameters, System};
 /// Newton controls shared by the analyses.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonSettings {
+    /// Largest number of full Newton iterations (assembly and factorisation of the matrix) per
+    /// load step or time step; chord iterations are not counted.
     pub max_iterations: usize,
     /// Convergence when the Newton correction max(|δx|/L_ref, |δθ|) falls below this; in a time
     /// step also when the error it leaves, estimated from the contraction of the last two
@@ -23,13 +25,16 @@ pub struct NewtonSettings {
     pub tolerance: f64,
 }
 
+/// Controls of the static analysis ([`solve_static`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StaticSettings {
+    /// Number N of planned load steps: load factors k/N, k = 1 … N (0 counts as 1).
     pub load_steps: usize,
     /// Halvings of a load increment allowed before giving up.
     pub max_cutbacks: usize,
     /// Time at which time functions and prescribed motions are evaluated.
     pub time: f64,
+    /// Newton controls of each load step.
     pub newton: NewtonSettings,
 }
 
@@ -47,11 +52,17 @@ impl Default for StaticSettings {
     }
 }
 
+/// Controls of the dynamic analysis ([`solve_dynamic`], [`Integrator`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DynamicSettings {
+    /// End time, s; the run takes ⌈t_end/dt⌉ fixed steps.
     pub t_end: f64,
+    /// Time step h, s.
     pub dt: f64,
+    /// Spectral radius at infinite frequency ρ∞ ∈ [0, 1] that sets the generalized-α parameters
+    /// ([`GenAlpha::new`]): 1 adds no numerical dissipation, smaller values damp high frequencies more.
     pub rho_inf: f64,
+    /// Newton controls of each time step.
     pub newton: NewtonSettings,
 }
 
@@ -72,31 +83,40 @@ impl Default for DynamicSettings {
 /// Work counters of an analysis.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Diagnostics {
+    /// Steps completed: load steps in statics, time steps in dynamics.
     pub steps: usize,
     /// Full Newton iterations (assembly of the matrix and a factorisation each).
     pub newton_iterations: usize,
     /// Chord iterations (a residual and a solve with the latest factorisation each).
     pub chord_iterations: usize,
+    /// Static load increments halved after a failed attempt.
     pub cutbacks: usize,
 }
 
 /// Work of one time step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepReport {
+    /// Full Newton iterations of the step.
     pub newton_iterations: usize,
+    /// Chord iterations of the step (a residual and a solve with the latest factorisation each).
     pub chord_iterations: usize,
 }
 
 /// Generalized-α parameters for a spectral radius at infinity ρ∞ ∈ [0, 1] (Chung & Hulbert 1993).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GenAlpha {
+    /// α_m = (2ρ∞ − 1)/(ρ∞ + 1).
     pub alpha_m: f64,
+    /// α_f = ρ∞/(ρ∞ + 1).
     pub alpha_f: f64,
+    /// γ = ½ + α_f − α_m.
     pub gamma: f64,
+    /// β = ¼(γ + ½)².
     pub beta: f64,
 }
 
 impl GenAlpha {
+    /// The parameters for the spectral radius `rho_inf` (not range-checked).
     pub fn new(rho_inf: f64) -> Self {
         let alpha_m = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0);
         let alpha_f = rho_inf / (rho_inf + 1.0);

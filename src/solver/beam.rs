@@ -18,22 +18,27 @@ use nalgebra::{Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
 use crate::solver::lie::{se3_relative_log, skew, Se3InverseTangent};
 use crate::solver::model::BeamElement;
 
+/// A 12×12 matrix over the unknowns of an element's two nodes (node A's six first).
 pub type Matrix12 = SMatrix<f64, 12, 12>;
 type Matrix6x12 = SMatrix<f64, 6, 12>;
 
 /// Nodal state seen by an element.
 pub struct NodeView<'a> {
+    /// Position, global.
     pub x: &'a Vector3<f64>,
+    /// Rotation, section frame to global.
     pub r: &'a UnitQuaternion<f64>,
     /// (ẋ global, Ω body).
     pub v: &'a Vector6<f64>,
 }
 
+/// Internal forces of an element and their derivatives ([`evaluate`]).
 pub struct BeamOutput {
     /// Internal forces at A and B: (global force, body moment).
     pub force: [Vector6<f64>; 2],
-    /// ∂force/∂(x, θ) and ∂force/∂(ẋ, Ω) (12×12, node A first).
+    /// ∂force/∂(x, θ) (12×12, node A first; zero unless `evaluate` was asked for the tangent).
     pub stiffness: Matrix12,
+    /// ∂force/∂(ẋ, Ω) (12×12, node A first; zero without damping or without the tangent).
     pub damping: Matrix12,
 }
 
@@ -42,6 +47,8 @@ pub fn strains(e: &BeamElement, a: &NodeView, b: &NodeView) -> Vector6<f64> {
     se3_relative_log(a.x, a.r, b.x, b.r) / e.length
 }
 
+/// Strain energy of the element in its current configuration:
+/// L [½(ε − ε₀)ᵀC(ε − ε₀) + U_w], U_w the trapeze terms where the section has them.
 pub fn strain_energy(e: &BeamElement, a: &NodeView, b: &NodeView) -> f64 {
     let de = strains(e, a, b) - e.reference_strain;
     let wagner = e.wagner.map_or(0.0, |w| w.energy(&de));

@@ -16,7 +16,9 @@ use crate::solver::model::{Endpoint, HingeStop, Joint, JointKind, Model};
 /// Position and rotation of an endpoint (the ground is at the origin with identity rotation).
 #[derive(Clone, Copy)]
 pub struct Pose<'a> {
+    /// Position, global (the origin for the ground).
     pub x: &'a Vector3<f64>,
+    /// Rotation, body frame to global (the identity for the ground).
     pub r: &'a UnitQuaternion<f64>,
 }
 
@@ -46,19 +48,26 @@ struct Group {
 /// A torsional spring–damper about a revolute axis.
 #[derive(Debug, Clone)]
 pub struct HingeSpring {
+    /// First endpoint (the joint's a).
     pub a: Endpoint,
+    /// Second endpoint (the joint's b); the angle φ is b's rotation relative to a about the axis.
     pub b: Endpoint,
     /// Joint frame vectors in a's body frame (e1, e2, e3 = axis) and b's e1.
     pa: [Vector3<f64>; 3],
     qb1: Vector3<f64>,
+    /// Torsional stiffness k: moment per radian of φ.
     pub stiffness: f64,
+    /// Torsional damping c: moment per rad/s of φ̇.
     pub damping: f64,
+    /// Elastic stops, if any.
     pub stop: Option<HingeStop>,
 }
 
 /// Values, Jacobian rows and tangent blocks of one group of 1 or 3 equations.
 pub struct Linearization {
+    /// Number of equations in the group: 3 (point coincidence) or 1 (orthogonality).
     pub rows: usize,
+    /// Φ of each equation; only the first `rows` entries are used.
     pub value: [f64; 3],
     /// ∂Φ_r/∂(x, θ) for endpoints a and b, per row r.
     pub jac: [[Vector6<f64>; 3]; 2],
@@ -70,7 +79,9 @@ pub struct Linearization {
 #[derive(Debug, Clone, Default)]
 pub struct Constraints {
     groups: Vec<Group>,
+    /// Spring–dampers of the revolutes that have a stiffness, a damping or stops.
     pub springs: Vec<HingeSpring>,
+    /// Number of scalar constraint equations (and of multipliers).
     pub count: usize,
 }
 
@@ -82,6 +93,8 @@ fn frame_in(body_rot: Option<&UnitQuaternion<f64>>, v: Vector3<f64>) -> Vector3<
 }
 
 impl Constraints {
+    /// The equations of all the model's joints, numbered in joint order (each joint's point
+    /// equations first).
     pub fn new(model: &Model) -> Self {
         let mut out = Constraints::default();
         for joint in &model.joints {
@@ -324,9 +337,11 @@ fn dot(
 pub struct SpringLinearization {
     /// Generalized internal forces on a and b (global force, body moment).
     pub force: [Vector6<f64>; 2],
-    /// ∂force/∂(x, θ) and ∂force/∂(ẋ, Ω), blocks [aa, ab, ba, bb].
+    /// ∂force/∂(x, θ), blocks [aa, ab, ba, bb] (first-order part only, see `linearize`).
     pub k: [Matrix6<f64>; 4],
+    /// ∂force/∂(ẋ, Ω), blocks [aa, ab, ba, bb].
     pub g: [Matrix6<f64>; 4],
+    /// Relative angle φ, rad.
     pub angle: f64,
 }
 

@@ -6,20 +6,27 @@ use crate::solver::error::ModelError;
 /// A time history that scales a load (dimensionless factor).
 #[derive(Debug, Clone, PartialEq)]
 pub enum TimeFunction {
+    /// 1 at all times.
     Constant,
     /// Linear rise from 0 at t = 0 to 1 at t = duration, then 1.
     Ramp {
+        /// Rise time, s (≤ 0: 1 from the start).
         duration_s: f64,
     },
     /// 0 before `at_s`, 1 from `at_s` on.
     Step {
+        /// Switch time, s.
         at_s: f64,
     },
     /// offset + amplitude·sin(2πft + phase).
     Sinusoid {
+        /// Amplitude of the factor.
         amplitude: f64,
+        /// Frequency f, Hz.
         frequency_hz: f64,
+        /// Phase, rad.
         phase_rad: f64,
+        /// Mean value of the factor.
         offset: f64,
     },
     /// Piecewise-linear through (t, value) points; constant beyond the ends.
@@ -27,6 +34,7 @@ pub enum TimeFunction {
 }
 
 impl TimeFunction {
+    /// The factor at time `t`, s.
     pub fn value(&self, t: f64) -> f64 {
         match self {
             TimeFunction::Constant => 1.0,
@@ -63,6 +71,8 @@ pub struct Table {
 }
 
 impl Table {
+    /// A table through `points`, rows [t, value]; `what` names it in errors. Fails if the table is
+    /// empty, its abscissae do not increase strictly or an entry is not finite.
     pub fn new(points: &[[f64; 2]], what: &str) -> Result<Self, ModelError> {
         if points.is_empty() {
             return Err(ModelError::invalid(
@@ -96,6 +106,7 @@ impl Table {
         })
     }
 
+    /// The value at `t`, interpolated linearly; the end values beyond the ends.
     pub fn value(&self, t: f64) -> f64 {
         let n = self.t.len();
         if t <= self.t[0] {
@@ -131,20 +142,29 @@ fn smooth_ramp_integral(x: f64) -> f64 {
 /// A prescribed relative angle φ(t) in radians.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Motion {
+    /// How the angle varies before the ramp is applied.
     pub kind: MotionKind,
     /// Duration of the smooth ramp-up; 0 for none.
     pub ramp_s: f64,
 }
 
+/// The shape of a prescribed angle φ(t), radians.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MotionKind {
     /// φ = ω t (with a ramp, the rate ω is reached smoothly).
-    Rate { rate_rad_s: f64 },
+    Rate {
+        /// Angular rate ω, rad/s.
+        rate_rad_s: f64,
+    },
     /// φ = offset + amplitude·sin(2πft + phase) (with a ramp, the whole angle is faded in).
     Sinusoid {
+        /// Amplitude, rad.
         amplitude_rad: f64,
+        /// Frequency f, Hz.
         frequency_hz: f64,
+        /// Phase, rad.
         phase_rad: f64,
+        /// Mean angle, rad.
         offset_rad: f64,
     },
     /// φ(t) piecewise linear, faded in by the ramp.
@@ -152,6 +172,7 @@ pub enum MotionKind {
 }
 
 impl Motion {
+    /// The prescribed angle φ(t), rad, with the ramp applied.
     pub fn angle(&self, t: f64) -> f64 {
         let ramp = self.ramp_s;
         match &self.kind {

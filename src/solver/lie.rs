@@ -236,8 +236,11 @@ pub fn se3_relative_log(
 /// Everything the beam element needs about the inverse tangent at d, computed once:
 /// T⁻¹(±d) = E ± O, with E = I + a ad² + b ad⁴ (even part) and O = ½ ad (odd part).
 pub struct Se3InverseTangent {
+    /// ad_dᵀ.
     pub ad_t: Matrix6<f64>,
+    /// E = I + a ad_d² + b ad_d⁴, the even part of T⁻¹(±d).
     pub even: Matrix6<f64>,
+    /// O = ½ ad_d, the odd part of T⁻¹(±d).
     pub odd: Matrix6<f64>,
     a: f64,
     b: f64,
@@ -247,6 +250,7 @@ pub struct Se3InverseTangent {
 }
 
 impl Se3InverseTangent {
+    /// The parts of T⁻¹ for the twist d = (u, ψ).
     pub fn new(d: &Vector6<f64>) -> Self {
         let ad = se3_ad(d);
         let psi = d.fixed_rows::<3>(3).into_owned();

@@ -15,8 +15,11 @@ use crate::solver::lie::{se3_relative_log, skew};
 /// the node (body frame).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct NodeInertia {
+    /// Mass.
     pub mass: f64,
+    /// First moment of mass about the node, s = m η with η the mass centre's offset (body frame).
     pub first_moment: Vector3<f64>,
+    /// Inertia tensor about the node (not the mass centre), body frame.
     pub inertia: Matrix3<f64>,
 }
 
@@ -32,6 +35,7 @@ impl NodeInertia {
         }
     }
 
+    /// Adds an inertia given about the same node and in the same frame.
     pub fn add(&mut self, other: &NodeInertia) {
         self.mass += other.mass;
         self.first_moment += other.first_moment;
@@ -65,11 +69,16 @@ impl NodeInertia {
     }
 }
 
+/// A node: the carrier of six unknowns (position and rotation) and of lumped inertia.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Node {
+    /// Name used in diagnostics, e.g. `wing node 3 (s=0.1)` or `body hub`.
     pub label: String,
+    /// Reference position, global.
     pub position: Vector3<f64>,
+    /// Reference rotation, body (section) frame to global.
     pub orientation: UnitQuaternion<f64>,
+    /// Inertia lumped at the node, body frame.
     pub inertia: NodeInertia,
 }
 
@@ -78,8 +87,13 @@ pub struct Node {
 /// damping coefficients μ (seconds) for the six strain rates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Section {
+    /// Sectional stiffness C (6×6): the stress resultants (axial force, two shear forces, twist
+    /// moment, two bending moments; section frame) per strain (ε₁, γ₂, γ₃, κ₁, κ₂, κ₃).
     pub stiffness: Matrix6<f64>,
+    /// Sectional mass per unit length about the reference line (6×6, section frame),
+    /// [[m I, −m η~], [m η~, ϱ]].
     pub mass: Matrix6<f64>,
+    /// Stiffness-proportional damping μ per strain rate, s: the damping stress is diag(μ) C ε̇.
     pub damping_s: Vector6<f64>,
     /// The trapeze (Wagner) effect of wide thin sections, if modelled.
     pub wagner: Option<WagnerTerms>,
@@ -95,8 +109,9 @@ pub struct Section {
 pub struct WagnerTerms {
     /// ∫E r² dA.
     pub b: f64,
-    /// ∫E r² z dA and ∫E r² y dA.
+    /// B_z = ∫E r² z dA, z along section axis 3.
     pub b_z: f64,
+    /// B_y = ∫E r² y dA, y along section axis 2.
     pub b_y: f64,
     /// ∫E r⁴ dA.
     pub d: f64,
@@ -178,24 +193,33 @@ impl Section {
     }
 }
 
+/// A two-node beam element, as meshed by [`Model::add_beam`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct BeamElement {
+    /// Node indices (A, B).
     pub nodes: [usize; 2],
     /// Reference arc length of the element.
     pub length: f64,
+    /// Sectional stiffness C (6×6, as in [`Section`]).
     pub stiffness: Matrix6<f64>,
+    /// Stiffness-proportional damping μ per strain rate, s.
     pub damping_s: Vector6<f64>,
     /// Reference strains (unit axial stretch, initial twist and curvature): log(H_A⁰⁻¹H_B⁰)/L.
     pub reference_strain: Vector6<f64>,
+    /// Trapeze terms of the section, if modelled.
     pub wagner: Option<WagnerTerms>,
 }
 
 /// A named beam: its nodes in order along the reference line, with their arc lengths.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BeamMesh {
+    /// Beam name.
     pub name: String,
+    /// Node indices from the start of the reference line to its end.
     pub nodes: Vec<usize>,
+    /// Arc length of each node from the start of the line.
     pub arc_length: Vec<f64>,
+    /// Element indices, in order along the line.
     pub elements: Vec<usize>,
 }
 
@@ -214,10 +238,13 @@ impl BeamMesh {
 /// One end of a joint.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Endpoint {
+    /// The fixed ground: origin and identity rotation.
     Ground,
+    /// A node, by index.
     Node(usize),
 }
 
+/// What a joint constrains (docs/structure.md, "Joints").
 #[derive(Debug, Clone, PartialEq)]
 pub enum JointKind {
     /// b fixed to the ground (or to a): all six relative motions locked.
@@ -226,8 +253,12 @@ pub enum JointKind {
     Rigid,
     /// Relative rotation about the axis only, optionally driven or elastically restrained.
     Revolute {
+        /// Torsional spring stiffness about the axis: moment per radian of the relative angle φ
+        /// (0 for none).
         stiffness: f64,
+        /// Torsional damping about the axis: moment per rad/s of φ̇ (0 for none).
         damping: f64,
+        /// Prescribed relative angle φ(t); adds a sixth equation (the paper's eq 4).
         prescribed: Option<Motion>,
         /// Smooth elastic stops at ±angle (a membrane going taut).
         stop: Option<HingeStop>,
@@ -241,8 +272,11 @@ pub enum JointKind {
 /// M_stop(φ) = k [s(φ − φ_s) − s(−φ − φ_s)], s(x) = ½(x + √(x² + ε²)).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HingeStop {
+    /// Relative angle φ_s at which the stops engage, rad.
     pub angle_rad: f64,
+    /// Stop stiffness k_s beyond ±φ_s: moment per radian.
     pub stiffness: f64,
+    /// Blend width ε, rad.
     pub smoothing_rad: f64,
 }
 
@@ -272,11 +306,16 @@ pub fn frame_with_axis(axis: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::from_columns(&[e1, e2, *axis])
 }
 
+/// A joint between two endpoints (nodes or the ground).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
+    /// Joint name.
     pub name: String,
+    /// What it constrains.
     pub kind: JointKind,
+    /// First endpoint; a revolute's angle φ is b's rotation relative to a.
     pub a: Endpoint,
+    /// Second endpoint.
     pub b: Endpoint,
     /// Hinge point in the reference configuration (global).
     pub point: Vector3<f64>,
@@ -284,36 +323,54 @@ pub struct Joint {
     pub frame: Matrix3<f64>,
 }
 
+/// A concentrated force and moment on a node, scaled by a time function (and by the load factor
+/// in statics).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointLoad {
+    /// Loaded node index.
     pub node: usize,
+    /// Force, global components (for a follower load, those in the reference configuration).
     pub force: Vector3<f64>,
+    /// Moment, global components (for a follower load, those in the reference configuration).
     pub moment: Vector3<f64>,
     /// If true, the load's components are fixed in the node's frame (given in the reference
     /// configuration) and turn with it; otherwise they are fixed in space.
     pub follower: bool,
+    /// Time history that scales the load.
     pub time: TimeFunction,
 }
 
 /// A uniform dead load per unit length on some elements of a beam, lumped half to each node.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DistributedLoad {
+    /// Loaded element indices.
     pub elements: Vec<usize>,
+    /// Force per unit length, global.
     pub force_per_length: Vector3<f64>,
+    /// Moment per unit length, global.
     pub moment_per_length: Vector3<f64>,
+    /// Time history that scales the load.
     pub time: TimeFunction,
 }
 
+/// A multibody model: nodes, beam elements, rigid bodies, joints and loads.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Model {
+    /// All nodes; a node is identified by its index here.
     pub nodes: Vec<Node>,
+    /// All beam elements.
     pub elements: Vec<BeamElement>,
+    /// The meshed beams.
     pub beams: Vec<BeamMesh>,
     /// Rigid bodies by name and node.
     pub bodies: Vec<(String, usize)>,
+    /// All joints.
     pub joints: Vec<Joint>,
+    /// Concentrated loads.
     pub point_loads: Vec<PointLoad>,
+    /// Distributed loads.
     pub distributed_loads: Vec<DistributedLoad>,
+    /// Gravitational acceleration, global (scaled by the load factor in statics).
     pub gravity: Vector3<f64>,
 }
 
@@ -324,9 +381,13 @@ pub enum ReferenceLine {
     Polyline(Vec<Vector3<f64>>),
     /// A circular arc from `start` about `normal` through `sweep_rad` (right-hand rule).
     Arc {
+        /// Centre of the circle, global.
         center: Vector3<f64>,
+        /// Start of the line, global.
         start: Vector3<f64>,
+        /// Swept angle, rad; its sign sets the sense about `normal`.
         sweep_rad: f64,
+        /// Axis of the arc, perpendicular to `start` − `center` (any length).
         normal: Vector3<f64>,
     },
 }
@@ -334,14 +395,18 @@ pub enum ReferenceLine {
 /// What is needed to mesh one beam.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BeamSpec {
+    /// Beam name (for [`Model::beam`] and the node labels).
     pub name: String,
+    /// The reference line.
     pub line: ReferenceLine,
+    /// Number of uniform elements before the split at `stations` (at least 1).
     pub elements: usize,
     /// Direction that fixes section axis 2 after projection normal to the tangent; `None` picks the
     /// arc's inward normal, or global y (global z if y is nearly tangent).
     pub section_axis2: Option<Vector3<f64>>,
     /// Section twist (radians) at the key points (polyline) or at the two ends (arc).
     pub twist_rad: Vec<f64>,
+    /// Section of the whole beam, or beyond the last graded interval.
     pub section: Section,
     /// Spanwise-graded sections: (end of the interval as a fraction of the length, section), in
     /// ascending order; an element takes the section of the interval holding its midpoint, and
@@ -442,6 +507,8 @@ impl ReferenceLine {
 }
 
 impl Model {
+    /// Adds a node without inertia at `position` (global) with the reference rotation
+    /// `orientation`; returns its index.
     pub fn add_node(
         &mut self,
         label: String,
@@ -664,10 +731,12 @@ impl Model {
         Ok(self.beams.len() - 1)
     }
 
+    /// The meshed beam named `name`.
     pub fn beam(&self, name: &str) -> Option<&BeamMesh> {
         self.beams.iter().find(|b| b.name == name)
     }
 
+    /// Node index of the rigid body named `name`.
     pub fn body(&self, name: &str) -> Option<usize> {
         self.bodies
             .iter()
@@ -682,6 +751,8 @@ impl Model {
 }
 
 impl JointKind {
+    /// Number of scalar equations: 6 for a clamp or a rigid joint, 5 for a revolute (6 if
+    /// prescribed), 3 for a spherical joint.
     pub fn equations(&self) -> usize {
         match self {
             JointKind::Clamp | JointKind::Rigid => 6,

@@ -18,6 +18,7 @@ pub type BlockSlots = [usize; 6];
 /// rows and columns. Unknowns: 6 per node, then one per constraint equation.
 #[derive(Debug, Clone)]
 pub struct Pattern {
+    /// Number of unknowns (rows and columns): 6 per node, then one per constraint equation.
     pub size: usize,
     node_count: usize,
     col_ptr: Vec<usize>,
@@ -105,10 +106,12 @@ impl Pattern {
             .copied()
     }
 
+    /// Number of stored entries.
     pub fn nnz(&self) -> usize {
         self.row_idx.len()
     }
 
+    /// Slots of node block (i, j) (block row i, block column j), if it is in the pattern.
     pub fn block(&self, i: usize, j: usize) -> Option<BlockSlots> {
         let column = self.blocks.get(j)?;
         column
@@ -160,10 +163,13 @@ pub struct SparseLu {
     factored: bool,
 }
 
+/// The numeric factorisation failed: the matrix is singular to working precision.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SingularMatrix;
 
 impl SparseLu {
+    /// The symbolic analysis of `pattern` (COLAMD ordering, column elimination tree, supernodal
+    /// structure), done once; `factor` then works on values only.
     pub fn new(pattern: &Pattern) -> Self {
         let n = pattern.size;
         let nnz = pattern.row_idx.len();

@@ -18,7 +18,9 @@ use crate::solver::sparse::{BlockSlots, Pattern};
 /// Configuration, velocities and accelerations of all nodes, and the multipliers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {
+    /// Node positions, global.
     pub position: Vec<Vector3<f64>>,
+    /// Node rotations, body frame to global.
     pub rotation: Vec<UnitQuaternion<f64>>,
     /// (ẋ global, Ω body) per node.
     pub velocity: Vec<Vector6<f64>>,
@@ -29,6 +31,7 @@ pub struct State {
 }
 
 impl State {
+    /// The reference configuration of `model`, at rest, with zero multipliers.
     pub fn reference(model: &Model) -> Self {
         let n = model.nodes.len();
         Self {
@@ -82,9 +85,11 @@ pub struct LoadJacobian {
     pub row: usize,
     /// Node whose state it is differentiated by.
     pub col: usize,
-    /// ∂load/∂(x, θ), ∂load/∂(ẋ, Ω), ∂load/∂(ẍ, Ω̇).
+    /// ∂load/∂(x, θ): by the column node's configuration increments (δx global, δθ body).
     pub dq: Matrix6<f64>,
+    /// ∂load/∂(ẋ, Ω): by the column node's velocities.
     pub dv: Matrix6<f64>,
+    /// ∂load/∂(ẍ, Ω̇): by the column node's accelerations (apparent mass).
     pub da: Matrix6<f64>,
 }
 
@@ -93,6 +98,7 @@ pub struct LoadJacobian {
 pub struct AppliedLoads {
     /// Per node: (global force, body moment).
     pub force: Vec<Vector6<f64>>,
+    /// Derivative blocks, pushed by the providers when `want_jacobian` is set.
     pub jacobian: Vec<LoadJacobian>,
     /// Whether derivatives are wanted in this evaluation (residual-only evaluations skip them).
     pub want_jacobian: bool,
@@ -102,9 +108,13 @@ pub struct AppliedLoads {
 /// states (integrated with the velocity-level part of the same scheme).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepParameters {
+    /// Time step h, s.
     pub dt: f64,
+    /// Generalized-α α_m.
     pub alpha_m: f64,
+    /// Generalized-α α_f.
     pub alpha_f: f64,
+    /// Generalized-α γ.
     pub gamma: f64,
 }
 
@@ -143,12 +153,19 @@ pub trait LoadProvider: Send {
 /// How the iteration matrix combines its parts: row_scale·(mass·M + damping·G + K·T) for the node
 /// equations, where T is the rotation tangent of the step increment (identity if `None`).
 pub struct Coefficients<'a> {
+    /// Factor on every node-equation row: βh² in dynamics, 1/k in statics; the multiplier
+    /// unknowns are row_scale·λ.
     pub row_scale: f64,
+    /// Factor on the mass matrix M (β′ in dynamics).
     pub mass: f64,
+    /// Factor on the damping matrix G (γ′ in dynamics).
     pub damping: f64,
     /// Multiplies the configuration derivative K (0 when only M and B are wanted).
     pub stiffness: f64,
+    /// Per node, the SO(3) tangent T of the step's rotation increment, applied to the rotation
+    /// columns of K and B; `None` for the identity.
     pub rotation_tangent: Option<&'a [Matrix3<f64>]>,
+    /// Time at which time functions and prescribed motions are evaluated, s.
     pub time: f64,
     /// Multiplies every prescribed (non-state-dependent) load: the static load factor, 1 in dynamics.
     pub load_factor: f64,
@@ -166,8 +183,11 @@ struct EquationSlots {
 
 /// The assembled system of a model, with storage reused across evaluations.
 pub struct System {
+    /// The model.
     pub model: Model,
+    /// Its constraint equations and hinge spring–dampers.
     pub constraints: Constraints,
+    /// Sparsity pattern of the iteration matrix.
     pub pattern: Pattern,
     element_slots: Vec<[BlockSlots; 4]>,
     node_slots: Vec<BlockSlots>,
@@ -181,6 +201,8 @@ pub struct System {
 }
 
 impl System {
+    /// The system of `model` with its state-dependent load providers: constraints, the sparsity
+    /// pattern (elements, constraints, springs and the providers' couplings) and the slot maps.
     pub fn new(model: Model, providers: Vec<Box<dyn LoadProvider>>) -> Self {
         let constraints = Constraints::new(&model);
         let n = model.nodes.len();
@@ -249,10 +271,12 @@ impl System {
         }
     }
 
+    /// Number of nodes.
     pub fn node_count(&self) -> usize {
         self.model.nodes.len()
     }
 
+    /// Number of unknowns: 6 per node plus one per constraint equation.
     pub fn size(&self) -> usize {
         self.pattern.size
     }
@@ -498,18 +522,21 @@ impl System {
         }
     }
 
+    /// Tells the providers that a time step begins.
     pub fn begin_step(&mut self, step: &StepParameters) {
         for p in self.providers.iter_mut() {
             p.begin_step(step);
         }
     }
 
+    /// Tells the providers that the step converged.
     pub fn end_step(&mut self, step: &StepParameters) {
         for p in self.providers.iter_mut() {
             p.end_step(step);
         }
     }
 
+    /// Sets the providers' internal states for `state` at `time`.
     pub fn initialize_providers(&mut self, time: f64, state: &State) {
         for p in self.providers.iter_mut() {
             p.initialize(time, state);
@@ -614,10 +641,15 @@ pub fn mass_matrix(n: &NodeInertia, r: &UnitQuaternion<f64>) -> Matrix6<f64> {
     m
 }
 
+/// Inertial minus gravity forces of a node and their derivatives ([`inertia`]).
 pub struct InertiaLinearization {
+    /// (global force, body moment).
     pub force: Vector6<f64>,
+    /// Mass matrix: derivative by (ẍ, Ω̇).
     pub mass: Matrix6<f64>,
+    /// Derivative by (ẋ, Ω): gyroscopic terms (zero in statics).
     pub gyro: Matrix6<f64>,
+    /// Derivative by (x, θ): configuration terms, gravity's included.
     pub stiffness: Matrix6<f64>,
 }
 
