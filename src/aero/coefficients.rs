@@ -8,15 +8,22 @@ use std::f64::consts::PI;
 /// Coefficients at one angle of attack, with their derivatives with respect to α (radians).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Coefficients {
+    /// Lift coefficient C_L (force normal to the effective flow).
     pub lift: f64,
+    /// Drag coefficient C_D (force along the effective flow).
     pub drag: f64,
     /// Pitching moment about the quarter chord, nose-up positive.
     pub moment: f64,
+    /// dC_L/dα, per radian.
     pub dlift: f64,
+    /// dC_D/dα, per radian.
     pub ddrag: f64,
+    /// dC_M/dα, per radian.
     pub dmoment: f64,
 }
 
+/// A steady section coefficient model: C_L, C_D and C_M (about the quarter chord) as functions
+/// of the angle of attack, with their derivatives.
 pub trait CoefficientModel: Send + Sync + std::fmt::Debug {
     /// Coefficients at angle of attack `alpha` (radians, any value; wrapped to (−π, π]).
     fn coefficients(&self, alpha: f64) -> Coefficients;

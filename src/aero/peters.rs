@@ -29,6 +29,7 @@ use std::fmt;
 /// (cond(A) ≈ 5e7 at N = 10).
 pub const MAX_STATES: usize = 10;
 
+/// A requested number of states outside 1 ..= [`MAX_STATES`] (the number asked for).
 #[derive(Debug, Clone, PartialEq)]
 pub struct InvalidStateCount(pub usize);
 
@@ -47,8 +48,11 @@ impl std::error::Error for InvalidStateCount {}
 /// The constant matrices of the N-state model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PetersInflow {
+    /// A = D + d bᵀ + c dᵀ + ½ c bᵀ (N×N), the matrix of the state equation.
     pub a: DMatrix<f64>,
+    /// b: the weights of the induced inflow λ0 = ½ bᵀλ.
     pub b: DVector<f64>,
+    /// c: the forcing vector, c_n = 2/n.
     pub c: DVector<f64>,
     /// A⁻¹c.
     pub a_inv_c: DVector<f64>,
@@ -61,14 +65,18 @@ pub struct PetersInflow {
 /// One diagonal block of B: 1×1 [σ] when ω = 0, else 2×2 [[σ, ω], [−ω, σ]] for σ ± iω.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModalBlock {
+    /// Index of the block's first modal coordinate.
     pub start: usize,
+    /// Real part σ of the eigenvalue (positive).
     pub sigma: f64,
+    /// Imaginary part ω of the eigenvalue (0 for a 1×1 block, positive otherwise).
     pub omega: f64,
 }
 
 /// A = W B W⁻¹ with B real block diagonal, and the model's vectors in those coordinates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModalForm {
+    /// The diagonal blocks of B, in coordinate order.
     pub blocks: Vec<ModalBlock>,
     /// W (columns: real eigenvectors, or real and imaginary parts of complex ones).
     pub w: DMatrix<f64>,
@@ -204,6 +212,7 @@ fn factorial(n: usize) -> f64 {
 }
 
 impl PetersInflow {
+    /// The model with `n` states; fails unless 1 ≤ n ≤ [`MAX_STATES`].
     pub fn new(n: usize) -> Result<Self, InvalidStateCount> {
         if n == 0 || n > MAX_STATES {
             return Err(InvalidStateCount(n));
@@ -246,10 +255,12 @@ impl PetersInflow {
         })
     }
 
+    /// Number of states N.
     pub fn len(&self) -> usize {
         self.b.len()
     }
 
+    /// Whether N = 0 (never for a model built by [`PetersInflow::new`]).
     pub fn is_empty(&self) -> bool {
         self.b.is_empty()
     }

@@ -33,22 +33,28 @@ pub struct SectionMotion {
     pub rate_dot: f64,
 }
 
-/// Index of each motion input in the derivative arrays.
+/// Index of u0 among the motion inputs of the derivative arrays (`SectionLoads::d_motion`).
 pub const U0: usize = 0;
+/// Index of w_qc among the motion inputs.
 pub const W_QC: usize = 1;
+/// Index of the pitch rate among the motion inputs.
 pub const RATE: usize = 2;
+/// Index of the midchord normal acceleration among the motion inputs.
 pub const W0_DOT: usize = 3;
+/// Index of the pitch acceleration among the motion inputs.
 pub const RATE_DOT: usize = 4;
 
 /// Loads of a section and their derivatives with respect to the motion inputs (U0 … RATE_DOT) and
 /// the inflow states μ.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SectionLoads {
-    /// Force at the quarter chord: chordwise (towards the trailing edge) and normal (up).
+    /// Chordwise force at the quarter chord, towards the trailing edge, per unit span.
     pub force_t: f64,
+    /// Normal force at the quarter chord, along the upper normal, per unit span.
     pub force_n: f64,
     /// Moment about the quarter chord, nose-up.
     pub moment: f64,
+    /// Induced inflow λ0, a normal velocity: the effective normal velocity is w₃/₄ − λ0.
     pub lambda0: f64,
     /// Effective angle of attack (radians).
     pub alpha: f64,
@@ -104,18 +110,26 @@ impl WakeForcing {
 /// Physical data of a section.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SectionData {
+    /// Semichord b.
     pub semichord: f64,
+    /// Air density ρ.
     pub air_density: f64,
+    /// What drives the inflow states.
     pub wake_forcing: WakeForcing,
 }
 
 /// The loads' values alone: what a residual without its Jacobian needs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SectionValues {
+    /// Chordwise force at the quarter chord, towards the trailing edge, per unit span.
     pub force_t: f64,
+    /// Normal force at the quarter chord, along the upper normal, per unit span.
     pub force_n: f64,
+    /// Moment about the quarter chord, nose-up, per unit span.
     pub moment: f64,
+    /// Induced inflow λ0.
     pub lambda0: f64,
+    /// Effective angle of attack atan2(w₃/₄ − λ0, u0), rad.
     pub alpha: f64,
     /// The wake forcing velocity w_f.
     pub forcing: f64,

@@ -12,23 +12,33 @@ use crate::solver::functions::{smooth_ramp, Table};
 /// A prescribed scalar history with its first two derivatives.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Signal {
+    /// 0 at all times.
     Zero,
     /// offset + amplitude·sin(2πft + phase).
     Sinusoid {
+        /// Amplitude (rad for the pitch, length for the plunge).
         amplitude: f64,
+        /// Frequency f, Hz.
         frequency_hz: f64,
+        /// Phase, rad.
         phase_rad: f64,
+        /// Mean value.
         offset: f64,
     },
     /// 0 before `at`, `amplitude` after; with `rise_s` > 0 the change follows the C² ramp.
     Step {
+        /// Value after the change.
         amplitude: f64,
+        /// Start of the change, s.
         at_s: f64,
+        /// Duration of the change, s (≤ 0: a jump).
         rise_s: f64,
     },
     /// rate·(t − start) after `start`, 0 before (a plunge ramp is a step in angle of attack).
     Ramp {
+        /// Rate of change, per second.
         rate: f64,
+        /// Start time, s.
         start_s: f64,
     },
     /// Piecewise linear.
@@ -90,12 +100,17 @@ impl Signal {
 /// A rigid section run.
 #[derive(Debug, Clone)]
 pub struct SectionCase {
+    /// Semichord, air density and wake forcing.
     pub data: SectionData,
+    /// Freestream speed U, along +x.
     pub freestream: f64,
     /// Pitch axis in semichords aft of midchord (Theodorsen's a).
     pub pivot: f64,
+    /// Number N of Peters states.
     pub inflow_states: usize,
+    /// End time, s.
     pub t_end: f64,
+    /// Time step, s (trapezoidal rule).
     pub dt: f64,
     /// Nose-up pitch angle θ(t), radians.
     pub pitch: Signal,
@@ -108,6 +123,7 @@ pub struct SectionCase {
 /// Time series written by `flapsweep section`.
 #[derive(Debug, Clone, Default, Serialize, PartialEq)]
 pub struct SectionHistory {
+    /// Times, s.
     pub t: Vec<f64>,
     /// Per unit span, normal to the freestream, positive up.
     pub lift: Vec<f64>,
@@ -115,7 +131,9 @@ pub struct SectionHistory {
     pub drag: Vec<f64>,
     /// About the pivot, nose-up positive.
     pub moment: Vec<f64>,
+    /// Induced inflow λ0.
     pub lambda0: Vec<f64>,
+    /// Effective angle of attack, deg.
     pub alpha_eff_deg: Vec<f64>,
 }
 

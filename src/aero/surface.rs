@@ -29,9 +29,13 @@ use crate::solver::system::{AppliedLoads, LoadJacobian, LoadProvider, State, Ste
 /// The air: uniform velocity plus a gust velocity scaled by a time function.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Air {
+    /// Air density ρ.
     pub density: f64,
+    /// Uniform air velocity, global.
     pub velocity: Vector3<f64>,
+    /// Gust velocity, global, added in proportion to `gust_time`.
     pub gust_velocity: Vector3<f64>,
+    /// Time history that scales the gust.
     pub gust_time: TimeFunction,
 }
 
@@ -50,6 +54,7 @@ impl Air {
 /// One blade-element strip.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Station {
+    /// Nodes (A, B) of the element the station lies in; both the body's node on a rigid body.
     pub nodes: [usize; 2],
     /// Position within the element, 0 at node A and 1 at node B.
     pub xi: f64,
@@ -57,9 +62,11 @@ pub struct Station {
     pub s: f64,
     /// Strip width (span).
     pub width: f64,
+    /// Semichord b.
     pub semichord: f64,
-    /// Chord direction (leading to trailing edge) and upper normal in the section frame.
+    /// Chord direction (leading to trailing edge), section frame.
     pub chord_axis: Vector3<f64>,
+    /// Upper normal of the aerofoil, section frame.
     pub normal_axis: Vector3<f64>,
     /// Air station (quarter chord) relative to the reference line, section frame.
     pub offset: Vector3<f64>,
@@ -68,8 +75,11 @@ pub struct Station {
 /// What defines a surface.
 #[derive(Debug, Clone)]
 pub struct SurfaceSpec {
+    /// Surface name.
     pub name: String,
+    /// The strips.
     pub stations: Vec<Station>,
+    /// Number N of Peters states per station.
     pub inflow_states: usize,
     /// Floor of the wake convection speed.
     pub wake_speed_floor: f64,
@@ -107,20 +117,28 @@ struct Linearization {
 /// Section outputs recorded for probes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StationOutput {
+    /// Effective angle of attack, rad.
     pub alpha: f64,
+    /// Induced inflow λ0.
     pub lambda0: f64,
-    /// Force per unit span at the air station and moment per unit span about it, global.
+    /// Force per unit span at the air station, global.
     pub force: Vector3<f64>,
+    /// Moment per unit span about the air station, global.
     pub moment: Vector3<f64>,
-    /// The air station's position and velocity and the section's angular velocity, global.
+    /// The air station's position, global.
     pub position: Vector3<f64>,
+    /// The air station's velocity, global.
     pub velocity: Vector3<f64>,
+    /// The section's angular velocity, global.
     pub angular_velocity: Vector3<f64>,
     /// Strip width (span).
     pub width: f64,
 }
 
+/// A lifting surface as a [`LoadProvider`]: the strips' section loads on their nodes, with
+/// each station's Peters inflow states as Newton unknowns eliminated station by station.
 pub struct LiftingSurface {
+    /// What defines it.
     pub spec: SurfaceSpec,
     air: Air,
     inflow: PetersInflow,
@@ -402,6 +420,8 @@ fn kinematics(st: &Station, state: &State) -> Kinematics {
 }
 
 impl LiftingSurface {
+    /// The surface of `spec` in `air` with the coefficient model `model`; the inflow states are zero
+    /// until the provider is initialised. Fails unless 1 ≤ `spec.inflow_states` ≤ `MAX_STATES`.
     pub fn new(
         spec: SurfaceSpec,
         air: Air,
@@ -960,6 +980,7 @@ type NodeCorrection = [Vector3<f64>; 4];
 
 /// Strips of equal width along a span, stations at their centres.
 pub struct StripLayout<'a> {
+    /// Number of strips.
     pub count: usize,
     /// Chord as a function of the arc length fraction s/L.
     pub chord: &'a dyn Fn(f64) -> f64,
