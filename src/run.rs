@@ -13,37 +13,54 @@ use crate::solver::analysis::{solve_dynamic, solve_modal, solve_static, Diagnost
 use crate::solver::error::SolveError;
 use crate::solver::system::{LoadProvider, State, System};
 
+/// The history of a probed node, one entry per recorded step.
 #[derive(Debug, Clone, Default, Serialize, PartialEq)]
 pub struct ProbeHistory {
+    /// Position, global.
     pub position: Vec<[f64; 3]>,
+    /// Displacement from the reference position, global.
     pub displacement: Vec<[f64; 3]>,
     /// Rotation vector (global components) from the reference orientation, kept continuous from
     /// step to step so that angles beyond π (a beam rolled into a full circle) are reported whole.
     pub rotation: Vec<[f64; 3]>,
 }
 
+/// One mode's shape at a probed node.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ModeShapeAtProbe {
+    /// Translation, global components.
     pub translation: [f64; 3],
+    /// Rotation, global components (turned from the node's body components).
     pub rotation: [f64; 3],
 }
 
+/// Results of a modal analysis.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ModesOutput {
+    /// Natural frequencies, Hz, ascending; negative for a negative eigenvalue.
     pub frequencies_hz: Vec<f64>,
     /// Per probe, one entry per mode (mass-normalised shapes).
     pub shapes: BTreeMap<String, Vec<ModeShapeAtProbe>>,
 }
 
+/// Work and size of a run.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct RunDiagnostics {
+    /// Load steps (static, also before a modal analysis) or time steps (dynamic) completed.
     pub steps: usize,
+    /// Full Newton iterations.
     pub newton_iterations: usize,
+    /// Chord iterations (dynamics).
     pub chord_iterations: usize,
+    /// Static load-increment halvings.
     pub cutbacks: usize,
+    /// Wall-clock time of the run, s.
     pub wall_time_s: f64,
+    /// Number of nodes.
     pub nodes: usize,
+    /// Nodal unknowns, 6 per node.
     pub degrees_of_freedom: usize,
+    /// Scalar constraint equations (one multiplier each).
     pub constraint_equations: usize,
 }
 
@@ -52,7 +69,9 @@ pub struct RunDiagnostics {
 pub struct AeroProbeHistory {
     /// Arc length of the station along its beam.
     pub s: f64,
+    /// Effective angle of attack, deg.
     pub alpha_deg: Vec<f64>,
+    /// Induced inflow λ0.
     pub lambda0: Vec<f64>,
     /// Force per unit span at the air station (quarter chord), global.
     pub force: Vec<[f64; 3]>,
@@ -60,17 +79,24 @@ pub struct AeroProbeHistory {
     pub moment: Vec<[f64; 3]>,
 }
 
+/// What `flapsweep solve` writes for a deck.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct RunOutput {
+    /// The deck's title.
     pub title: String,
+    /// The analysis run: `static`, `dynamic` or `modal`.
     pub analysis: String,
     /// Load factor (static) or time (dynamic) of each recorded step.
     pub steps: Vec<f64>,
+    /// Node probe histories by probe name.
     pub probes: BTreeMap<String, ProbeHistory>,
+    /// Air-station probe histories by name (left out when empty).
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub aero_probes: BTreeMap<String, AeroProbeHistory>,
+    /// Modes, for a modal analysis.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub modes: Option<ModesOutput>,
+    /// Work and size of the run.
     pub diagnostics: RunDiagnostics,
 }
 

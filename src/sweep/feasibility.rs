@@ -14,12 +14,17 @@ pub const STANDARD_GRAVITY_M_S2: f64 = 9.806_65;
 /// A finished point: its varied parameters, thrust and the weight it must carry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointThrust {
+    /// Id of the point.
     pub point_id: i64,
+    /// The varied parameters' values at the point.
     pub params: BTreeMap<String, Value>,
+    /// Mean thrust, gf.
     pub thrust_gf: f64,
+    /// Mass the thrust must lift, g (its weight in gf).
     pub weight_g: f64,
 }
 
+/// Whether a point's thrust lifts its weight, and with the required margin.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
@@ -32,18 +37,24 @@ pub enum Verdict {
     Insufficient,
 }
 
+/// Feasibility of one point.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct PointFeasibility {
+    /// Id of the point.
     pub point_id: i64,
+    /// The varied parameters' values at the point.
     #[cfg_attr(feature = "service", schema(value_type = Object))]
     pub params: BTreeMap<String, Value>,
+    /// Mean thrust, gf.
     pub thrust_gf: f64,
+    /// Weight to lift, gf.
     pub weight_g: f64,
     /// Thrust minus weight.
     pub margin_gf: f64,
-    /// (thrust − weight)/weight.
+    /// 100·(thrust − weight)/weight, per cent.
     pub margin_pct: f64,
+    /// Verdict against the weight and the required margin.
     pub verdict: Verdict,
     /// Initial vertical acceleration from rest, g·(T − W)/W (negative: it sinks). Drag is zero at
     /// rest, so this is exact at the start of a climb.
@@ -54,10 +65,12 @@ pub struct PointFeasibility {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Threshold {
+    /// The varied parameter.
     pub parameter: String,
     /// The other varied parameters' values on this line of the sweep.
     #[cfg_attr(feature = "service", schema(value_type = Object))]
     pub at: BTreeMap<String, Value>,
+    /// The parameter value at which thrust equals the required thrust (linear interpolation).
     pub value: f64,
     /// `rising`: thrust exceeds the requirement above `value` (e.g. the minimum frequency to climb).
     #[cfg_attr(feature = "service", schema(value_type = String))]
@@ -69,6 +82,8 @@ fn required(p: &PointThrust, margin_pct: f64) -> f64 {
     p.weight_g * (1.0 + margin_pct / 100.0)
 }
 
+/// Margin, verdict and climb acceleration of each point; `margin_pct` is the required margin
+/// over the weight, per cent.
 pub fn per_point(points: &[PointThrust], margin_pct: f64) -> Vec<PointFeasibility> {
     points
         .iter()

@@ -30,11 +30,14 @@ pub fn solver_version() -> String {
 #[derive(Debug, Clone, Error, PartialEq)]
 #[error("{field}: {message}")]
 pub struct SweepError {
+    /// JSON path of the offending field, e.g. `vary.frequency_hz.count`.
     pub field: String,
+    /// What is wrong with it.
     pub message: String,
 }
 
 impl SweepError {
+    /// An error at `field` with `message`.
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self {
             field: field.into(),
@@ -83,9 +86,23 @@ pub enum Levels {
     #[cfg_attr(feature = "service", schema(value_type = Vec<Object>))]
     List(Vec<Value>),
     /// `count` values evenly from `start` to `stop`, both included.
-    Count { start: f64, stop: f64, count: usize },
+    Count {
+        /// First value.
+        start: f64,
+        /// Last value.
+        stop: f64,
+        /// Number of values, at least 1 (one value is `start`).
+        count: usize,
+    },
     /// `start`, `start + step`, … up to `stop` (included when the step divides the range).
-    Step { start: f64, stop: f64, step: f64 },
+    Step {
+        /// First value.
+        start: f64,
+        /// Upper (or, with a negative step, lower) end of the range.
+        stop: f64,
+        /// Increment: non-zero, with the sign of `stop` − `start`.
+        step: f64,
+    },
 }
 
 /// How the levels are combined.
@@ -107,21 +124,26 @@ pub enum Doe {
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SweepRequest {
+    /// Sweep name; must not be blank.
     pub name: String,
+    /// The base design (default: the seed).
     #[serde(default)]
     pub base: BaseDesign,
     /// Design fields set on the base before varying.
     #[serde(default)]
     #[cfg_attr(feature = "service", schema(value_type = Object))]
     pub overrides: Map<String, Value>,
+    /// The parameters to vary, by design field name, with their levels.
     #[serde(default)]
     pub vary: BTreeMap<String, Levels>,
+    /// How the levels are combined (default: full factorial).
     #[serde(default)]
     pub doe: Doe,
     /// Number of Latin-hypercube samples.
     pub samples: Option<usize>,
     /// Latin-hypercube seed; the service picks and stores one when absent.
     pub seed: Option<u64>,
+    /// Free labels.
     #[serde(default)]
     pub tags: Vec<String>,
     /// Higher runs first.
@@ -134,7 +156,9 @@ pub struct SweepRequest {
 pub struct Point {
     /// The varied parameters' values at this point.
     pub params: BTreeMap<String, Value>,
+    /// The validated design.
     pub design: Design,
+    /// [`point_hash`] of the design.
     pub hash: String,
 }
 

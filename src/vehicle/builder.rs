@@ -60,6 +60,7 @@ const INERTIA_SAMPLES: usize = 1000;
 /// Handles into the built model for one wing.
 #[derive(Debug, Clone)]
 pub struct WingHandles {
+    /// Node index of the hub body, at the flapping hinge.
     pub hub: usize,
     /// The rod's beam nodes, root to tip; empty for the rigid wing, whose rod is part of the hub.
     pub rod_nodes: Vec<usize>,
@@ -71,8 +72,11 @@ pub struct WingHandles {
 
 /// The model, its lifting surfaces (one per wing) and what the simulation reads back.
 pub struct VehicleModel {
+    /// The multibody model.
     pub model: Model,
+    /// The lifting surfaces, right wing then left (moved into the system by `system_of`).
     pub surfaces: Vec<LiftingSurface>,
+    /// Handles of the right and the left wing.
     pub wings: [WingHandles; 2],
     /// Mass of one wing (rod and main wing), kg, integrated from the sections (not from the mesh).
     pub wing_mass_kg: f64,

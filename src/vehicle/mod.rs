@@ -14,22 +14,39 @@ use thiserror::Error;
 /// Why a design could not be built or simulated.
 #[derive(Debug, Error)]
 pub enum VehicleError {
+    /// A design field has a value it does not allow (`Design::validate`).
     #[error("{field} = {value}: must be {allowed}")]
     Field {
+        /// The field's name.
         field: String,
+        /// The value given, as text.
         value: String,
+        /// What the field allows.
         allowed: String,
     },
+    /// An override names a field the design does not have.
     #[error("unknown design field '{0}'")]
     UnknownField(String),
+    /// A config or an override could not be read: TOML or JSON syntax, a value of the wrong type,
+    /// or an assignment that is not `name=value`.
     #[error("invalid design: {0}")]
     Parse(String),
+    /// The multibody model or a lifting surface could not be built from the design.
     #[error("building the model: {0}")]
     Model(String),
+    /// The solver failed, e.g. Newton did not converge in a time step.
     #[error(transparent)]
     Solve(#[from] crate::solver::error::SolveError),
+    /// The aerodynamic force or moment, or the pitch at 75 % span, became non-finite.
     #[error("the wing's motion diverged at t = {time_s} s (loads or pitch no longer finite); more steps per cycle or more hinge damping may help")]
-    Diverged { time_s: f64 },
+    Diverged {
+        /// Simulated time of the step, s.
+        time_s: f64,
+    },
+    /// The progress callback or the cancel check stopped the run.
     #[error("cancelled after {steps} steps")]
-    Cancelled { steps: usize },
+    Cancelled {
+        /// Time steps completed before it stopped.
+        steps: usize,
+    },
 }

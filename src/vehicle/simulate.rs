@@ -30,61 +30,99 @@ use crate::vehicle::VehicleError;
 /// Grams-force per newton.
 pub const GF_PER_N: f64 = 1000.0 / 9.80665;
 
+/// Aerodynamic moments about the vehicle reference point, by axis: roll about x (forward),
+/// pitch about y (right), yaw about z (up); N·mm where used.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct Moments {
+    /// About x (forward).
     pub roll: f64,
+    /// About y (right).
     pub pitch: f64,
+    /// About z (up).
     pub yaw: f64,
 }
 
+/// The outputs of the last cycle (the module documentation defines them).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
+    /// Mean thrust, gf: the z component of the aerodynamic force on both wings.
     pub mean_thrust_gf: f64,
+    /// Mean aerodynamic moments, N·mm.
     pub mean_moment_nmm: Moments,
     /// Largest magnitude over the cycle, per axis.
     pub peak_moment_nmm: Moments,
+    /// Mean aerodynamic power, mW.
     pub power_mw: f64,
+    /// Largest distance of the right rod tip from its rigid-flapping position, mm (0 for the rigid
+    /// wing).
     pub tip_displacement_mm: f64,
+    /// Half the peak-to-peak passive pitch of the right main wing at 75 % span, deg.
     pub pitch_amplitude_deg: f64,
+    /// Mean |α| (effective angle of attack) of the right wing's 75 %-span station where the stroke
+    /// angle changes sign, deg; NaN without a crossing.
     pub mid_stroke_aoa_deg: f64,
-    /// Both wings (rod and main wing), and the whole vehicle with them.
+    /// Mass of both wings (rods and main wings), g.
     pub wing_mass_g: f64,
+    /// Mass of the whole vehicle, the body's (mechanism, control, payload) and both wings, g.
     pub vehicle_mass_g: f64,
 }
 
+/// Work and convergence of a vehicle run.
 #[derive(Debug, Clone, PartialEq, Serialize, Default)]
 pub struct Diagnostics {
+    /// Flapping cycles run.
     pub cycles: usize,
+    /// Time steps taken.
     pub steps: usize,
+    /// Full Newton iterations over all steps.
     pub newton_iterations: usize,
+    /// Chord iterations over all steps.
     pub chord_iterations: usize,
+    /// Whether the periodicity test passed within `max_cycles`.
     pub periodic: bool,
     /// Relative change of the cycle-mean thrust over the last cycle.
     pub last_change: f64,
+    /// Nodal unknowns, 6 per node (the multipliers not counted).
     pub degrees_of_freedom: usize,
+    /// Warnings for the user, e.g. not periodic.
     pub warnings: Vec<String>,
 }
 
-/// Histories of the last cycle (and, with `all_cycles`, of the whole run).
+/// Histories of every time step of the run (all cycles).
 #[derive(Debug, Clone, PartialEq, Serialize, Default)]
 pub struct History {
+    /// Time, s.
     pub t_s: Vec<f64>,
+    /// Stroke angle of the right wing (the hub's rotation about z), deg.
     pub stroke_deg: Vec<f64>,
+    /// Thrust (z component of the aerodynamic force on both wings), gf.
     pub thrust_gf: Vec<f64>,
+    /// Roll moment about x, N·mm.
     pub roll_nmm: Vec<f64>,
+    /// Pitch moment about y, N·mm.
     pub pitch_nmm: Vec<f64>,
+    /// Yaw moment about z, N·mm.
     pub yaw_nmm: Vec<f64>,
-    /// Right wing: rod-tip angular velocity about the flapping axis, pitch at 75 % span.
+    /// Right wing: the rod tip's angular velocity about the flapping axis (global z), rad/s (the
+    /// hub's for the rigid wing).
     pub tip_angular_velocity_rad_s: Vec<f64>,
+    /// Right wing: rotation of the main-wing chord at 75 % span from −z about +y, in the hub's frame,
+    /// deg.
     pub pitch_75_deg: Vec<f64>,
+    /// Right wing: effective angle of attack of the station three quarters along the span, deg.
     pub aoa_75_deg: Vec<f64>,
+    /// Aerodynamic power −Σ (F·v + M·ω) over the air stations, mW.
     pub power_mw: Vec<f64>,
 }
 
+/// What a vehicle run returns.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct VehicleResult {
+    /// The design run.
     pub design: Design,
+    /// Outputs of the last cycle.
     pub summary: Summary,
+    /// Work and convergence.
     pub diagnostics: Diagnostics,
     /// The whole run (every step), for plots and `--history`.
     pub history: History,
@@ -93,9 +131,13 @@ pub struct VehicleResult {
 /// Progress of a run, reported once per cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress {
+    /// Cycles completed.
     pub cycle: usize,
+    /// The design's cycle limit.
     pub max_cycles: usize,
+    /// Mean thrust of the cycle just completed, gf.
     pub mean_thrust_gf: f64,
+    /// Time steps completed.
     pub steps: usize,
 }
 

@@ -29,8 +29,11 @@ use crate::solver::model::{NodeInertia, Section, WagnerTerms};
 /// An isotropic (or, for veins, along-the-fibre) material in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Material {
+    /// Young's modulus E, Pa.
     pub modulus_pa: f64,
+    /// Shear modulus G, Pa.
     pub shear_modulus_pa: f64,
+    /// Density ρ, kg/m³.
     pub density_kg_m3: f64,
 }
 
@@ -38,10 +41,15 @@ pub struct Material {
 /// `thickness_m` normal to it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Strip {
+    /// Chordwise position y of the centre from the reference point, m.
     pub y_m: f64,
+    /// Normal position z of the centre from the reference point, m.
     pub z_m: f64,
+    /// Width along the chord, m.
     pub width_m: f64,
+    /// Thickness normal to the chord, m.
     pub thickness_m: f64,
+    /// Material of the part.
     pub material: Material,
 }
 
@@ -49,33 +57,49 @@ pub struct Strip {
 /// the reference point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sleeve {
+    /// Mean radius, m.
     pub radius_m: f64,
+    /// Wall thickness, m.
     pub thickness_m: f64,
+    /// Material of the sleeve.
     pub material: Material,
 }
 
 /// Stiffness and mass per unit length about the reference point (SI).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SectionProperties {
+    /// Axial stiffness EA, N.
     pub ea: f64,
-    /// First moments of the axial stiffness: EA times the tension centre's (y, z).
+    /// ES_y = Σ E A y: EA times the tension centre's y, N·m.
     pub es_y: f64,
+    /// ES_z = Σ E A z: EA times the tension centre's z, N·m.
     pub es_z: f64,
+    /// Transverse shear stiffness along the chord, N.
     pub ga_chord: f64,
+    /// Transverse shear stiffness along the normal, N.
     pub ga_normal: f64,
+    /// St-Venant torsional stiffness GJ, N·m².
     pub gj: f64,
-    /// Bending about the chord axis (flap) and about the normal (lag), about the reference point.
+    /// Bending stiffness about the chord axis (flap, EI₂), about the reference point, N·m².
     pub ei_flap: f64,
+    /// Bending stiffness about the normal (lag, EI₃), about the reference point, N·m².
     pub ei_lag: f64,
+    /// Product of the bending stiffness EI₂₃ = Σ E A y z, N·m².
     pub ei_coupling: f64,
+    /// Mass per unit length, kg/m.
     pub mass_per_length: f64,
-    /// Mass centre (y, z) relative to the reference point.
+    /// Chordwise position y of the mass centre from the reference point, m.
     pub mass_centre_y: f64,
+    /// Normal position z of the mass centre from the reference point, m.
     pub mass_centre_z: f64,
-    /// Mass moments per length about the reference point: ∫ρz², ∫ρy², ∫ρyz.
+    /// ∫ρz² dA about the reference point (mass moment per length), kg·m.
     pub inertia_zz: f64,
+    /// ∫ρy² dA about the reference point, kg·m.
     pub inertia_yy: f64,
+    /// ∫ρyz dA about the reference point, kg·m.
     pub inertia_yz: f64,
+    /// Trapeze integrals about the rod axis: ∫E r² (N·m²), ∫E r² y and ∫E r² z (N·m³),
+    /// ∫E r⁴ (N·m⁴).
     pub wagner: WagnerTerms,
 }
 
