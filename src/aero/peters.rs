@@ -62,7 +62,7 @@ pub struct PetersInflow {
     pub modal: ModalForm,
 }
 
-/// One diagonal block of B: 1×1 [σ] when ω = 0, else 2×2 [[σ, ω], [−ω, σ]] for σ ± iω.
+/// One diagonal block of B: 1×1 `[σ]` when ω = 0, else 2×2 `[[σ, ω], [−ω, σ]]` for σ ± iω.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModalBlock {
     /// Index of the block's first modal coordinate.

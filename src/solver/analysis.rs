@@ -21,7 +21,7 @@ pub struct NewtonSettings {
     pub max_iterations: usize,
     /// Convergence when the Newton correction max(|δx|/L_ref, |δθ|) falls below this; in a time
     /// step also when the error it leaves, estimated from the contraction of the last two
-    /// corrections, does ([`remaining_error`]).
+    /// corrections, does (`remaining_error`).
     pub tolerance: f64,
 }
 

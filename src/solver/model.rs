@@ -53,7 +53,7 @@ impl NodeInertia {
 
     /// The same mass seen from another point and frame: this inertia's frame turned by `rotation`
     /// into the new one, its point at `position` from the new point (new frame). Mass elements at
-    /// p + q give −Σm[p + q]×², i.e. R J Rᵀ − [p]×[S]× − [S]×[p]× − m[p]×² with S = R s.
+    /// p + q give `−Σm[p + q]×²`, i.e. `R J Rᵀ − [p]×[S]× − [S]×[p]× − m[p]×²` with S = R s.
     pub fn moved(&self, rotation: &Matrix3<f64>, position: Vector3<f64>) -> Self {
         let first = rotation * self.first_moment;
         let p = skew(&position);
