@@ -25,7 +25,7 @@ pub enum Signal {
         /// Mean value.
         offset: f64,
     },
-    /// 0 before `at`, `amplitude` after; with `rise_s` > 0 the change follows the C² ramp.
+    /// 0 before `at_s`, `amplitude` after; with `rise_s` > 0 the change follows the C² ramp.
     Step {
         /// Value after the change.
         amplitude: f64,
@@ -34,7 +34,7 @@ pub enum Signal {
         /// Duration of the change, s (≤ 0: a jump).
         rise_s: f64,
     },
-    /// rate·(t − start) after `start`, 0 before (a plunge ramp is a step in angle of attack).
+    /// rate·(t − start_s) after `start_s`, 0 before (a plunge ramp is a step in angle of attack).
     Ramp {
         /// Rate of change, per second.
         rate: f64,

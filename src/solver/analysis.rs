@@ -55,7 +55,7 @@ impl Default for StaticSettings {
 /// Controls of the dynamic analysis ([`solve_dynamic`], [`Integrator`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DynamicSettings {
-    /// End time, s; the run takes ⌈t_end/dt⌉ fixed steps.
+    /// End time, s; [`solve_dynamic`] takes ⌈t_end/dt⌉ fixed steps.
     pub t_end: f64,
     /// Time step h, s.
     pub dt: f64,

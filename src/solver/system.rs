@@ -153,12 +153,12 @@ pub trait LoadProvider: Send {
 /// How the iteration matrix combines its parts: row_scale·(mass·M + damping·G + K·T) for the node
 /// equations, where T is the rotation tangent of the step increment (identity if `None`).
 pub struct Coefficients<'a> {
-    /// Factor on every node-equation row: βh² in dynamics, 1/k in statics; the multiplier
+    /// Factor on every node-equation row: βh² in a time step, 1/k in statics; the multiplier
     /// unknowns are row_scale·λ.
     pub row_scale: f64,
-    /// Factor on the mass matrix M (β′ in dynamics).
+    /// Factor on the mass matrix M (β′ in a time step).
     pub mass: f64,
-    /// Factor on the damping matrix G (γ′ in dynamics).
+    /// Factor on the damping matrix G (γ′ in a time step).
     pub damping: f64,
     /// Multiplies the configuration derivative K (0 when only M and B are wanted).
     pub stiffness: f64,
