@@ -15,7 +15,12 @@ fn main() -> Result<(), SolveError> {
     // EA, GA₂, GA₃, GJ, EI₂, EI₃; the shear stiffness high so that bending dominates.
     let stiffness = Matrix6::from_diagonal(&Vector6::new(1e7, 1e9, 1e9, 5e2, ei_nm2, ei_nm2));
     let mass = Matrix6::from_diagonal(&Vector6::new(1.0, 1.0, 1.0, 1e-4, 5e-5, 5e-5));
-    let section = Section { stiffness, mass, damping_s: Vector6::zeros(), wagner: None };
+    let section = Section {
+        stiffness,
+        mass,
+        damping_s: Vector6::zeros(),
+        wagner: None,
+    };
     let mut model = Model::default();
     let beam = model.add_beam(&BeamSpec {
         name: "cantilever".into(),
@@ -46,7 +51,12 @@ fn main() -> Result<(), SolveError> {
     });
     let mut system = System::new(model, Vec::new());
     let mut state = State::reference(&system.model);
-    solve_static(&mut system, &mut state, &StaticSettings::default(), |_, _, _| {})?;
+    solve_static(
+        &mut system,
+        &mut state,
+        &StaticSettings::default(),
+        |_, _, _| {},
+    )?;
     let computed = state.position[tip].z;
     let closed_form = force_n * length_m.powi(3) / (3.0 * ei_nm2);
     println!("tip deflection {computed:.6e} m, P L³/(3EI) = {closed_form:.6e} m");

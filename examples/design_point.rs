@@ -6,10 +6,17 @@
 use flapsweep::prelude::*;
 
 fn fly(design: &Design) -> Result<VehicleResult, VehicleError> {
-    simulate(design, &mut |p| {
-        eprintln!("  cycle {}/{}: {:.3} gf", p.cycle, p.max_cycles, p.mean_thrust_gf);
-        true
-    }, &|| false)
+    simulate(
+        design,
+        &mut |p| {
+            eprintln!(
+                "  cycle {}/{}: {:.3} gf",
+                p.cycle, p.max_cycles, p.mean_thrust_gf
+            );
+            true
+        },
+        &|| false,
+    )
 }
 
 fn main() -> Result<(), VehicleError> {

@@ -2,13 +2,16 @@
 //! the sweep service.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 
 use flapsweep::deck::Deck;
 use flapsweep::run::run_deck;
+use flapsweep::vehicle::design::Design;
+use flapsweep::vehicle::simulate::{low_pass, History, VehicleResult};
+use flapsweep::vehicle::validation::{self, Outcomes};
 
 #[derive(Parser)]
 #[command(
@@ -24,88 +27,103 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a model deck (static, dynamic or modal analysis) and write its results as JSON.
-    Solve {
-        /// The deck (TOML, or JSON).
-        deck: PathBuf,
-        /// Write the JSON results here instead of standard output.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Also draw the probe histories (or the modal spectrum) as an SVG picture here.
-        #[arg(long)]
-        plot: Option<PathBuf>,
-        /// Do not print progress on standard error.
-        #[arg(long)]
-        quiet: bool,
-    },
+    Solve(SolveArgs),
     /// Run a rigid 2D section through prescribed pitch and plunge (unsteady aerodynamics) and write
     /// its load histories as JSON.
-    Section {
-        /// The section deck (TOML, or JSON).
-        deck: PathBuf,
-        /// Write the JSON results here instead of standard output.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Also plot lift and moment against time as SVG here.
-        #[arg(long)]
-        plot: Option<PathBuf>,
-        /// Do not print progress on standard error.
-        #[arg(long)]
-        quiet: bool,
-    },
+    Section(SectionArgs),
     /// Simulate a vehicle design in hover to periodic steady state and report cycle-averaged
     /// thrust, control moments, power and the wing's deformation.
-    Simulate {
-        /// The vehicle config (TOML, fields of the design; unset fields take the seed's values).
-        config: PathBuf,
-        /// Override a design field: --set frequency_hz=14 (repeatable).
-        #[arg(long = "set", value_name = "FIELD=VALUE")]
-        overrides: Vec<String>,
-        /// Rigid wing instead of the flexible one (same as --set rigid_wing=true).
-        #[arg(long)]
-        rigid: bool,
-        /// Print the result as JSON (summary, diagnostics, design) instead of a table.
-        #[arg(long)]
-        json: bool,
-        /// Write the whole run's histories as CSV here.
-        #[arg(long, value_name = "FILE.csv")]
-        history: Option<PathBuf>,
-        /// Low-pass the CSV histories at this cut-off (the paper filtered at 100 Hz).
-        #[arg(long, value_name = "HZ")]
-        filter_hz: Option<f64>,
-        /// Do not print progress on standard error.
-        #[arg(long)]
-        quiet: bool,
-    },
+    Simulate(SimulateArgs),
     /// Run the seed vehicle through the paper's validation cases (the 9–13.5 Hz sweep, flexible and
     /// rigid; the 12.5–15.5 Hz climb study; 14 Hz histories), print the table and draw the
     /// figures of docs/validation.md.
-    Validate {
-        /// The vehicle config.
-        #[arg(long, default_value = "configs/vehicles/seed.toml")]
-        config: PathBuf,
-        /// Where the SVG figures go.
-        #[arg(long, default_value = "docs/figures")]
-        out_dir: PathBuf,
-        /// Worker threads for the independent runs.
-        #[arg(long, default_value_t = 2)]
-        threads: usize,
-    },
+    Validate(ValidateArgs),
     /// Serve the sweep API and run its worker pool (configs/server.toml, then FLAPSWEEP_*
     /// variables, then these flags).
-    Serve {
-        /// Address to listen on [default: 127.0.0.1:8080].
-        #[arg(long, env = "FLAPSWEEP_BIND", value_name = "ADDR:PORT")]
-        bind: Option<String>,
-        /// sqlite://PATH (created and migrated at start) or postgres://… [default: sqlite://flapsweep.db].
-        #[arg(long, env = "FLAPSWEEP_DATABASE", value_name = "URL")]
-        database: Option<String>,
-        /// Points solved at once [default: cores − 1].
-        #[arg(long, env = "FLAPSWEEP_WORKERS")]
-        workers: Option<usize>,
-        /// The server configuration file.
-        #[arg(long, env = "FLAPSWEEP_CONFIG", default_value = "configs/server.toml")]
-        config: PathBuf,
-    },
+    Serve(ServeArgs),
+}
+
+#[derive(Args)]
+struct SolveArgs {
+    /// The deck (TOML, or JSON).
+    deck: PathBuf,
+    /// Write the JSON results here instead of standard output.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Also draw the probe histories (or the modal spectrum) as an SVG picture here.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Do not print progress on standard error.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct SectionArgs {
+    /// The section deck (TOML, or JSON).
+    deck: PathBuf,
+    /// Write the JSON results here instead of standard output.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Also plot lift and moment against time as SVG here.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Do not print progress on standard error.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct SimulateArgs {
+    /// The vehicle config (TOML, fields of the design; unset fields take the seed's values).
+    config: PathBuf,
+    /// Override a design field: --set frequency_hz=14 (repeatable).
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    overrides: Vec<String>,
+    /// Rigid wing instead of the flexible one (same as --set rigid_wing=true).
+    #[arg(long)]
+    rigid: bool,
+    /// Print the result as JSON (summary, diagnostics, design) instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Write the whole run's histories as CSV here.
+    #[arg(long, value_name = "FILE.csv")]
+    history: Option<PathBuf>,
+    /// Low-pass the CSV histories at this cut-off (the paper filtered at 100 Hz).
+    #[arg(long, value_name = "HZ")]
+    filter_hz: Option<f64>,
+    /// Do not print progress on standard error.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct ValidateArgs {
+    /// The vehicle config.
+    #[arg(long, default_value = "configs/vehicles/seed.toml")]
+    config: PathBuf,
+    /// Where the SVG figures go.
+    #[arg(long, default_value = "docs/figures")]
+    out_dir: PathBuf,
+    /// Worker threads for the independent runs.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
+}
+
+#[derive(Args)]
+struct ServeArgs {
+    /// Address to listen on [default: 127.0.0.1:8080].
+    #[arg(long, env = "FLAPSWEEP_BIND", value_name = "ADDR:PORT")]
+    bind: Option<String>,
+    /// sqlite://PATH (created and migrated at start) or postgres://… [default: sqlite://flapsweep.db].
+    #[arg(long, env = "FLAPSWEEP_DATABASE", value_name = "URL")]
+    database: Option<String>,
+    /// Points solved at once [default: cores − 1].
+    #[arg(long, env = "FLAPSWEEP_WORKERS")]
+    workers: Option<usize>,
+    /// The server configuration file.
+    #[arg(long, env = "FLAPSWEEP_CONFIG", default_value = "configs/server.toml")]
+    config: PathBuf,
 }
 
 fn main() {
@@ -116,57 +134,16 @@ fn main() {
 }
 
 fn run() -> Result<()> {
-    let cli = Cli::parse();
-    match cli.command {
-        Command::Solve {
-            deck,
-            out,
-            plot,
-            quiet,
-        } => solve(&deck, out.as_deref(), plot.as_deref(), quiet),
-        Command::Section {
-            deck,
-            out,
-            plot,
-            quiet,
-        } => section(&deck, out.as_deref(), plot.as_deref(), quiet),
-        Command::Simulate {
-            config,
-            overrides,
-            rigid,
-            json,
-            history,
-            filter_hz,
-            quiet,
-        } => simulate(
-            &config,
-            &overrides,
-            rigid,
-            json,
-            history.as_deref(),
-            filter_hz,
-            quiet,
-        ),
-        Command::Validate {
-            config,
-            out_dir,
-            threads,
-        } => validate(&config, &out_dir, threads),
-        Command::Serve {
-            bind,
-            database,
-            workers,
-            config,
-        } => serve(bind, database, workers, &config),
+    match Cli::parse().command {
+        Command::Solve(args) => solve(&args),
+        Command::Section(args) => section(&args),
+        Command::Simulate(args) => simulate(&args),
+        Command::Validate(args) => validate(&args),
+        Command::Serve(args) => serve(args),
     }
 }
 
-fn serve(
-    bind: Option<String>,
-    database: Option<String>,
-    workers: Option<usize>,
-    config: &std::path::Path,
-) -> Result<()> {
+fn serve(args: ServeArgs) -> Result<()> {
     use flapsweep::service::{self, worker::FsiSolver, Overrides, ServerConfig};
     tracing_subscriber::fmt()
         .with_env_filter(
@@ -177,13 +154,14 @@ fn serve(
         .init();
     // The token comes from the file or the environment only: a flag would show in `ps`.
     let overrides = Overrides {
-        bind,
-        database,
-        workers,
+        bind: args.bind,
+        database: args.database,
+        workers: args.workers,
         api_token: std::env::var("FLAPSWEEP_API_TOKEN").ok(),
     };
+    let config = args.config.as_path();
     let explicit = std::env::var_os("FLAPSWEEP_CONFIG").is_some()
-        || config != std::path::Path::new("configs/server.toml");
+        || config != Path::new("configs/server.toml");
     let settings = ServerConfig::load(config, explicit, &overrides)
         .with_context(|| format!("loading the server configuration {}", config.display()))?;
     let evaluator = std::sync::Arc::new(FsiSolver {
@@ -209,93 +187,59 @@ fn serve(
     Ok(())
 }
 
-/// The paper's validation cases for a vehicle config (docs/validation.md).
-fn validate(config: &std::path::Path, out_dir: &std::path::Path, threads: usize) -> Result<()> {
-    use flapsweep::vehicle::design::Design;
-    use flapsweep::vehicle::simulate::{low_pass, simulate, VehicleResult};
-    let text = read_deck(config)?;
-    let base = Design::from_toml(&text).with_context(|| format!("in {}", config.display()))?;
-    // docs/physics.md Gaps 13: the 12 sweep frequencies; §12: the climb study.
-    let sweep: Vec<f64> = (0..12).map(|i| 9.0 + 4.5 * i as f64 / 11.0).collect();
-    let climb: Vec<f64> = (0..7).map(|i| 12.5 + 0.5 * i as f64).collect();
-    let mut jobs: Vec<(f64, bool)> = sweep
-        .iter()
-        .flat_map(|&f| [(f, false), (f, true)])
-        .collect();
-    jobs.extend(climb.iter().map(|&f| (f, false)));
-    jobs.push((14.0, false));
-    jobs.push((14.0, true));
-    jobs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    jobs.dedup();
-    let design_for = |(f, rigid): (f64, bool)| -> Result<Design> {
-        let mut o = serde_json::Map::new();
-        o.insert("frequency_hz".into(), f.into());
-        o.insert("rigid_wing".into(), rigid.into());
-        base.with_overrides(&o).context("validation design")
-    };
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results = std::sync::Mutex::new(Vec::<((f64, bool), Result<VehicleResult, String>)>::new());
-    std::thread::scope(|scope| {
-        for _ in 0..threads.max(1) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(&job) = jobs.get(i) else { break };
-                let outcome = design_for(job).map_err(|e| format!("{e:#}")).and_then(|d| {
-                    simulate(&d, &mut |_| true, &|| false).map_err(|e| e.to_string())
-                });
-                eprintln!(
-                    "{:>5.2} Hz {:<8} {}",
-                    job.0,
-                    if job.1 { "rigid" } else { "flexible" },
-                    match &outcome {
-                        Ok(r) => format!("{:.3} gf", r.summary.mean_thrust_gf),
-                        Err(e) => format!("failed: {e}"),
-                    }
-                );
-                if let Ok(mut all) = results.lock() {
-                    all.push((job, outcome));
-                }
-            });
-        }
+/// The paper's validation cases for a vehicle config (docs/validation.md): the cases run on a
+/// rayon pool of `threads`, the table goes to standard output and the figures to `out_dir`.
+fn validate(args: &ValidateArgs) -> Result<()> {
+    let base = read_design(&args.config)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.max(1))
+        .build()
+        .context("starting the validation threads")?;
+    let outcomes = validation::run(&base, &validation::cases(), &pool, &|case, outcome| {
+        eprintln!(
+            "{:>5.2} Hz {:<8} {}",
+            case.frequency_hz,
+            if case.rigid { "rigid" } else { "flexible" },
+            match outcome {
+                Ok(r) => format!("{:.3} gf", r.summary.mean_thrust_gf),
+                Err(e) => format!("failed: {e}"),
+            }
+        );
     });
-    let results = results
-        .into_inner()
-        .map_err(|_| anyhow::anyhow!("a validation worker panicked"))?;
-    let find = |f: f64, rigid: bool| {
-        results
-            .iter()
-            .find(|((g, r), _)| (g - f).abs() < 1e-9 && *r == rigid)
-            .and_then(|(_, o)| o.as_ref().ok())
-    };
-    let thrust = |freqs: &[f64], rigid: bool| -> Vec<(f64, f64)> {
-        freqs
-            .iter()
-            .filter_map(|&f| find(f, rigid).map(|r| (f, r.summary.mean_thrust_gf)))
-            .collect()
-    };
+    write_validation_table(&outcomes)?;
+    std::fs::create_dir_all(&args.out_dir)
+        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+    draw_validation_figures(&base, &outcomes, &args.out_dir)?;
+    let failed = outcomes.failures();
+    if failed > 0 {
+        anyhow::bail!("{failed} validation runs failed");
+    }
+    Ok(())
+}
+
+/// The validation table: per frequency, flexible and rigid thrust, their ratio, periodicity.
+fn write_validation_table(outcomes: &Outcomes) -> Result<()> {
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
         "| f (Hz) | flexible (gf) | rigid (gf) | flexible/rigid | periodic (flex, rigid) |"
     )?;
     writeln!(out, "|---|---|---|---|---|")?;
-    let mut all_freqs: Vec<f64> = jobs.iter().map(|j| j.0).collect();
-    all_freqs.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-    for &f in &all_freqs {
-        let cell = |r: Option<&VehicleResult>| {
-            r.map_or("–".to_string(), |r| {
-                format!("{:.2}", r.summary.mean_thrust_gf)
-            })
-        };
-        let (fl, ri) = (find(f, false), find(f, true));
+    let cell = |r: Option<&VehicleResult>| {
+        r.map_or("–".to_string(), |r| {
+            format!("{:.2}", r.summary.mean_thrust_gf)
+        })
+    };
+    let periodic = |r: Option<&VehicleResult>| {
+        r.map_or("–", |r| if r.diagnostics.periodic { "yes" } else { "no" })
+    };
+    for f in outcomes.frequencies_hz() {
+        let (fl, ri) = (outcomes.find(f, false), outcomes.find(f, true));
         let ratio = match (fl, ri) {
             (Some(a), Some(b)) => {
                 format!("{:.3}", a.summary.mean_thrust_gf / b.summary.mean_thrust_gf)
             }
             _ => "–".into(),
-        };
-        let periodic = |r: Option<&VehicleResult>| {
-            r.map_or("–", |r| if r.diagnostics.periodic { "yes" } else { "no" })
         };
         writeln!(
             out,
@@ -306,26 +250,34 @@ fn validate(config: &std::path::Path, out_dir: &std::path::Path, threads: usize)
             periodic(ri)
         )?;
     }
-    std::fs::create_dir_all(out_dir)
-        .with_context(|| format!("cannot create {}", out_dir.display()))?;
-    let weight = base.body_mass_g() + find(14.0, false).map_or(0.0, |r| r.summary.wing_mass_g);
+    Ok(())
+}
+
+/// The figures of docs/validation.md: thrust against frequency with the paper's points, and the
+/// 14 Hz thrust and rod-tip angular velocity over the last cycle.
+fn draw_validation_figures(base: &Design, outcomes: &Outcomes, out_dir: &Path) -> Result<()> {
+    let weight = base.body_mass_g()
+        + outcomes
+            .find(validation::CLIMB_ONSET_HZ, false)
+            .map_or(0.0, |r| r.summary.wing_mass_g);
     let proxy: Vec<(f64, f64)> = (0..=40)
-        .map(|i| {
-            let f = 9.0 + 6.5 * i as f64 / 40.0;
-            (f, 12.8 * (f / 10.6).powi(2))
-        })
+        .map(|i| 9.0 + 6.5 * i as f64 / 40.0)
+        .map(|f| (f, validation::thrust_proxy_gf(f)))
         .collect();
+    let paper = |target: validation::Target, f: f64| (f, target.value);
     let svg = flapsweep::plot::render_chart(
         "Mean thrust against flapping frequency",
         "flapping frequency (Hz)",
         "mean thrust (gf)",
         &[
-            ("flexible (sweep and climb)".into(), {
-                let mut v = thrust(&all_freqs, false);
-                v.sort_by(|a, b| a.0.total_cmp(&b.0));
-                v
-            }),
-            ("rigid".into(), thrust(&sweep, true)),
+            (
+                "flexible (sweep and climb)".into(),
+                outcomes.thrust_gf(&outcomes.frequencies_hz(), false),
+            ),
+            (
+                "rigid".into(),
+                outcomes.thrust_gf(&validation::sweep_frequencies_hz(), true),
+            ),
             ("12.8 gf·(f/10.6)², the paper's proxy".into(), proxy),
             (
                 format!("vehicle weight {weight:.1} g"),
@@ -333,41 +285,38 @@ fn validate(config: &std::path::Path, out_dir: &std::path::Path, threads: usize)
             ),
         ],
         &[
-            ("paper, measured (10.6 Hz)".into(), vec![(10.6, 12.8)]),
+            (
+                "paper, measured (10.6 Hz)".into(),
+                vec![(10.6, validation::MEASURED_THRUST_10_6_HZ_GF)],
+            ),
             (
                 "paper, computed flexible".into(),
-                vec![(10.6, 12.5), (14.0, 23.05)],
+                vec![
+                    paper(validation::FLEXIBLE_THRUST_10_6_HZ_GF, 10.6),
+                    paper(validation::FLEXIBLE_THRUST_14_HZ_GF, 14.0),
+                ],
             ),
-            ("paper, computed rigid".into(), vec![(14.0, 18.69)]),
+            (
+                "paper, computed rigid".into(),
+                vec![paper(validation::RIGID_THRUST_14_HZ_GF, 14.0)],
+            ),
         ],
     );
     write_plot(&out_dir.join("validation-thrust.svg"), svg)?;
-    let history = |rigid: bool,
-                   column: fn(&flapsweep::vehicle::simulate::History) -> &Vec<f64>,
-                   filter: bool| {
-        find(14.0, rigid).map_or(Vec::new(), |r| {
-            let h = &r.history;
-            let n = r.design.steps_per_cycle;
-            let len = h.t_s.len();
-            let dt = r.design.time_step_s();
-            let values = if filter {
-                low_pass(column(h), 100.0, dt)
-            } else {
-                column(h).clone()
-            };
-            let t0 = h.t_s[len - n];
-            (len - n..len)
-                .map(|i| ((h.t_s[i] - t0) * r.design.frequency_hz, values[i]))
-                .collect()
-        })
+    let thrust = |h: &History| h.thrust_gf.clone();
+    let omega = |h: &History| h.tip_angular_velocity_rad_s.clone();
+    let last_cycle = |rigid: bool, column: &dyn Fn(&History) -> Vec<f64>, filter: bool| {
+        outcomes
+            .find(validation::CLIMB_ONSET_HZ, rigid)
+            .map_or(Vec::new(), |r| last_cycle_of(r, column(&r.history), filter))
     };
     let svg = flapsweep::plot::render_chart(
         "14 Hz: thrust over the last cycle, low-passed at 100 Hz",
         "t/T",
         "thrust (gf)",
         &[
-            ("flexible".into(), history(false, |h| &h.thrust_gf, true)),
-            ("rigid".into(), history(true, |h| &h.thrust_gf, true)),
+            ("flexible".into(), last_cycle(false, &thrust, true)),
+            ("rigid".into(), last_cycle(true, &thrust, true)),
         ],
         &[],
     );
@@ -377,47 +326,55 @@ fn validate(config: &std::path::Path, out_dir: &std::path::Path, threads: usize)
         "t/T",
         "angular velocity (rad/s)",
         &[
-            (
-                "flexible".into(),
-                history(false, |h| &h.tip_angular_velocity_rad_s, false),
-            ),
-            (
-                "rigid".into(),
-                history(true, |h| &h.tip_angular_velocity_rad_s, false),
-            ),
+            ("flexible".into(), last_cycle(false, &omega, false)),
+            ("rigid".into(), last_cycle(true, &omega, false)),
         ],
         &[],
     );
-    write_plot(&out_dir.join("validation-tip-omega-14hz.svg"), svg)?;
-    let failed = results.iter().filter(|(_, o)| o.is_err()).count();
-    if failed > 0 {
-        anyhow::bail!("{failed} validation runs failed");
-    }
-    Ok(())
+    write_plot(&out_dir.join("validation-tip-omega-14hz.svg"), svg)
 }
 
-fn simulate(
-    path: &std::path::Path,
-    assignments: &[String],
-    rigid: bool,
-    json: bool,
-    history_path: Option<&std::path::Path>,
-    filter_hz: Option<f64>,
-    quiet: bool,
-) -> Result<()> {
-    use flapsweep::vehicle::design::Design;
+/// (t/T, value) over a run's last cycle, the values low-passed at the load cell's 100 Hz first
+/// when `filter`.
+fn last_cycle_of(r: &VehicleResult, values: Vec<f64>, filter: bool) -> Vec<(f64, f64)> {
+    let h = &r.history;
+    let n = r.design.steps_per_cycle;
+    let len = h.t_s.len();
+    let values = if filter {
+        low_pass(
+            &values,
+            validation::LOAD_CELL_FILTER_HZ,
+            r.design.time_step_s(),
+        )
+    } else {
+        values
+    };
+    let t0 = h.t_s[len - n];
+    (len - n..len)
+        .map(|i| ((h.t_s[i] - t0) * r.design.frequency_hz, values[i]))
+        .collect()
+}
+
+fn read_design(path: &Path) -> Result<Design> {
     let text = read_deck(path)?;
-    let base = Design::from_toml(&text).with_context(|| format!("in {}", path.display()))?;
+    Design::from_toml(&text).with_context(|| format!("in {}", path.display()))
+}
+
+/// One design point from the command line: the config with `--set` overrides, flown to periodic
+/// steady state; the result as a table or JSON, the histories optionally as CSV.
+fn simulate(args: &SimulateArgs) -> Result<()> {
+    let base = read_design(&args.config)?;
     let mut overrides = serde_json::Map::new();
-    for a in assignments {
+    for a in &args.overrides {
         let (name, value) = Design::parse_assignment(a).context("in --set")?;
         overrides.insert(name, value);
     }
-    if rigid {
+    if args.rigid {
         overrides.insert("rigid_wing".into(), serde_json::Value::Bool(true));
     }
     let design = base.with_overrides(&overrides).context("in --set")?;
     let start = std::time::Instant::now();
+    let quiet = args.quiet;
     let mut report = |p: flapsweep::vehicle::simulate::Progress| {
         if !quiet {
             eprintln!(
@@ -428,48 +385,16 @@ fn simulate(
         true
     };
     let result = flapsweep::vehicle::simulate::simulate(&design, &mut report, &|| false)
-        .with_context(|| format!("simulating {}", path.display()))?;
+        .with_context(|| format!("simulating {}", args.config.display()))?;
     let wall = start.elapsed().as_secs_f64();
     for w in &result.diagnostics.warnings {
         eprintln!("warning: {w}");
     }
-    if let Some(p) = history_path {
-        let h = &result.history;
-        let dt = design.time_step_s();
-        let f = |v: &[f64]| match filter_hz {
-            Some(fc) => flapsweep::vehicle::simulate::low_pass(v, fc, dt),
-            None => v.to_vec(),
-        };
-        let columns = [
-            ("stroke_deg", f(&h.stroke_deg)),
-            ("thrust_gf", f(&h.thrust_gf)),
-            ("roll_nmm", f(&h.roll_nmm)),
-            ("pitch_nmm", f(&h.pitch_nmm)),
-            ("yaw_nmm", f(&h.yaw_nmm)),
-            ("power_mw", f(&h.power_mw)),
-            (
-                "tip_angular_velocity_rad_s",
-                h.tip_angular_velocity_rad_s.clone(),
-            ),
-            ("pitch_75_deg", h.pitch_75_deg.clone()),
-            ("aoa_75_deg", h.aoa_75_deg.clone()),
-        ];
-        let mut csv = String::from("t_s");
-        for (name, _) in &columns {
-            csv.push(',');
-            csv.push_str(name);
-        }
-        csv.push('\n');
-        for (i, t) in h.t_s.iter().enumerate() {
-            csv.push_str(&format!("{t:.6e}"));
-            for (_, v) in &columns {
-                csv.push_str(&format!(",{:.6e}", v[i]));
-            }
-            csv.push('\n');
-        }
+    if let Some(p) = &args.history {
+        let csv = history_csv(&result.history, design.time_step_s(), args.filter_hz);
         std::fs::write(p, csv).with_context(|| format!("cannot write {}", p.display()))?;
     }
-    if json {
+    if args.json {
         let doc = serde_json::json!({
             "summary": result.summary,
             "diagnostics": result.diagnostics,
@@ -481,8 +406,54 @@ fn simulate(
             serde_json::to_string_pretty(&doc).context("serialising results")?,
         );
     }
+    write_summary_table(&design, &result, wall)
+}
+
+/// A run's histories as CSV, one row per step; the loads low-passed at `filter_hz` if given.
+fn history_csv(h: &History, dt_s: f64, filter_hz: Option<f64>) -> String {
+    let f = |v: &[f64]| match filter_hz {
+        Some(fc) => low_pass(v, fc, dt_s),
+        None => v.to_vec(),
+    };
+    let columns = [
+        ("stroke_deg", f(&h.stroke_deg)),
+        ("thrust_gf", f(&h.thrust_gf)),
+        ("roll_nmm", f(&h.roll_nmm)),
+        ("pitch_nmm", f(&h.pitch_nmm)),
+        ("yaw_nmm", f(&h.yaw_nmm)),
+        ("power_mw", f(&h.power_mw)),
+        (
+            "tip_angular_velocity_rad_s",
+            h.tip_angular_velocity_rad_s.clone(),
+        ),
+        ("pitch_75_deg", h.pitch_75_deg.clone()),
+        ("aoa_75_deg", h.aoa_75_deg.clone()),
+    ];
+    let mut csv = String::from("t_s");
+    for (name, _) in &columns {
+        csv.push(',');
+        csv.push_str(name);
+    }
+    csv.push('\n');
+    for (i, t) in h.t_s.iter().enumerate() {
+        csv.push_str(&format!("{t:.6e}"));
+        for (_, v) in &columns {
+            csv.push_str(&format!(",{:.6e}", v[i]));
+        }
+        csv.push('\n');
+    }
+    csv
+}
+
+/// The design point's outputs and run statistics as an aligned table on standard output.
+fn write_summary_table(design: &Design, result: &VehicleResult, wall_s: f64) -> Result<()> {
     let s = &result.summary;
     let d = &result.diagnostics;
+    let periodic = if d.periodic {
+        "periodic"
+    } else {
+        "not periodic"
+    };
     let rows = [
         ("mean thrust", format!("{:.3} gf", s.mean_thrust_gf)),
         (
@@ -519,59 +490,42 @@ fn simulate(
         (
             "cycles, steps, Newton + chord iterations",
             format!(
-                "{} ({}), {}, {} + {}",
-                d.cycles,
-                if d.periodic {
-                    "periodic"
-                } else {
-                    "not periodic"
-                },
-                d.steps,
-                d.newton_iterations,
-                d.chord_iterations
+                "{} ({periodic}), {}, {} + {}",
+                d.cycles, d.steps, d.newton_iterations, d.chord_iterations
             ),
         ),
-        ("wall time", format!("{wall:.2} s")),
+        ("wall time", format!("{wall_s:.2} s")),
     ];
     let mut out = std::io::stdout().lock();
-    writeln!(
-        out,
-        "{} at {} Hz{}",
-        design.name,
-        design.frequency_hz,
-        if design.rigid_wing {
-            " (rigid wing)"
-        } else {
-            ""
-        }
-    )?;
+    let rigid = if design.rigid_wing {
+        " (rigid wing)"
+    } else {
+        ""
+    };
+    writeln!(out, "{} at {} Hz{rigid}", design.name, design.frequency_hz)?;
     for (k, v) in rows {
         writeln!(out, "  {k:<40} {v}")?;
     }
     Ok(())
 }
 
-fn solve(
-    path: &std::path::Path,
-    out: Option<&std::path::Path>,
-    plot: Option<&std::path::Path>,
-    quiet: bool,
-) -> Result<()> {
+fn solve(args: &SolveArgs) -> Result<()> {
+    let path = &args.deck;
     let text = read_deck(path)?;
     let deck = Deck::parse(&text)
         .and_then(|d| d.build())
         .with_context(|| format!("in deck {}", path.display()))?;
-    let mut progress = progress_printer(deck.title.clone(), quiet);
+    let mut progress = progress_printer(deck.title.clone(), args.quiet);
     let output = run_deck(&deck, Vec::new(), &mut progress)
         .with_context(|| format!("solving {}", path.display()))?;
-    if let Some(p) = plot {
+    if let Some(p) = &args.plot {
         write_plot(p, flapsweep::plot::render(&output))?;
     }
     write_results(
-        out,
+        args.out.as_deref(),
         serde_json::to_string_pretty(&output).context("serialising results")?,
     )?;
-    if !quiet {
+    if !args.quiet {
         eprintln!(
             "{}: {} steps, {} Newton and {} chord iterations, {:.3} s",
             output.analysis,
@@ -584,12 +538,8 @@ fn solve(
     Ok(())
 }
 
-fn section(
-    path: &std::path::Path,
-    out: Option<&std::path::Path>,
-    plot: Option<&std::path::Path>,
-    quiet: bool,
-) -> Result<()> {
+fn section(args: &SectionArgs) -> Result<()> {
+    let path = &args.deck;
     let text = read_deck(path)?;
     let deck = flapsweep::section_deck::SectionDeck::parse(&text)
         .with_context(|| format!("in deck {}", path.display()))?;
@@ -601,30 +551,30 @@ fn section(
     } else {
         deck.title.clone()
     };
-    let mut progress = progress_printer(label, quiet);
+    let mut progress = progress_printer(label, args.quiet);
     let history = flapsweep::aero::simulate::run(&case, model.as_ref(), &mut progress)
         .map_err(|e| anyhow::anyhow!(e))
         .with_context(|| format!("running {}", path.display()))?;
-    if let Some(p) = plot {
+    if let Some(p) = &args.plot {
         write_plot(p, flapsweep::plot::render_section(&deck.title, &history))?;
     }
     write_results(
-        out,
+        args.out.as_deref(),
         serde_json::to_string(&history).context("serialising results")?,
     )
 }
 
-fn read_deck(path: &std::path::Path) -> Result<String> {
+fn read_deck(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).with_context(|| format!("cannot read deck {}", path.display()))
 }
 
-fn write_plot(path: &std::path::Path, svg: Result<String, String>) -> Result<()> {
+fn write_plot(path: &Path, svg: Result<String, String>) -> Result<()> {
     let svg = svg.map_err(|e| anyhow::anyhow!("drawing the plot: {e}"))?;
     std::fs::write(path, svg).with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// Writes JSON to `out`, or to standard output.
-fn write_results(out: Option<&std::path::Path>, json: String) -> Result<()> {
+fn write_results(out: Option<&Path>, json: String) -> Result<()> {
     match out {
         Some(p) => {
             std::fs::write(p, json + "\n").with_context(|| format!("cannot write {}", p.display()))

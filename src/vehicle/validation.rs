@@ -190,7 +190,9 @@ mod tests {
         let all = cases();
         assert_eq!(all.len(), 31);
         assert_eq!(all.iter().filter(|c| c.rigid).count(), 13);
-        assert!(all.windows(2).all(|w| w[0].frequency_hz <= w[1].frequency_hz));
+        assert!(all
+            .windows(2)
+            .all(|w| w[0].frequency_hz <= w[1].frequency_hz));
         assert!((sweep_frequencies_hz()[11] - 13.5).abs() < 1e-12);
         assert!((thrust_proxy_gf(10.6) - 12.8).abs() < 1e-12);
     }
