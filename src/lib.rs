@@ -7,8 +7,8 @@
 //! paper's validation cases); [`sweep`] expands sweep requests into design points and judges
 //! feasibility. These modules are the library: they do no I/O and build without the service.
 //!
-//! With the `service` feature (on by default), [`plot`] draws results as SVG, [`store`] is the
-//! only place with SQL and [`service`] is the HTTP server and its worker pool; the `flapsweep`
+//! With the `service` feature (on by default), `plot` draws results as SVG, `store` is the only
+//! place with SQL and `service` is the HTTP server and its worker pool; the `flapsweep`
 //! binary needs them. `cargo build --lib --no-default-features` leaves all three out, with tokio,
 //! axum, sqlx, utoipa, clap and plotters.
 //!
