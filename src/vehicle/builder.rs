@@ -255,8 +255,7 @@ fn control_motions(d: &Design) -> [Motion; 2] {
     })
 }
 
-/// Builds the vehicle model of a validated design.
-/// Builds the design's model: per wing a hub on its prescribed flapping revolute, the connecting
+/// Builds the model of a validated design: per wing a hub on its prescribed flapping revolute, the connecting
 /// rod carrying the control twist, and the rod and main wing (beams on pitch hinges, or one rigid
 /// body) on an elastic-stop root attachment, with one lifting surface per wing.
 pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {

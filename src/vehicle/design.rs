@@ -16,7 +16,9 @@ use crate::vehicle::VehicleError;
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Vein {
+    /// Where the vein leaves the root, as a fraction of the root chord behind the leading edge.
     pub root_chord_fraction: f64,
+    /// Angle from the span axis towards the trailing edge.
     pub angle_deg: f64,
 }
 
@@ -25,19 +27,28 @@ pub struct Vein {
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(untagged)]
 pub enum VeinLayout {
+    /// A named layout, one of [`VEIN_PRESETS`].
     Preset(String),
-    Veins { veins: Vec<Vein> },
+    /// The veins themselves.
+    Veins {
+        /// Each vein, from the root.
+        veins: Vec<Vein>,
+    },
 }
 
 /// Names accepted as `vein_layout` presets.
 pub const VEIN_PRESETS: [&str; 2] = ["three_region", "none"];
 
+/// Every parameter of a vehicle design, with its unit in its name; unset fields take the seed's
+/// values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct Design {
+    /// A label; not part of a point's identity.
     pub name: String,
     // Kinematics.
+    /// Flapping frequency (the stroke is sinusoidal, both wings in phase).
     pub frequency_hz: f64,
     /// Half the peak-to-peak stroke angle.
     pub stroke_amplitude_deg: f64,
@@ -51,24 +62,39 @@ pub struct Design {
     /// Span fraction (root to tip) where the elliptic tip taper begins.
     pub tip_taper_start: f64,
     // Structure.
+    /// The carbon-sheet veins of the main wing.
     pub vein_layout: VeinLayout,
+    /// A vein's rectangle: width in the wing plane and thickness across it.
     pub vein_width_mm: f64,
+    /// A vein's thickness across the wing plane.
     pub vein_thickness_mm: f64,
+    /// Young's modulus of the vein material.
     pub vein_modulus_gpa: f64,
+    /// Shear modulus of the vein material.
     pub vein_shear_modulus_gpa: f64,
+    /// Density of the vein material.
     pub vein_density_kg_m3: f64,
+    /// Thickness of the membrane film.
     pub membrane_thickness_um: f64,
+    /// Young's modulus of the membrane film.
     pub membrane_modulus_gpa: f64,
+    /// Poisson's ratio of the membrane film (its shear modulus is E/(2(1 + ν))).
     pub membrane_poisson: f64,
+    /// Density of the membrane film.
     pub membrane_density_kg_m3: f64,
+    /// Diameter of the solid leading-edge rod.
     pub rod_diameter_mm: f64,
+    /// Young's modulus of the rod.
     pub rod_modulus_gpa: f64,
+    /// Shear modulus of the rod.
     pub rod_shear_modulus_gpa: f64,
+    /// Density of the rod.
     pub rod_density_kg_m3: f64,
     /// Root pitch (from the stroke-plane normal) at which the root membrane goes taut.
     pub wing_incidence_deg: f64,
     /// Root attachment: torsional stiffness while slack, and added stiffness once taut.
     pub root_slack_stiffness_nmm_per_rad: f64,
+    /// Stiffness the root attachment adds beyond the incidence stops.
     pub root_stop_stiffness_nmm_per_rad: f64,
     /// Damping of the passive-pitch hinges along the leading edge, per hinge: the flexible wing has
     /// elements + 1 of them (so the total grows with the mesh), the rigid wing one with that
@@ -77,29 +103,46 @@ pub struct Design {
     /// Stiffness-proportional damping of the beams.
     pub structural_damping_s: f64,
     // Control.
+    /// Operating radius of the connecting rods: a rod turned by δ moves the root trailing edge by
+    /// r sin δ.
     pub control_rod_radius_mm: f64,
+    /// Roll input: the rods' anti-mirrored twist modulated with the stroke, β(t) = β_roll cos 2πft
+    /// (amplitude of the rod angle).
     pub control_roll_deg: f64,
+    /// Pitch input: the rods turned as mirror images (a constant twist).
     pub control_pitch_deg: f64,
+    /// Yaw input: the rods turned oppositely (a constant, anti-mirrored twist).
     pub control_yaw_deg: f64,
     // Vehicle.
+    /// Rigid wings (rigid bodies in place of the beams) instead of flexible ones.
     pub rigid_wing: bool,
+    /// Mass of the flapping mechanism (motor and gears).
     pub mechanism_mass_g: f64,
+    /// Mass of the control mechanism.
     pub control_mass_g: f64,
+    /// Mass of the payload.
     pub payload_mass_g: f64,
     /// Height of the flapping axes above the vehicle reference point (its mass centre).
     pub wing_height_mm: f64,
     /// Half the distance between the two flapping axes.
     pub hinge_half_spacing_mm: f64,
+    /// Density of the still air.
     pub air_density_kg_m3: f64,
     // Numerics.
+    /// Beam elements per rod and per main wing.
     pub elements: usize,
+    /// Blade-element strips per wing, at 25 % chord.
     pub aero_stations: usize,
+    /// Peters inflow states per strip.
     pub inflow_states: usize,
     /// What drives the Peters wake states: the coefficient model's bound circulation (default;
     /// docs/validation.md says why) or Peters' linear 3/4-chord velocity.
     pub wake_forcing: WakeForcing,
+    /// Time steps per flapping cycle.
     pub steps_per_cycle: usize,
+    /// Cycles flown before periodicity is judged.
     pub min_cycles: usize,
+    /// Cycles after which the run stops, periodic or not.
     pub max_cycles: usize,
     /// Relative change of the cycle-mean thrust below which the run is periodic.
     pub periodic_tolerance: f64,
@@ -379,11 +422,12 @@ impl Design {
         }
     }
 
-    /// Flapping period and time step, s.
+    /// Flapping period, s.
     pub fn period_s(&self) -> f64 {
         1.0 / self.frequency_hz
     }
 
+    /// Time step, s: the period over `steps_per_cycle`.
     pub fn time_step_s(&self) -> f64 {
         self.period_s() / self.steps_per_cycle as f64
     }
