@@ -1,39 +1,42 @@
-//! The HTTP API (JSON; docs/api.md): sweeps, their progress (also as server-sent events), results
-//! (filtered, sorted, paged, or CSV), climb-weight feasibility, single points, health and metrics.
-//! Every rejected request gets a 4xx whose JSON body names the field and the problem; store
-//! failures are logged and answered with a 500 that does not echo them.
+//! The HTTP API (JSON; docs/api.md): the routes and their handlers. Each handler parses its
+//! request (path, typed query, body), calls the store and the pure modules (`results`,
+//! `submit`, `sweep::feasibility`) and answers a view or an [`ApiError`]. Every route is
+//! registered with its OpenAPI operation (`api_routes`), so the document at /api/openapi.json
+//! lists exactly the routes served; the writing routes sit behind the token layer (`auth`).
 
-use std::collections::{BTreeMap, BTreeSet};
 use std::convert::Infallible;
 use std::sync::Arc;
 use std::time::Duration;
 
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
-use axum::extract::{DefaultBodyLimit, Path, RawQuery, State};
-use axum::http::{header, HeaderMap, StatusCode};
+use axum::extract::{DefaultBodyLimit, Path, State};
+use axum::http::{header, StatusCode};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
-use axum::routing::{get, post};
-use axum::{Json, Router};
-use serde::de::DeserializeOwned;
-use serde::Serialize;
+use axum::{middleware, Extension, Json, Router};
 use serde_json::{json, Value};
 use tokio::sync::Notify;
 use tower_http::trace::TraceLayer;
 use tracing::{error, info, info_span};
-use utoipa::ToSchema;
+use utoipa::OpenApi;
+use utoipa_axum::router::{OpenApiRouter, UtoipaMethodRouter};
+use utoipa_axum::routes;
 
+use crate::service::auth::{self, Token};
+use crate::service::error::{ApiError, ApiResult, ErrorBody};
 use crate::service::metrics::Metrics;
-use crate::service::ServerConfig;
-use crate::store::{
-    Counts, NewPoint, NewSweep, PointRecord, ResultRecord, Store, StoreError, SweepRecord,
-    OUTPUT_FIELDS,
+use crate::service::query::{
+    FeasibilityQuery, Format, PlotQuery, Query, ResultsQuery, SweepsQuery,
 };
-use crate::sweep::feasibility::{self, PointFeasibility, PointThrust, Threshold};
-use crate::sweep::{expand, solver_version, BaseDesign, Doe, SweepRequest};
-use crate::vehicle::design::Design;
-use crate::vehicle::VehicleError;
+use crate::service::results;
+use crate::service::submit;
+use crate::service::views::{
+    FeasibilityReport, Health, PointView, ResultRow, ResultsPage, SweepList, SweepStatus, SweepView,
+};
+use crate::service::{openapi, ServerConfig};
+use crate::store::{Counts, Store, SweepRecord};
+use crate::sweep::{solver_version, SweepRequest};
 
 #[derive(Clone)]
 pub struct AppState {
@@ -47,200 +50,11 @@ pub struct AppState {
     pub stopping: tokio::sync::watch::Receiver<bool>,
 }
 
-/// A rejected request: status, the offending field (a JSON path or query key) and the problem.
-#[derive(Debug)]
-pub struct ApiError {
-    status: StatusCode,
-    field: Option<String>,
-    message: String,
-}
-
-impl ApiError {
-    fn new(status: StatusCode, field: Option<&str>, message: impl Into<String>) -> Self {
-        Self {
-            status,
-            field: field.map(str::to_string),
-            message: message.into(),
-        }
-    }
-
-    fn bad(field: &str, message: impl Into<String>) -> Self {
-        Self::new(StatusCode::BAD_REQUEST, Some(field), message)
-    }
-
-    fn unprocessable(field: &str, message: impl Into<String>) -> Self {
-        Self::new(StatusCode::UNPROCESSABLE_ENTITY, Some(field), message)
-    }
-
-    fn not_found(field: &str, message: impl Into<String>) -> Self {
-        Self::new(StatusCode::NOT_FOUND, Some(field), message)
-    }
-}
-
-impl From<StoreError> for ApiError {
-    fn from(e: StoreError) -> Self {
-        error!(error = %e, "store failure");
-        Self::new(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            None,
-            "internal error: the store failed (details are in the server log)",
-        )
-    }
-}
-
-impl IntoResponse for ApiError {
-    fn into_response(self) -> Response {
-        let body = ErrorBody {
-            error: ErrorDetail {
-                status: self.status.as_u16(),
-                field: self.field,
-                message: self.message,
-            },
-        };
-        (self.status, Json(body)).into_response()
-    }
-}
-
-/// The body of every error answer.
-#[derive(Debug, Serialize, ToSchema)]
-pub struct ErrorBody {
-    pub error: ErrorDetail,
-}
-
-#[derive(Debug, Serialize, ToSchema)]
-pub struct ErrorDetail {
-    /// The HTTP status again.
-    pub status: u16,
-    /// The offending field: a JSON path into the body (`vary.frequency_hz.count`), a query
-    /// parameter, or `id`, `hash`, `body`, `authorization`, `path`; null for server errors.
-    pub field: Option<String>,
-    pub message: String,
-}
-
-#[derive(Debug, Serialize, ToSchema)]
-pub struct SweepLinks {
-    #[serde(rename = "self")]
-    pub this: String,
-    pub events: String,
-    pub results: String,
-    pub feasibility: String,
-}
-
-/// A sweep with its progress.
-#[derive(Debug, Serialize, ToSchema)]
-pub struct SweepView {
-    pub id: i64,
-    pub name: String,
-    /// `queued`, `running`, `completed` or `cancelled`.
-    pub status: String,
-    /// `full_factorial`, `one_at_a_time` or `latin_hypercube`.
-    pub doe: String,
-    /// The Latin-hypercube seed (stored for every sweep, so the points can be regenerated).
-    pub seed: u64,
-    pub solver_version: String,
-    pub priority: i64,
-    pub tags: Vec<String>,
-    /// Unix seconds.
-    pub created_at: f64,
-    pub points: i64,
-    pub counts: Counts,
-    /// Finished (done, failed or cancelled) points over all points.
-    pub progress: f64,
-    /// Seconds to completion: mean solve time × remaining points / workers; null before the
-    /// first solve of the sweep.
-    pub eta_s: Option<f64>,
-    /// The varied parameters as submitted.
-    #[schema(value_type = Object)]
-    pub vary: Value,
-    pub links: SweepLinks,
-    /// On submission only: points already done from the cache.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub cached: Option<i64>,
-}
-
-#[derive(Debug, Serialize, ToSchema)]
-pub struct SweepList {
-    pub sweeps: Vec<SweepView>,
-}
-
-/// One point of a sweep.
-#[derive(Debug, Serialize, ToSchema)]
-pub struct ResultRow {
-    pub point_id: i64,
-    /// Position in the sweep's expansion.
-    pub index: i64,
-    pub hash: String,
-    /// `queued`, `running`, `done`, `failed` or `cancelled`.
-    pub status: String,
-    pub attempts: i64,
-    /// The varied parameters' values.
-    #[schema(value_type = Object)]
-    pub params: BTreeMap<String, Value>,
-    /// The outputs once done.
-    pub outputs: Option<ResultRecord>,
-    pub error: Option<String>,
-}
-
-#[derive(Debug, Serialize, ToSchema)]
-pub struct ResultsPage {
-    pub sweep_id: i64,
-    /// Rows after filtering, before paging.
-    pub total: usize,
-    pub offset: usize,
-    pub limit: usize,
-    pub rows: Vec<ResultRow>,
-}
-
-#[derive(Debug, Serialize, ToSchema)]
-pub struct FeasibilityReport {
-    pub sweep_id: i64,
-    /// The weight asked for; null when each design's own mass model was used.
-    pub weight_g: Option<f64>,
-    pub weight_source: String,
-    pub margin_pct: f64,
-    pub points_done: usize,
-    pub points_total: i64,
-    pub climbing_points: usize,
-    pub points: Vec<PointFeasibility>,
-    pub thresholds: Vec<Threshold>,
-}
-
-/// One design point in full.
-#[derive(Debug, Serialize, ToSchema)]
-pub struct PointView {
-    pub hash: String,
-    #[schema(value_type = Object)]
-    pub design: Value,
-    pub result: Option<ResultRecord>,
-    /// The last cycle's histories (`t_s`, `stroke_deg`, `thrust_gf`, `roll_nmm`, `pitch_nmm`,
-    /// `yaw_nmm`), when stored.
-    #[schema(value_type = Object)]
-    pub history: Value,
-}
-
-#[derive(Debug, Serialize, ToSchema)]
-pub struct Health {
-    pub status: String,
-    pub database: String,
-    pub solver_version: String,
-}
-
-type ApiResult<T> = Result<T, ApiError>;
-
 pub fn router(state: AppState) -> Router {
     let limit = state.config.body_limit_bytes;
-    Router::new()
-        .route("/healthz", get(healthz))
-        .route("/metrics", get(metrics))
-        .route("/api/openapi.json", get(openapi))
-        .route("/api/sweeps", get(list_sweeps).post(create_sweep))
-        .route("/api/sweeps/{id}", get(get_sweep).delete(delete_sweep))
-        .route("/api/sweeps/{id}/cancel", post(cancel_sweep))
-        .route("/api/sweeps/{id}/events", get(events))
-        .route("/api/sweeps/{id}/results", get(results))
-        .route("/api/sweeps/{id}/feasibility", get(feasibility_of))
-        .route("/api/sweeps/{id}/plot.svg", get(plot))
-        .route("/api/points/{hash}", get(point))
+    let token: Token = state.config.api_token.as_deref().map(Arc::from);
+    let (routes, document) = api_routes(token).split_for_parts();
+    routes
         .fallback(|| async {
             ApiError::new(
                 StatusCode::NOT_FOUND,
@@ -255,128 +69,32 @@ pub fn router(state: AppState) -> Router {
                 "this endpoint does not take that method (see /api/openapi.json)",
             )
         })
+        .layer(Extension(Arc::new(document)))
         .layer(DefaultBodyLimit::max(limit))
         .layer(TraceLayer::new_for_http())
         .with_state(state)
 }
 
-/// Writing endpoints need `Authorization: Bearer TOKEN` when a token is configured.
-fn authorize(state: &AppState, headers: &HeaderMap) -> ApiResult<()> {
-    let Some(token) = &state.config.api_token else {
-        return Ok(());
+/// Every route with its OpenAPI operation, the writing ones behind `token`.
+pub(crate) fn api_routes(token: Token) -> OpenApiRouter<AppState> {
+    let guard = middleware::from_fn_with_state(token, auth::require_token);
+    let write = |(schemas, paths, route): UtoipaMethodRouter<AppState>| {
+        (schemas, paths, route.route_layer(guard.clone()))
     };
-    let given = headers
-        .get(header::AUTHORIZATION)
-        .and_then(|v| v.to_str().ok())
-        .and_then(|v| v.strip_prefix("Bearer "));
-    // Compare in time independent of where the strings differ.
-    let matches = given.is_some_and(|g| {
-        g.len() == token.len()
-            && g.bytes()
-                .zip(token.bytes())
-                .fold(0u8, |acc, (a, b)| acc | (a ^ b))
-                == 0
-    });
-    if matches {
-        Ok(())
-    } else {
-        Err(ApiError::new(
-            StatusCode::UNAUTHORIZED,
-            Some("authorization"),
-            "this endpoint needs the header 'Authorization: Bearer <api token>'",
-        ))
-    }
-}
-
-/// Parses a JSON body, naming the path of the first problem (400 for malformed JSON, 422 for a
-/// well-formed document of the wrong shape).
-fn parse_json<T: DeserializeOwned>(body: Result<Bytes, BytesRejection>) -> ApiResult<T> {
-    let bytes = body.map_err(|r| ApiError::new(r.status(), Some("body"), r.body_text()))?;
-    if bytes.is_empty() {
-        return Err(ApiError::bad(
-            "body",
-            "the request body is empty; send a JSON object",
-        ));
-    }
-    let first = bytes.iter().find(|b| !b.is_ascii_whitespace()).copied();
-    if first != Some(b'{') && serde_json::from_slice::<serde::de::IgnoredAny>(&bytes).is_ok() {
-        return Err(ApiError::unprocessable(
-            "body",
-            "the body must be a JSON object ({\"name\": …, \"vary\": …})",
-        ));
-    }
-    let mut de = serde_json::Deserializer::from_slice(&bytes);
-    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        let status = if inner.is_syntax() || inner.is_eof() {
-            StatusCode::BAD_REQUEST
-        } else {
-            StatusCode::UNPROCESSABLE_ENTITY
-        };
-        let field = if path == "." || path == "?" {
-            "body".to_string()
-        } else {
-            path
-        };
-        ApiError::new(status, Some(&field), inner.to_string())
-    })?;
-    de.end()
-        .map_err(|e| ApiError::bad("body", format!("trailing characters after the JSON: {e}")))?;
-    Ok(value)
-}
-
-/// Text stored as is (names, tags): no control characters (PostgreSQL refuses NUL, and none of
-/// them belongs in a label) and at most `max` bytes.
-fn plain_text(field: &str, text: &str, max: usize) -> ApiResult<()> {
-    if text.chars().any(char::is_control) {
-        return Err(ApiError::unprocessable(
-            field,
-            "must not contain control characters",
-        ));
-    }
-    if text.len() > max {
-        return Err(ApiError::unprocessable(
-            field,
-            format!("is {} bytes long; at most {max}", text.len()),
-        ));
-    }
-    Ok(())
-}
-
-/// Query pairs, every key checked against `allowed`.
-fn query_pairs(raw: Option<String>, allowed: &[&str]) -> ApiResult<Vec<(String, String)>> {
-    let raw = raw.unwrap_or_default();
-    let pairs: Vec<(String, String)> = form_urlencoded::parse(raw.as_bytes())
-        .map(|(k, v)| (k.into_owned(), v.into_owned()))
-        .collect();
-    for (k, _) in &pairs {
-        if !allowed.contains(&k.as_str()) {
-            return Err(ApiError::bad(
-                k,
-                format!("unknown query parameter; allowed: {}", allowed.join(", ")),
-            ));
-        }
-    }
-    Ok(pairs)
-}
-
-fn query_number(pairs: &[(String, String)], key: &str) -> ApiResult<Option<f64>> {
-    match pairs.iter().rev().find(|(k, _)| k == key) {
-        None => Ok(None),
-        Some((_, v)) => match v.trim().parse::<f64>() {
-            Ok(x) if x.is_finite() => Ok(Some(x)),
-            _ => Err(ApiError::bad(key, format!("'{v}' is not a finite number"))),
-        },
-    }
-}
-
-fn query_text<'a>(pairs: &'a [(String, String)], key: &str) -> Option<&'a str> {
-    pairs
-        .iter()
-        .rev()
-        .find(|(k, _)| k == key)
-        .map(|(_, v)| v.as_str())
+    OpenApiRouter::with_openapi(openapi::ApiDoc::openapi())
+        .routes(routes!(healthz))
+        .routes(routes!(metrics))
+        .routes(routes!(openapi_document))
+        .routes(routes!(list_sweeps))
+        .routes(write(routes!(create_sweep)))
+        .routes(routes!(get_sweep))
+        .routes(write(routes!(delete_sweep)))
+        .routes(write(routes!(cancel_sweep)))
+        .routes(routes!(events))
+        .routes(routes!(results))
+        .routes(routes!(feasibility_of))
+        .routes(routes!(plot))
+        .routes(routes!(point))
 }
 
 fn sweep_id(raw: &str) -> ApiResult<i64> {
@@ -391,56 +109,6 @@ async fn load_sweep(state: &AppState, raw: &str) -> ApiResult<SweepRecord> {
         .sweep(id)
         .await?
         .ok_or_else(|| ApiError::not_found("id", format!("no sweep {id}")))
-}
-
-/// The sweep's state as users see it: queued, running, completed or cancelled.
-fn sweep_status(s: &SweepRecord) -> &'static str {
-    let c = &s.counts;
-    if s.status == "cancelled" {
-        "cancelled"
-    } else if c.queued + c.running == 0 {
-        "completed"
-    } else if c.running > 0 || c.done + c.failed > 0 {
-        "running"
-    } else {
-        "queued"
-    }
-}
-
-fn sweep_view(s: &SweepRecord, workers: usize) -> SweepView {
-    let c: &Counts = &s.counts;
-    let total = c.total().max(1) as f64;
-    let finished = (c.done + c.failed + c.cancelled) as f64;
-    let remaining = (c.queued + c.running) as f64;
-    let eta_s = match (s.mean_solve_s, sweep_status(s)) {
-        (_, "completed" | "cancelled") => Some(0.0),
-        (Some(mean), _) => Some(mean * remaining / workers.max(1) as f64),
-        (None, _) => None,
-    };
-    let request: Value = serde_json::from_str(&s.request_json).unwrap_or(Value::Null);
-    SweepView {
-        id: s.id,
-        name: s.name.clone(),
-        status: sweep_status(s).into(),
-        doe: s.doe.clone(),
-        seed: s.seed,
-        solver_version: s.solver_version.clone(),
-        priority: s.priority,
-        tags: s.tags.clone(),
-        created_at: s.created_at,
-        points: s.point_count,
-        counts: *c,
-        progress: finished / total,
-        eta_s,
-        vary: request.get("vary").cloned().unwrap_or(Value::Null),
-        links: SweepLinks {
-            this: format!("/api/sweeps/{}", s.id),
-            events: format!("/api/sweeps/{}/events", s.id),
-            results: format!("/api/sweeps/{}/results", s.id),
-            feasibility: format!("/api/sweeps/{}/feasibility", s.id),
-        },
-        cached: None,
-    }
 }
 
 /// The service and its database answer.
@@ -479,70 +147,13 @@ pub(crate) async fn metrics(State(state): State<AppState>) -> ApiResult<Response
         .into_response())
 }
 
-async fn openapi() -> Json<utoipa::openapi::OpenApi> {
-    Json(crate::service::openapi::document())
-}
-
-/// The base design a request names or carries.
-async fn resolve_base(state: &AppState, base: &BaseDesign) -> ApiResult<Design> {
-    match base {
-        BaseDesign::Named(name) => {
-            if name.is_empty()
-                || !name
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-            {
-                return Err(ApiError::unprocessable(
-                    "base",
-                    format!("'{name}' is not a vehicle config name (letters, digits, _ and -)"),
-                ));
-            }
-            let dir = &state.config.vehicles_dir;
-            let path = dir.join(format!("{name}.toml"));
-            let text = match tokio::fs::read_to_string(&path).await {
-                Ok(t) => t,
-                Err(_) => {
-                    let mut names = Vec::new();
-                    if let Ok(mut entries) = tokio::fs::read_dir(dir).await {
-                        while let Ok(Some(e)) = entries.next_entry().await {
-                            let p = e.path();
-                            if p.extension().is_some_and(|x| x == "toml") {
-                                if let Some(stem) = p.file_stem().and_then(|s| s.to_str()) {
-                                    names.push(stem.to_string());
-                                }
-                            }
-                        }
-                    }
-                    names.sort();
-                    return Err(ApiError::unprocessable(
-                        "base",
-                        format!(
-                            "no vehicle config '{name}' in {} (available: {})",
-                            dir.display(),
-                            names.join(", ")
-                        ),
-                    ));
-                }
-            };
-            Design::from_toml(&text).map_err(|e| {
-                ApiError::unprocessable("base", format!("vehicle config '{name}': {e}"))
-            })
-        }
-        BaseDesign::Inline(fields) => {
-            Design::default()
-                .with_overrides(fields)
-                .map_err(|e| match e {
-                    VehicleError::Field { ref field, .. } => {
-                        ApiError::unprocessable(&format!("base.{field}"), e.to_string())
-                    }
-                    VehicleError::UnknownField(ref name) => ApiError::unprocessable(
-                        &format!("base.{name}"),
-                        format!("'{name}' is not a design field"),
-                    ),
-                    other => ApiError::unprocessable("base", other.to_string()),
-                })
-        }
-    }
+/// This document: every route the server answers, with its parameters, bodies and errors.
+#[utoipa::path(get, path = "/api/openapi.json", tag = "service",
+    responses((status = 200, description = "The OpenAPI 3.1 document", content_type = "application/json", body = Object)))]
+pub(crate) async fn openapi_document(
+    Extension(document): Extension<Arc<utoipa::openapi::OpenApi>>,
+) -> Response {
+    Json(document.as_ref()).into_response()
 }
 
 /// Submits a sweep: a base design, the parameters to vary and a design of experiments. Points
@@ -556,65 +167,18 @@ async fn resolve_base(state: &AppState, base: &BaseDesign) -> ApiResult<Design> 
               (status = 422, description = "Unknown field or parameter, value out of range, empty range, too many points", body = ErrorBody)))]
 pub(crate) async fn create_sweep(
     State(state): State<AppState>,
-    headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
 ) -> ApiResult<Response> {
-    authorize(&state, &headers)?;
-    let request: SweepRequest = parse_json(body)?;
-    plain_text("name", &request.name, 200)?;
-    for (i, tag) in request.tags.iter().enumerate() {
-        if tag.trim().is_empty() || tag.len() > 64 {
-            return Err(ApiError::unprocessable(
-                &format!("tags[{i}]"),
-                "a tag is 1 to 64 characters",
-            ));
-        }
-        plain_text(&format!("tags[{i}]"), tag, 64)?;
-    }
-    let base = resolve_base(&state, &request.base).await?;
+    let request: SweepRequest = submit::parse_json(body)?;
+    submit::check_labels(&request)?;
+    let base = submit::resolve_base(&state, &request.base).await?;
     let seed = request.seed.unwrap_or_else(rand::random);
     let max = state.config.max_points_per_sweep;
-    let points = {
-        let (request, base) = (request.clone(), base.clone());
-        // Validating thousands of designs is CPU work; keep it off the async threads.
-        tokio::task::spawn_blocking(move || expand(&request, &base, seed, max))
-            .await
-            .map_err(|e| {
-                error!(error = %e, "expanding a sweep");
-                ApiError::new(
-                    StatusCode::INTERNAL_SERVER_ERROR,
-                    None,
-                    "internal error while expanding the sweep (details are in the server log)",
-                )
-            })?
-    }
-    .map_err(|e| ApiError::unprocessable(&e.field, e.message))?;
-    let doe = match request.doe {
-        Doe::FullFactorial => "full_factorial",
-        Doe::OneAtATime => "one_at_a_time",
-        Doe::LatinHypercube => "latin_hypercube",
-    };
-    let mut stored_request = request.clone();
-    stored_request.seed = Some(seed);
-    let new = NewSweep {
-        name: request.name.clone(),
-        request_json: serde_json::to_string(&stored_request).unwrap_or_default(),
-        base_json: serde_json::to_string(&base).unwrap_or_default(),
-        doe: doe.into(),
-        seed,
-        solver_version: solver_version(),
-        priority: request.priority,
-        tags: request.tags.clone(),
-        points: points
-            .iter()
-            .map(|p| NewPoint {
-                hash: p.hash.clone(),
-                params: p.params.clone(),
-                design_json: serde_json::to_string(&p.design).unwrap_or_default(),
-            })
-            .collect(),
-    };
-    let id = state.store.create_sweep(&new).await?;
+    let points = submit::expand_points(&request, &base, seed, max).await?;
+    let id = state
+        .store
+        .create_sweep(&submit::new_sweep(&request, &base, seed, &points))
+        .await?;
     state.wake.notify_one();
     let sweep = state
         .store
@@ -624,7 +188,7 @@ pub(crate) async fn create_sweep(
     info_span!("sweep", sweep_id = id).in_scope(|| {
         info!(name = %sweep.name, points = sweep.point_count, cached = sweep.counts.done, "sweep submitted")
     });
-    let mut view = sweep_view(&sweep, state.workers);
+    let mut view = SweepView::of(&sweep, state.workers);
     view.cached = Some(sweep.counts.done);
     Ok((
         StatusCode::CREATED,
@@ -642,30 +206,13 @@ pub(crate) async fn create_sweep(
               (status = 400, description = "Bad filter", body = ErrorBody)))]
 pub(crate) async fn list_sweeps(
     State(state): State<AppState>,
-    RawQuery(raw): RawQuery,
+    Query(query): Query<SweepsQuery>,
 ) -> ApiResult<Json<SweepList>> {
-    let pairs = query_pairs(raw, &["status", "tag"])?;
-    let status = query_text(&pairs, "status");
-    if let Some(s) = status {
-        if !["queued", "running", "completed", "cancelled"].contains(&s) {
-            return Err(ApiError::bad(
-                "status",
-                format!("'{s}' is not one of queued, running, completed, cancelled"),
-            ));
-        }
-    }
-    let tag = query_text(&pairs, "tag");
-    if let Some(tag) = tag {
-        plain_text("tag", tag, 64).map_err(|e| ApiError {
-            status: StatusCode::BAD_REQUEST,
-            ..e
-        })?;
-    }
-    let sweeps = state.store.sweeps(tag).await?;
+    let sweeps = state.store.sweeps(query.tag.as_deref()).await?;
     let sweeps = sweeps
         .iter()
-        .filter(|s| status.is_none_or(|st| sweep_status(s) == st))
-        .map(|s| sweep_view(s, state.workers))
+        .filter(|s| query.status.is_none_or(|st| SweepStatus::of(s) == st))
+        .map(|s| SweepView::of(s, state.workers))
         .collect();
     Ok(Json(SweepList { sweeps }))
 }
@@ -679,7 +226,7 @@ pub(crate) async fn get_sweep(
     Path(id): Path<String>,
 ) -> ApiResult<Json<SweepView>> {
     let sweep = load_sweep(&state, &id).await?;
-    Ok(Json(sweep_view(&sweep, state.workers)))
+    Ok(Json(SweepView::of(&sweep, state.workers)))
 }
 
 /// Cancels a sweep: queued points are cancelled, running ones stop at their next time step.
@@ -689,17 +236,15 @@ pub(crate) async fn get_sweep(
               (status = 401, description = "Missing or wrong token", body = ErrorBody), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
 pub(crate) async fn cancel_sweep(
     State(state): State<AppState>,
-    headers: HeaderMap,
     Path(id): Path<String>,
 ) -> ApiResult<Json<SweepView>> {
-    authorize(&state, &headers)?;
     let id = sweep_id(&id)?;
     if !state.store.cancel_sweep(id).await? {
         return Err(ApiError::not_found("id", format!("no sweep {id}")));
     }
     info_span!("sweep", sweep_id = id).in_scope(|| info!("sweep cancelled"));
     let sweep = load_sweep(&state, &id.to_string()).await?;
-    Ok(Json(sweep_view(&sweep, state.workers)))
+    Ok(Json(SweepView::of(&sweep, state.workers)))
 }
 
 /// Deletes a sweep and its points; results stay as the cache.
@@ -709,10 +254,8 @@ pub(crate) async fn cancel_sweep(
               (status = 401, description = "Missing or wrong token", body = ErrorBody), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
 pub(crate) async fn delete_sweep(
     State(state): State<AppState>,
-    headers: HeaderMap,
     Path(id): Path<String>,
 ) -> ApiResult<StatusCode> {
-    authorize(&state, &headers)?;
     let id = sweep_id(&id)?;
     if !state.store.delete_sweep(id).await? {
         return Err(ApiError::not_found("id", format!("no sweep {id}")));
@@ -731,50 +274,21 @@ pub(crate) async fn events(
     Path(id): Path<String>,
 ) -> ApiResult<Response> {
     let id = load_sweep(&state, &id).await?.id;
-    let workers = state.workers;
-    let store = state.store.clone();
-    let stopping = state.stopping.clone();
+    let progress = Progress {
+        id,
+        workers: state.workers,
+        store: state.store.clone(),
+        stopping: state.stopping.clone(),
+    };
     let stream = futures_util::stream::unfold(
         (None::<Counts>, false, true),
         move |(last, finished, first)| {
-            let store = store.clone();
-            let mut stopping = stopping.clone();
+            let progress = progress.clone();
             async move {
-                if finished || *stopping.borrow() {
+                if finished || *progress.stopping.borrow() {
                     return None;
                 }
-                let mut first = first;
-                loop {
-                    if !first {
-                        tokio::select! {
-                            _ = tokio::time::sleep(Duration::from_millis(500)) => {}
-                            // The server is stopping: end the stream so it can.
-                            _ = stopping.wait_for(|s| *s) => return None,
-                        }
-                    }
-                    first = false;
-                    let sweep = match store.sweep(id).await {
-                        Ok(Some(s)) => s,
-                        Ok(None) => {
-                            let event = Event::default()
-                                .event("end")
-                                .data(json!({"id": id, "status": "deleted"}).to_string());
-                            return Some((Ok::<_, Infallible>(event), (last, true, false)));
-                        }
-                        Err(e) => {
-                            error!(error = %e, "reading progress");
-                            continue;
-                        }
-                    };
-                    let terminal = matches!(sweep_status(&sweep), "completed" | "cancelled");
-                    if last != Some(sweep.counts) || terminal {
-                        let name = if terminal { "end" } else { "progress" };
-                        let view =
-                            serde_json::to_string(&sweep_view(&sweep, workers)).unwrap_or_default();
-                        let event = Event::default().event(name).data(view);
-                        return Some((Ok(event), (Some(sweep.counts), terminal, false)));
-                    }
-                }
+                progress.next(last, first).await
             }
         },
     );
@@ -783,68 +297,55 @@ pub(crate) async fn events(
         .into_response())
 }
 
-/// A filter `name:op:value` on a parameter or an output.
-struct Filter {
-    name: String,
-    op: String,
-    value: f64,
+/// What an event stream polls: one sweep's progress until it ends or the server stops.
+#[derive(Clone)]
+struct Progress {
+    id: i64,
+    workers: usize,
+    store: Store,
+    stopping: tokio::sync::watch::Receiver<bool>,
 }
 
-impl Filter {
-    fn parse(text: &str) -> ApiResult<Self> {
-        let parts: Vec<&str> = text.split(':').collect();
-        let [name, op, value] = parts.as_slice() else {
-            return Err(ApiError::bad(
-                "filter",
-                format!("'{text}' is not NAME:OP:VALUE (e.g. frequency_hz:ge:10)"),
-            ));
-        };
-        if !["eq", "ne", "lt", "le", "gt", "ge"].contains(op) {
-            return Err(ApiError::bad(
-                "filter",
-                format!("'{op}' is not one of eq, ne, lt, le, gt, ge"),
-            ));
+/// An event and the stream's next state: the counts last sent, whether it has ended, whether
+/// the next poll is the first.
+type Step = (Result<Event, Infallible>, (Option<Counts>, bool, bool));
+
+impl Progress {
+    /// The next event once the counts differ from `last` (at once on the `first` poll), or None
+    /// when the server stops.
+    async fn next(mut self, last: Option<Counts>, first: bool) -> Option<Step> {
+        let mut first = first;
+        loop {
+            if !first {
+                tokio::select! {
+                    _ = tokio::time::sleep(Duration::from_millis(500)) => {}
+                    // The server is stopping: end the stream so it can.
+                    _ = self.stopping.wait_for(|s| *s) => return None,
+                }
+            }
+            first = false;
+            let sweep = match self.store.sweep(self.id).await {
+                Ok(Some(s)) => s,
+                Ok(None) => {
+                    let event = Event::default()
+                        .event("end")
+                        .data(json!({"id": self.id, "status": "deleted"}).to_string());
+                    return Some((Ok(event), (last, true, false)));
+                }
+                Err(e) => {
+                    error!(error = %e, "reading progress");
+                    continue;
+                }
+            };
+            let terminal = SweepStatus::of(&sweep).is_final();
+            if last != Some(sweep.counts) || terminal {
+                let name = if terminal { "end" } else { "progress" };
+                let view =
+                    serde_json::to_string(&SweepView::of(&sweep, self.workers)).unwrap_or_default();
+                let event = Event::default().event(name).data(view);
+                return Some((Ok(event), (Some(sweep.counts), terminal, false)));
+            }
         }
-        let value = value
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| ApiError::bad("filter", format!("'{value}' is not a finite number")))?;
-        Ok(Self {
-            name: name.to_string(),
-            op: op.to_string(),
-            value,
-        })
-    }
-
-    fn keeps(&self, x: Option<f64>) -> bool {
-        let Some(x) = x else { return false };
-        match self.op.as_str() {
-            "eq" => x == self.value,
-            "ne" => x != self.value,
-            "lt" => x < self.value,
-            "le" => x <= self.value,
-            "gt" => x > self.value,
-            _ => x >= self.value,
-        }
-    }
-}
-
-/// A parameter's or an output's value at a point.
-fn field_value(p: &PointRecord, name: &str) -> Option<f64> {
-    if let Some(v) = p.params.get(name) {
-        return v
-            .as_f64()
-            .or_else(|| v.as_bool().map(|b| f64::from(u8::from(b))));
-    }
-    p.result.as_ref().and_then(|r| r.output(name))
-}
-
-fn csv_field(text: &str) -> String {
-    if text.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", text.replace('"', "\"\""))
-    } else {
-        text.to_string()
     }
 }
 
@@ -862,174 +363,35 @@ fn csv_field(text: &str) -> String {
 pub(crate) async fn results(
     State(state): State<AppState>,
     Path(id): Path<String>,
-    RawQuery(raw): RawQuery,
+    Query(query): Query<ResultsQuery>,
 ) -> ApiResult<Response> {
-    let pairs = query_pairs(
-        raw,
-        &[
-            "status", "filter", "sort", "order", "limit", "offset", "format",
-        ],
-    )?;
     let sweep = load_sweep(&state, &id).await?;
-    let mut points = state.store.points(sweep.id).await?;
-    let params: BTreeSet<String> = points
-        .iter()
-        .flat_map(|p| p.params.keys().cloned())
-        .collect();
-    let known = |name: &str| params.contains(name) || OUTPUT_FIELDS.contains(&name);
-    let describe = || {
-        format!(
-            "a varied parameter ({}) or an output ({})",
-            params.iter().cloned().collect::<Vec<_>>().join(", "),
-            OUTPUT_FIELDS.join(", ")
+    let points = state.store.points(sweep.id).await?;
+    // The CSV has a column for every varied parameter, whichever rows are selected.
+    let params = results::varied_parameters(&points);
+    let selected = results::select(points, &query.selection())?;
+    let page = results::page(&selected, query.offset, query.limit);
+    Ok(match query.format.unwrap_or_default() {
+        Format::Json => Json(ResultsPage {
+            sweep_id: sweep.id,
+            total: selected.len(),
+            offset: query.offset,
+            limit: query.limit,
+            rows: page.iter().map(ResultRow::from).collect(),
+        })
+        .into_response(),
+        Format::Csv => (
+            [
+                (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
+                (
+                    header::CONTENT_DISPOSITION,
+                    format!("attachment; filename=\"sweep-{}.csv\"", sweep.id),
+                ),
+            ],
+            results::csv(page, &params),
         )
-    };
-    if let Some(status) = query_text(&pairs, "status") {
-        if !["queued", "running", "done", "failed", "cancelled"].contains(&status) {
-            return Err(ApiError::bad(
-                "status",
-                format!("'{status}' is not one of queued, running, done, failed, cancelled"),
-            ));
-        }
-        points.retain(|p| p.status == status);
-    }
-    for (_, text) in pairs.iter().filter(|(k, _)| k == "filter") {
-        for one in text.split(',').filter(|s| !s.is_empty()) {
-            let f = Filter::parse(one)?;
-            if !known(&f.name) {
-                return Err(ApiError::bad(
-                    "filter",
-                    format!("'{}' is not {}", f.name, describe()),
-                ));
-            }
-            points.retain(|p| f.keeps(field_value(p, &f.name)));
-        }
-    }
-    let descending = match query_text(&pairs, "order").unwrap_or("asc") {
-        "asc" => false,
-        "desc" => true,
-        other => {
-            return Err(ApiError::bad(
-                "order",
-                format!("'{other}' is not asc or desc"),
-            ))
-        }
-    };
-    if let Some(sort) = query_text(&pairs, "sort") {
-        if !known(sort) && sort != "index" {
-            return Err(ApiError::bad(
-                "sort",
-                format!("'{sort}' is not {}", describe()),
-            ));
-        }
-        // Points without the value (not done yet) go last either way.
-        points.sort_by(|a, b| {
-            let (x, y) = if sort == "index" {
-                (Some(a.idx as f64), Some(b.idx as f64))
-            } else {
-                (field_value(a, sort), field_value(b, sort))
-            };
-            match (x, y) {
-                (Some(x), Some(y)) if descending => y.total_cmp(&x),
-                (Some(x), Some(y)) => x.total_cmp(&y),
-                (Some(_), None) => std::cmp::Ordering::Less,
-                (None, Some(_)) => std::cmp::Ordering::Greater,
-                (None, None) => std::cmp::Ordering::Equal,
-            }
-        });
-    } else if descending {
-        points.reverse();
-    }
-    let total = points.len();
-    let offset = query_number(&pairs, "offset")?.unwrap_or(0.0);
-    let limit = query_number(&pairs, "limit")?.unwrap_or(1000.0);
-    if offset < 0.0 || offset.fract() != 0.0 {
-        return Err(ApiError::bad("offset", "must be a non-negative integer"));
-    }
-    if !(1.0..=100_000.0).contains(&limit) || limit.fract() != 0.0 {
-        return Err(ApiError::bad(
-            "limit",
-            "must be an integer from 1 to 100000",
-        ));
-    }
-    let page: Vec<&PointRecord> = points
-        .iter()
-        .skip(offset as usize)
-        .take(limit as usize)
-        .collect();
-    match query_text(&pairs, "format").unwrap_or("json") {
-        "json" => {
-            let rows = page
-                .iter()
-                .map(|p| ResultRow {
-                    point_id: p.point_id,
-                    index: p.idx,
-                    hash: p.hash.clone(),
-                    status: p.status.clone(),
-                    attempts: p.attempts,
-                    params: p.params.clone(),
-                    outputs: p.result.clone(),
-                    error: p.error.clone(),
-                })
-                .collect();
-            Ok(Json(ResultsPage {
-                sweep_id: sweep.id,
-                total,
-                offset: offset as usize,
-                limit: limit as usize,
-                rows,
-            })
-            .into_response())
-        }
-        "csv" => {
-            let mut out = String::from("point_id,index,hash,status");
-            for name in &params {
-                out.push(',');
-                out.push_str(&csv_field(name));
-            }
-            for name in OUTPUT_FIELDS {
-                out.push(',');
-                out.push_str(name);
-            }
-            out.push_str(",error\n");
-            for p in page {
-                out.push_str(&format!("{},{},{},{}", p.point_id, p.idx, p.hash, p.status));
-                for name in &params {
-                    out.push(',');
-                    match p.params.get(name) {
-                        Some(Value::String(s)) => out.push_str(&csv_field(s)),
-                        Some(v) => out.push_str(&csv_field(&v.to_string())),
-                        None => {}
-                    }
-                }
-                for name in OUTPUT_FIELDS {
-                    out.push(',');
-                    if let Some(v) = p.result.as_ref().and_then(|r| r.output(name)) {
-                        // Shortest round-trip form, with an exponent for tiny values.
-                        out.push_str(&Value::from(v).to_string());
-                    }
-                }
-                out.push(',');
-                out.push_str(&csv_field(p.error.as_deref().unwrap_or("")));
-                out.push('\n');
-            }
-            Ok((
-                [
-                    (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
-                    (
-                        header::CONTENT_DISPOSITION,
-                        format!("attachment; filename=\"sweep-{}.csv\"", sweep.id),
-                    ),
-                ],
-                out,
-            )
-                .into_response())
-        }
-        other => Err(ApiError::bad(
-            "format",
-            format!("'{other}' is not json or csv"),
-        )),
-    }
+            .into_response(),
+    })
 }
 
 /// Climb-weight feasibility: per point the thrust margin, a verdict and the climb acceleration;
@@ -1042,55 +404,16 @@ pub(crate) async fn results(
 pub(crate) async fn feasibility_of(
     State(state): State<AppState>,
     Path(id): Path<String>,
-    RawQuery(raw): RawQuery,
+    Query(query): Query<FeasibilityQuery>,
 ) -> ApiResult<Json<FeasibilityReport>> {
-    let pairs = query_pairs(raw, &["weight_g", "margin_pct"])?;
-    let weight_g = query_number(&pairs, "weight_g")?;
-    if weight_g.is_some_and(|w| w <= 0.0) {
-        return Err(ApiError::bad(
-            "weight_g",
-            "must be a positive mass in grams",
-        ));
-    }
-    let margin_pct = query_number(&pairs, "margin_pct")?.unwrap_or(0.0);
-    if margin_pct < 0.0 {
-        return Err(ApiError::bad("margin_pct", "must be zero or positive"));
-    }
     let sweep = load_sweep(&state, &id).await?;
     let points = state.store.points(sweep.id).await?;
-    let thrusts: Vec<PointThrust> = points
-        .iter()
-        .filter_map(|p| {
-            let r = p.result.as_ref()?;
-            Some(PointThrust {
-                point_id: p.point_id,
-                params: p.params.clone(),
-                thrust_gf: r.mean_thrust_gf,
-                weight_g: weight_g.unwrap_or(r.vehicle_mass_g),
-            })
-        })
-        .collect();
-    let per_point = feasibility::per_point(&thrusts, margin_pct);
-    let climbing = per_point
-        .iter()
-        .filter(|p| p.verdict == feasibility::Verdict::Climb)
-        .count();
-    Ok(Json(FeasibilityReport {
-        sweep_id: sweep.id,
-        weight_g,
-        weight_source: if weight_g.is_some() {
-            "request"
-        } else {
-            "vehicle mass model of each design"
-        }
-        .into(),
-        margin_pct,
-        points_done: thrusts.len(),
-        points_total: sweep.point_count,
-        climbing_points: climbing,
-        thresholds: feasibility::thresholds(&thrusts, margin_pct),
-        points: per_point,
-    }))
+    Ok(Json(FeasibilityReport::of(
+        &sweep,
+        &points,
+        query.weight_g,
+        query.margin_pct,
+    )))
 }
 
 /// An output against a varied parameter as an SVG chart: one line per combination of the other
@@ -1105,107 +428,25 @@ pub(crate) async fn feasibility_of(
 pub(crate) async fn plot(
     State(state): State<AppState>,
     Path(id): Path<String>,
-    RawQuery(raw): RawQuery,
+    Query(query): Query<PlotQuery>,
 ) -> ApiResult<Response> {
-    let pairs = query_pairs(raw, &["x", "y", "weight_g"])?;
     let sweep = load_sweep(&state, &id).await?;
     let points = state.store.points(sweep.id).await?;
-    let numeric: BTreeSet<String> = points
-        .iter()
-        .flat_map(|p| p.params.iter())
-        .filter(|(_, v)| v.is_number())
-        .map(|(k, _)| k.clone())
-        .collect();
-    let x = match query_text(&pairs, "x") {
-        Some(x) if numeric.contains(x) => x.to_string(),
-        Some(x) => {
-            return Err(ApiError::bad(
-                "x",
-                format!(
-                    "'{x}' is not a numeric varied parameter of this sweep ({})",
-                    numeric.iter().cloned().collect::<Vec<_>>().join(", ")
-                ),
-            ))
-        }
-        None => numeric.iter().next().cloned().ok_or_else(|| {
-            ApiError::bad(
-                "x",
-                "this sweep varies no numeric parameter to plot against",
-            )
-        })?,
-    };
-    let y = query_text(&pairs, "y").unwrap_or("mean_thrust_gf");
-    if !OUTPUT_FIELDS.contains(&y) {
-        return Err(ApiError::bad(
-            "y",
-            format!("'{y}' is not an output ({})", OUTPUT_FIELDS.join(", ")),
-        ));
-    }
-    let weight_g = query_number(&pairs, "weight_g")?;
-    // Lines: the other varied parameters' values.
-    let mut lines: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
-    for p in &points {
-        let (Some(xv), Some(yv)) = (
-            field_value(p, &x),
-            p.result.as_ref().and_then(|r| r.output(y)),
-        ) else {
-            continue;
-        };
-        let label: Vec<String> = p
-            .params
-            .iter()
-            .filter(|(k, _)| **k != x)
-            .map(|(k, v)| format!("{k} = {v}"))
-            .collect();
-        let label = if label.is_empty() {
-            y.to_string()
-        } else {
-            label.join(", ")
-        };
-        lines.entry(label).or_default().push((xv, yv));
-    }
-    if lines.is_empty() {
-        return Err(ApiError::new(
-            StatusCode::CONFLICT,
-            Some("id"),
-            format!("sweep {} has no finished point to plot yet", sweep.id),
-        ));
-    }
-    let mut series: Vec<(String, Vec<(f64, f64)>)> = lines
-        .into_iter()
-        .map(|(label, mut pts)| {
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            (label, pts)
-        })
-        .collect();
-    let markers = vec![(
-        "points".to_string(),
-        series.iter().flat_map(|(_, p)| p.iter().copied()).collect(),
-    )];
-    if let Some(w) = weight_g {
-        let (lo, hi) = series
-            .iter()
-            .flat_map(|(_, p)| p.iter().map(|q| q.0))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(v), b.max(v))
-            });
-        series.push((format!("weight {w} g"), vec![(lo, w), (hi, w)]));
-    }
+    let chart = results::chart(
+        sweep.id,
+        &points,
+        query.x.as_deref(),
+        query.y.as_deref(),
+        query.weight_g,
+    )?;
     let svg = crate::plot::render_chart(
-        &format!("{}: {y} against {x}", sweep.name),
-        &x,
-        y,
-        &series,
-        &markers,
+        &format!("{}: {} against {}", sweep.name, chart.y, chart.x),
+        &chart.x,
+        &chart.y,
+        &chart.series,
+        &chart.markers,
     )
-    .map_err(|e| {
-        error!(error = %e, "drawing a plot");
-        ApiError::new(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            None,
-            "internal error while drawing",
-        )
-    })?;
+    .map_err(|e| ApiError::internal("drawing a plot", &e, "internal error while drawing"))?;
     Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
 }
 

@@ -1,10 +1,20 @@
 //! The sweep service: its configuration (configs/server.toml, then FLAPSWEEP_* variables, then
-//! command-line flags), the HTTP API (`http`), the worker pool (`worker`) and the metrics
-//! (`metrics`). `run` wires them to a store and serves until the shutdown future resolves.
+//! command-line flags), the HTTP API (`http`, with its token layer `auth`, errors `error`, typed
+//! queries `query`, submissions `submit` and answers `views`), the pure computations of the
+//! results endpoints (`results`), the OpenAPI document (`openapi`), the worker pool (`worker`)
+//! and the metrics (`metrics`). `run` wires them to a store and serves until the shutdown future
+//! resolves.
 
+pub mod auth;
+pub mod error;
 pub mod http;
 pub mod metrics;
 pub mod openapi;
+pub mod query;
+pub mod results;
+pub mod submit;
+pub mod views;
+mod wire;
 pub mod worker;
 
 use std::net::SocketAddr;

@@ -1,0 +1,261 @@
+//! Query strings as typed structs: [`Query<T>`] rejects a key that `T` does not declare and
+//! parses each value into its field, answering the API's JSON error naming the key. A key given
+//! twice keeps its last value, except for lists (`filter`), which keep every one. The structs of
+//! the endpoints that take a query are here, with the value checks they share.
+
+use axum::extract::FromRequestParts;
+use axum::http::request::Parts;
+use serde::de::{self, DeserializeOwned, Deserializer, IntoDeserializer, Visitor};
+use serde::Deserialize;
+use thiserror::Error;
+
+use crate::service::error::ApiError;
+use crate::service::results::{Filter, Order, Selection};
+use crate::service::views::SweepStatus;
+use crate::service::wire;
+use crate::store::PointStatus;
+
+/// A query string parsed into `T` (a struct with `deny_unknown_fields`).
+#[derive(Debug, Clone)]
+pub struct Query<T>(pub T);
+
+impl<S: Send + Sync, T: DeserializeOwned> FromRequestParts<S> for Query<T> {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, _: &S) -> Result<Self, ApiError> {
+        parse(parts.uri.query().unwrap_or_default()).map(Query)
+    }
+}
+
+/// A query value's problem, as the message the API answers.
+#[derive(Debug, Error)]
+#[error("{0}")]
+pub struct ValueError(String);
+
+impl de::Error for ValueError {
+    fn custom<M: std::fmt::Display>(msg: M) -> Self {
+        Self(msg.to_string())
+    }
+}
+
+/// Parses `raw` into `T`: unknown keys first (all of them, before any value), then the values in
+/// the order `T` declares its fields.
+pub fn parse<T: DeserializeOwned>(raw: &str) -> Result<T, ApiError> {
+    let keys = wire::names::<T>();
+    let pairs: Vec<(String, String)> = form_urlencoded::parse(raw.as_bytes())
+        .map(|(k, v)| (k.into_owned(), v.into_owned()))
+        .collect();
+    if let Some((k, _)) = pairs.iter().find(|(k, _)| !keys.contains(&k.as_str())) {
+        return Err(ApiError::bad(
+            k,
+            format!("unknown query parameter; allowed: {}", keys.join(", ")),
+        ));
+    }
+    let grouped: Vec<(&str, Values)> = keys
+        .iter()
+        .filter_map(|&key| {
+            let values: Vec<&str> = pairs
+                .iter()
+                .filter(|(k, _)| k == key)
+                .map(|(_, v)| v.as_str())
+                .collect();
+            (!values.is_empty()).then_some((key, Values(values)))
+        })
+        .collect();
+    let map = de::value::MapDeserializer::<_, ValueError>::new(grouped.into_iter());
+    serde_path_to_error::deserialize(map).map_err(|e| {
+        let key = e.path().to_string();
+        ApiError::bad(if key == "." { "query" } else { &key }, e.into_inner().0)
+    })
+}
+
+/// Every value given for one key: a scalar field reads the last, a list field all of them.
+struct Values<'a>(Vec<&'a str>);
+
+impl<'de> IntoDeserializer<'de, ValueError> for Values<'de> {
+    type Deserializer = Self;
+
+    fn into_deserializer(self) -> Self {
+        self
+    }
+}
+
+impl<'de> Deserializer<'de> for Values<'de> {
+    type Error = ValueError;
+
+    fn deserialize_any<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, ValueError> {
+        visitor.visit_borrowed_str(self.0.last().copied().unwrap_or_default())
+    }
+
+    fn deserialize_option<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, ValueError> {
+        visitor.visit_some(self)
+    }
+
+    fn deserialize_seq<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, ValueError> {
+        visitor.visit_seq(de::value::SeqDeserializer::<_, ValueError>::new(
+            self.0.into_iter(),
+        ))
+    }
+
+    serde::forward_to_deserialize_any! {
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf
+        unit unit_struct newtype_struct tuple tuple_struct map struct enum identifier ignored_any
+    }
+}
+
+// Value checks. Their messages are part of the API (tests/service/requests.rs reads them).
+
+/// A finite number, blanks around it allowed.
+fn finite_number(text: &str) -> Result<f64, ValueError> {
+    match text.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        _ => Err(ValueError(format!("'{text}' is not a finite number"))),
+    }
+}
+
+fn finite<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    let text = String::deserialize(d)?;
+    finite_number(&text).map(Some).map_err(de::Error::custom)
+}
+
+fn positive_mass<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    let w = finite(d)?;
+    if w.is_some_and(|w| w <= 0.0) {
+        return Err(de::Error::custom("must be a positive mass in grams"));
+    }
+    Ok(w)
+}
+
+fn non_negative<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let x = finite(d)?.unwrap_or(0.0);
+    if x < 0.0 {
+        return Err(de::Error::custom("must be zero or positive"));
+    }
+    Ok(x)
+}
+
+fn offset<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    let x = finite(d)?.unwrap_or(0.0);
+    if x < 0.0 || x.fract() != 0.0 {
+        return Err(de::Error::custom("must be a non-negative integer"));
+    }
+    Ok(x as usize)
+}
+
+fn limit<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    let x = finite(d)?.unwrap_or(DEFAULT_LIMIT as f64);
+    if !(1.0..=100_000.0).contains(&x) || x.fract() != 0.0 {
+        return Err(de::Error::custom("must be an integer from 1 to 100000"));
+    }
+    Ok(x as usize)
+}
+
+const DEFAULT_LIMIT: usize = 1000;
+
+fn default_limit() -> usize {
+    DEFAULT_LIMIT
+}
+
+/// An enum by its wire name, or `'x' is not one of …`.
+fn variant<'de, D: Deserializer<'de>, T: DeserializeOwned>(d: D) -> Result<Option<T>, D::Error> {
+    let text = String::deserialize(d)?;
+    wire::variant(&text).map(Some).map_err(de::Error::custom)
+}
+
+fn filters<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Filter>, D::Error> {
+    let mut out = Vec::new();
+    for text in Vec::<String>::deserialize(d)? {
+        out.extend(Filter::parse_list(&text).map_err(de::Error::custom)?);
+    }
+    Ok(out)
+}
+
+/// Text stored as is (names, tags): no control characters (PostgreSQL refuses NUL, and none of
+/// them belongs in a label) and at most `max` bytes.
+pub fn plain_text(text: &str, max: usize) -> Result<(), String> {
+    if text.chars().any(char::is_control) {
+        return Err("must not contain control characters".into());
+    }
+    if text.len() > max {
+        return Err(format!("is {} bytes long; at most {max}", text.len()));
+    }
+    Ok(())
+}
+
+fn tag<'de, D: Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
+    let text = String::deserialize(d)?;
+    plain_text(&text, 64).map_err(de::Error::custom)?;
+    Ok(Some(text))
+}
+
+/// `GET /api/sweeps`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepsQuery {
+    #[serde(default, deserialize_with = "variant")]
+    pub status: Option<SweepStatus>,
+    #[serde(default, deserialize_with = "tag")]
+    pub tag: Option<String>,
+}
+
+/// How results are answered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    #[default]
+    Json,
+    Csv,
+}
+
+/// `GET /api/sweeps/{id}/results`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResultsQuery {
+    #[serde(default, deserialize_with = "variant")]
+    pub status: Option<PointStatus>,
+    #[serde(default, rename = "filter", deserialize_with = "filters")]
+    pub filters: Vec<Filter>,
+    #[serde(default)]
+    pub sort: Option<String>,
+    #[serde(default, deserialize_with = "variant")]
+    pub order: Option<Order>,
+    #[serde(default = "default_limit", deserialize_with = "limit")]
+    pub limit: usize,
+    #[serde(default, deserialize_with = "offset")]
+    pub offset: usize,
+    #[serde(default, deserialize_with = "variant")]
+    pub format: Option<Format>,
+}
+
+impl ResultsQuery {
+    pub fn selection(&self) -> Selection {
+        Selection {
+            status: self.status,
+            filters: self.filters.clone(),
+            sort: self.sort.clone(),
+            order: self.order.unwrap_or_default(),
+        }
+    }
+}
+
+/// `GET /api/sweeps/{id}/feasibility`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeasibilityQuery {
+    #[serde(default, deserialize_with = "positive_mass")]
+    pub weight_g: Option<f64>,
+    #[serde(default, deserialize_with = "non_negative")]
+    pub margin_pct: f64,
+}
+
+/// `GET /api/sweeps/{id}/plot.svg`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlotQuery {
+    #[serde(default)]
+    pub x: Option<String>,
+    #[serde(default)]
+    pub y: Option<String>,
+    #[serde(default, deserialize_with = "finite")]
+    pub weight_g: Option<f64>,
+}

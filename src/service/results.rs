@@ -1,0 +1,417 @@
+//! What the results endpoints compute from a sweep's points, without HTTP or SQL: the selection
+//! (status, filters `name:op:value` on parameters and outputs, sorting with points lacking the
+//! value last, paging), the CSV export and the series of a plot. The handlers parse the query,
+//! read the points from the store, call these and answer; every rejection is a
+//! [`ResultsError`] naming the query key it concerns.
+
+use std::cmp::Ordering;
+use std::collections::{BTreeMap, BTreeSet};
+
+use serde::Deserialize;
+use serde_json::Value;
+use thiserror::Error;
+
+use crate::service::wire;
+use crate::store::{PointRecord, PointStatus, OUTPUT_FIELDS};
+
+/// A rejected selection or plot, with the query key it concerns.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ResultsError {
+    #[error("'{0}' is not NAME:OP:VALUE (e.g. frequency_hz:ge:10)")]
+    FilterSyntax(String),
+    #[error("'{op}' is not {choices}")]
+    FilterOp { op: String, choices: String },
+    #[error("'{0}' is not a finite number")]
+    FilterValue(String),
+    /// A filter or sort names neither a varied parameter of the sweep nor an output.
+    #[error("'{name}' is not {known}")]
+    UnknownName {
+        key: &'static str,
+        name: String,
+        known: String,
+    },
+    #[error("'{name}' is not a numeric varied parameter of this sweep ({numeric})")]
+    NotNumeric { name: String, numeric: String },
+    #[error("this sweep varies no numeric parameter to plot against")]
+    NothingToPlotAgainst,
+    #[error("'{0}' is not an output ({outputs})", outputs = OUTPUT_FIELDS.join(", "))]
+    NotAnOutput(String),
+    #[error("sweep {0} has no finished point to plot yet")]
+    NothingFinished(i64),
+}
+
+impl ResultsError {
+    /// The query key the error is about (`id` when the sweep itself has nothing to show).
+    pub fn key(&self) -> &'static str {
+        match self {
+            Self::FilterSyntax(_) | Self::FilterOp { .. } | Self::FilterValue(_) => "filter",
+            Self::UnknownName { key, .. } => key,
+            Self::NotNumeric { .. } | Self::NothingToPlotAgainst => "x",
+            Self::NotAnOutput(_) => "y",
+            Self::NothingFinished(_) => "id",
+        }
+    }
+}
+
+/// A filter's comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FilterOp {
+    Eq,
+    Ne,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+}
+
+impl FilterOp {
+    fn holds(self, x: f64, value: f64) -> bool {
+        match self {
+            Self::Eq => x == value,
+            Self::Ne => x != value,
+            Self::Lt => x < value,
+            Self::Le => x <= value,
+            Self::Gt => x > value,
+            Self::Ge => x >= value,
+        }
+    }
+}
+
+/// A filter `name:op:value` on a parameter or an output.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Filter {
+    pub name: String,
+    pub op: FilterOp,
+    pub value: f64,
+}
+
+impl Filter {
+    /// One `NAME:OP:VALUE`; whether NAME exists is checked against the sweep in [`select`].
+    pub fn parse(text: &str) -> Result<Self, ResultsError> {
+        let parts: Vec<&str> = text.split(':').collect();
+        let [name, op, value] = parts.as_slice() else {
+            return Err(ResultsError::FilterSyntax(text.to_string()));
+        };
+        let op = wire::parse::<FilterOp>(op).ok_or_else(|| ResultsError::FilterOp {
+            op: op.to_string(),
+            choices: wire::choices(wire::names::<FilterOp>()),
+        })?;
+        let value = value
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| ResultsError::FilterValue(value.to_string()))?;
+        Ok(Self {
+            name: name.to_string(),
+            op,
+            value,
+        })
+    }
+
+    /// A comma-separated list of filters (empty items skipped).
+    pub fn parse_list(text: &str) -> Result<Vec<Self>, ResultsError> {
+        text.split(',')
+            .filter(|s| !s.is_empty())
+            .map(Self::parse)
+            .collect()
+    }
+
+    /// Points without the value (not done yet, or a text parameter) never pass.
+    fn keeps(&self, x: Option<f64>) -> bool {
+        x.is_some_and(|x| self.op.holds(x, self.value))
+    }
+}
+
+/// Sort direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Order {
+    #[default]
+    Asc,
+    Desc,
+}
+
+/// Which points, in which order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Selection {
+    pub status: Option<PointStatus>,
+    /// All must hold.
+    pub filters: Vec<Filter>,
+    /// A varied parameter, an output or `index`; None keeps the sweep's order.
+    pub sort: Option<String>,
+    pub order: Order,
+}
+
+/// The names results can be filtered and sorted on: the sweep's varied parameters and the
+/// outputs.
+struct Names {
+    params: BTreeSet<String>,
+}
+
+impl Names {
+    fn of(points: &[PointRecord]) -> Self {
+        Self {
+            params: varied_parameters(points),
+        }
+    }
+
+    fn check(&self, key: &'static str, name: &str) -> Result<(), ResultsError> {
+        if self.params.contains(name) || OUTPUT_FIELDS.contains(&name) {
+            return Ok(());
+        }
+        Err(ResultsError::UnknownName {
+            key,
+            name: name.to_string(),
+            known: format!(
+                "a varied parameter ({}) or an output ({})",
+                self.params.iter().cloned().collect::<Vec<_>>().join(", "),
+                OUTPUT_FIELDS.join(", ")
+            ),
+        })
+    }
+}
+
+/// Every parameter name any point of the sweep varies, sorted.
+pub fn varied_parameters(points: &[PointRecord]) -> BTreeSet<String> {
+    points
+        .iter()
+        .flat_map(|p| p.params.keys().cloned())
+        .collect()
+}
+
+/// A parameter's or an output's value at a point: numbers as they are, booleans as 0 or 1, text
+/// and missing values none.
+pub fn field_value(p: &PointRecord, name: &str) -> Option<f64> {
+    if let Some(v) = p.params.get(name) {
+        return v
+            .as_f64()
+            .or_else(|| v.as_bool().map(|b| f64::from(u8::from(b))));
+    }
+    p.result.as_ref().and_then(|r| r.output(name))
+}
+
+/// The points `selection` keeps, in its order. Names are checked against this sweep first, so a
+/// rejected selection filters nothing.
+pub fn select(
+    mut points: Vec<PointRecord>,
+    selection: &Selection,
+) -> Result<Vec<PointRecord>, ResultsError> {
+    let names = Names::of(&points);
+    for f in &selection.filters {
+        names.check("filter", &f.name)?;
+    }
+    if let Some(sort) = selection.sort.as_deref().filter(|s| *s != "index") {
+        names.check("sort", sort)?;
+    }
+    if let Some(status) = selection.status {
+        points.retain(|p| p.status == status);
+    }
+    for f in &selection.filters {
+        points.retain(|p| f.keeps(field_value(p, &f.name)));
+    }
+    let descending = selection.order == Order::Desc;
+    match selection.sort.as_deref() {
+        Some(sort) => {
+            points.sort_by(|a, b| compare(sort_value(a, sort), sort_value(b, sort), descending))
+        }
+        None if descending => points.reverse(),
+        None => {}
+    }
+    Ok(points)
+}
+
+fn sort_value(p: &PointRecord, sort: &str) -> Option<f64> {
+    if sort == "index" {
+        Some(p.idx as f64)
+    } else {
+        field_value(p, sort)
+    }
+}
+
+/// Values in `descending` or ascending order, points without one last either way.
+fn compare(x: Option<f64>, y: Option<f64>, descending: bool) -> Ordering {
+    match (x, y) {
+        (Some(x), Some(y)) if descending => y.total_cmp(&x),
+        (Some(x), Some(y)) => x.total_cmp(&y),
+        (Some(_), None) => Ordering::Less,
+        (None, Some(_)) => Ordering::Greater,
+        (None, None) => Ordering::Equal,
+    }
+}
+
+/// Rows `offset..offset + limit` of `points` (fewer at the end, none past it).
+pub fn page(points: &[PointRecord], offset: usize, limit: usize) -> &[PointRecord] {
+    let start = offset.min(points.len());
+    let end = start.saturating_add(limit).min(points.len());
+    &points[start..end]
+}
+
+/// The CSV export: a header `point_id,index,hash,status`, one column per varied parameter of
+/// the sweep (`params`), one per output, then `error`; a row per point, empty where a value is
+/// missing.
+pub fn csv(points: &[PointRecord], params: &BTreeSet<String>) -> String {
+    let mut out = String::from("point_id,index,hash,status");
+    for name in params {
+        out.push(',');
+        out.push_str(&csv_field(name));
+    }
+    for name in OUTPUT_FIELDS {
+        out.push(',');
+        out.push_str(name);
+    }
+    out.push_str(",error\n");
+    for p in points {
+        csv_row(&mut out, p, params);
+    }
+    out
+}
+
+fn csv_row(out: &mut String, p: &PointRecord, params: &BTreeSet<String>) {
+    out.push_str(&format!(
+        "{},{},{},{}",
+        p.point_id,
+        p.idx,
+        p.hash,
+        p.status.as_str()
+    ));
+    for name in params {
+        out.push(',');
+        match p.params.get(name) {
+            Some(Value::String(s)) => out.push_str(&csv_field(s)),
+            Some(v) => out.push_str(&csv_field(&v.to_string())),
+            None => {}
+        }
+    }
+    for name in OUTPUT_FIELDS {
+        out.push(',');
+        if let Some(v) = p.result.as_ref().and_then(|r| r.output(name)) {
+            // Shortest round-trip form, with an exponent for tiny values.
+            out.push_str(&Value::from(v).to_string());
+        }
+    }
+    out.push(',');
+    out.push_str(&csv_field(p.error.as_deref().unwrap_or("")));
+    out.push('\n');
+}
+
+/// Quoted when it holds a comma, a quote or a line break, quotes doubled.
+fn csv_field(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_string()
+    }
+}
+
+/// Labelled (x, y) lines of a chart.
+pub type Series = Vec<(String, Vec<(f64, f64)>)>;
+
+/// A chart of one output against one varied parameter, ready to draw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chart {
+    pub x: String,
+    pub y: String,
+    /// One line per combination of the other varied parameters (sorted by x), then the weight.
+    pub series: Series,
+    /// Every finished point, as markers.
+    pub markers: Series,
+}
+
+/// The chart of output `y` (default `mean_thrust_gf`) against the varied numeric parameter `x`
+/// (default the first), with `weight_g` as a horizontal line when given.
+pub fn chart(
+    sweep_id: i64,
+    points: &[PointRecord],
+    x: Option<&str>,
+    y: Option<&str>,
+    weight_g: Option<f64>,
+) -> Result<Chart, ResultsError> {
+    let x = plot_parameter(points, x)?;
+    let y = y.unwrap_or("mean_thrust_gf");
+    if !OUTPUT_FIELDS.contains(&y) {
+        return Err(ResultsError::NotAnOutput(y.to_string()));
+    }
+    let lines = lines(points, &x, y);
+    if lines.is_empty() {
+        return Err(ResultsError::NothingFinished(sweep_id));
+    }
+    let mut series: Series = lines
+        .into_iter()
+        .map(|(label, mut pts)| {
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            (label, pts)
+        })
+        .collect();
+    let markers = vec![(
+        "points".to_string(),
+        series.iter().flat_map(|(_, p)| p.iter().copied()).collect(),
+    )];
+    if let Some(w) = weight_g {
+        series.push(weight_line(&series, w));
+    }
+    Ok(Chart {
+        x,
+        y: y.to_string(),
+        series,
+        markers,
+    })
+}
+
+/// The parameter to plot against: `x` if the sweep varies it with numbers, else the first such.
+fn plot_parameter(points: &[PointRecord], x: Option<&str>) -> Result<String, ResultsError> {
+    let numeric: BTreeSet<String> = points
+        .iter()
+        .flat_map(|p| p.params.iter())
+        .filter(|(_, v)| v.is_number())
+        .map(|(k, _)| k.clone())
+        .collect();
+    match x {
+        Some(x) if numeric.contains(x) => Ok(x.to_string()),
+        Some(x) => Err(ResultsError::NotNumeric {
+            name: x.to_string(),
+            numeric: numeric.iter().cloned().collect::<Vec<_>>().join(", "),
+        }),
+        None => numeric
+            .into_iter()
+            .next()
+            .ok_or(ResultsError::NothingToPlotAgainst),
+    }
+}
+
+/// The finished points' (x, y), by the label of their other parameters' values.
+fn lines(points: &[PointRecord], x: &str, y: &str) -> BTreeMap<String, Vec<(f64, f64)>> {
+    let mut lines: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for p in points {
+        let (Some(xv), Some(yv)) = (
+            field_value(p, x),
+            p.result.as_ref().and_then(|r| r.output(y)),
+        ) else {
+            continue;
+        };
+        let label: Vec<String> = p
+            .params
+            .iter()
+            .filter(|(k, _)| *k != x)
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect();
+        let label = if label.is_empty() {
+            y.to_string()
+        } else {
+            label.join(", ")
+        };
+        lines.entry(label).or_default().push((xv, yv));
+    }
+    lines
+}
+
+/// The weight across the plotted x range.
+fn weight_line(series: &Series, w: f64) -> (String, Vec<(f64, f64)>) {
+    let (lo, hi) = series
+        .iter()
+        .flat_map(|(_, p)| p.iter().map(|q| q.0))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    (format!("weight {w} g"), vec![(lo, w), (hi, w)])
+}

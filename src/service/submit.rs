@@ -1,0 +1,188 @@
+//! What a sweep submission goes through before the store: the JSON body (400 for malformed JSON,
+//! 422 for a document of the wrong shape, naming the path of the first problem), its labels, the
+//! base design it names or carries, and the expansion into validated points off the async
+//! threads.
+
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::http::StatusCode;
+use serde::de::DeserializeOwned;
+
+use crate::service::error::{ApiError, ApiResult};
+use crate::service::http::AppState;
+use crate::service::query::plain_text;
+use crate::store::{NewPoint, NewSweep};
+use crate::sweep::{expand, solver_version, BaseDesign, Doe, Point, SweepRequest};
+use crate::vehicle::design::Design;
+use crate::vehicle::VehicleError;
+
+/// Parses a JSON body, naming the path of the first problem (400 for malformed JSON, 422 for a
+/// well-formed document of the wrong shape).
+pub fn parse_json<T: DeserializeOwned>(body: Result<Bytes, BytesRejection>) -> ApiResult<T> {
+    let bytes = body.map_err(|r| ApiError::new(r.status(), Some("body"), r.body_text()))?;
+    if bytes.is_empty() {
+        return Err(ApiError::bad(
+            "body",
+            "the request body is empty; send a JSON object",
+        ));
+    }
+    let first = bytes.iter().find(|b| !b.is_ascii_whitespace()).copied();
+    if first != Some(b'{') && serde_json::from_slice::<serde::de::IgnoredAny>(&bytes).is_ok() {
+        return Err(ApiError::unprocessable(
+            "body",
+            "the body must be a JSON object ({\"name\": …, \"vary\": …})",
+        ));
+    }
+    let mut de = serde_json::Deserializer::from_slice(&bytes);
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let status = if inner.is_syntax() || inner.is_eof() {
+            StatusCode::BAD_REQUEST
+        } else {
+            StatusCode::UNPROCESSABLE_ENTITY
+        };
+        let field = if path == "." || path == "?" {
+            "body".to_string()
+        } else {
+            path
+        };
+        ApiError::new(status, Some(&field), inner.to_string())
+    })?;
+    de.end()
+        .map_err(|e| ApiError::bad("body", format!("trailing characters after the JSON: {e}")))?;
+    Ok(value)
+}
+
+/// The name and tags are stored as they are: plain text of bounded length.
+pub fn check_labels(request: &SweepRequest) -> ApiResult<()> {
+    plain_text(&request.name, 200).map_err(|m| ApiError::unprocessable("name", m))?;
+    for (i, tag) in request.tags.iter().enumerate() {
+        let field = format!("tags[{i}]");
+        if tag.trim().is_empty() || tag.len() > 64 {
+            return Err(ApiError::unprocessable(
+                &field,
+                "a tag is 1 to 64 characters",
+            ));
+        }
+        plain_text(tag, 64).map_err(|m| ApiError::unprocessable(&field, m))?;
+    }
+    Ok(())
+}
+
+/// The base design a request names or carries.
+pub async fn resolve_base(state: &AppState, base: &BaseDesign) -> ApiResult<Design> {
+    match base {
+        BaseDesign::Named(name) => named_base(state, name).await,
+        BaseDesign::Inline(fields) => {
+            Design::default()
+                .with_overrides(fields)
+                .map_err(|e| match e {
+                    VehicleError::Field { ref field, .. } => {
+                        ApiError::unprocessable(&format!("base.{field}"), e.to_string())
+                    }
+                    VehicleError::UnknownField(ref name) => ApiError::unprocessable(
+                        &format!("base.{name}"),
+                        format!("'{name}' is not a design field"),
+                    ),
+                    other => ApiError::unprocessable("base", other.to_string()),
+                })
+        }
+    }
+}
+
+/// A vehicle config of the server's `vehicles_dir` by name (letters, digits, `_` and `-` only,
+/// so a name cannot leave the directory).
+async fn named_base(state: &AppState, name: &str) -> ApiResult<Design> {
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        return Err(ApiError::unprocessable(
+            "base",
+            format!("'{name}' is not a vehicle config name (letters, digits, _ and -)"),
+        ));
+    }
+    let dir = &state.config.vehicles_dir;
+    let Ok(text) = tokio::fs::read_to_string(dir.join(format!("{name}.toml"))).await else {
+        return Err(ApiError::unprocessable(
+            "base",
+            format!(
+                "no vehicle config '{name}' in {} (available: {})",
+                dir.display(),
+                available_bases(dir).await.join(", ")
+            ),
+        ));
+    };
+    Design::from_toml(&text)
+        .map_err(|e| ApiError::unprocessable("base", format!("vehicle config '{name}': {e}")))
+}
+
+/// The config names in `dir`, sorted.
+async fn available_bases(dir: &std::path::Path) -> Vec<String> {
+    let mut names = Vec::new();
+    if let Ok(mut entries) = tokio::fs::read_dir(dir).await {
+        while let Ok(Some(e)) = entries.next_entry().await {
+            let p = e.path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                if let Some(stem) = p.file_stem().and_then(|s| s.to_str()) {
+                    names.push(stem.to_string());
+                }
+            }
+        }
+    }
+    names.sort();
+    names
+}
+
+/// The request's points, every design validated. Validating thousands of designs is CPU work,
+/// so it runs on the blocking pool.
+pub async fn expand_points(
+    request: &SweepRequest,
+    base: &Design,
+    seed: u64,
+    max: usize,
+) -> ApiResult<Vec<Point>> {
+    let (request, base) = (request.clone(), base.clone());
+    tokio::task::spawn_blocking(move || expand(&request, &base, seed, max))
+        .await
+        .map_err(|e| {
+            ApiError::internal(
+                "expanding a sweep",
+                &e,
+                "internal error while expanding the sweep (details are in the server log)",
+            )
+        })?
+        .map_err(|e| ApiError::unprocessable(&e.field, e.message))
+}
+
+/// The sweep as the store inserts it; the request is kept with its seed, so its points can be
+/// regenerated.
+pub fn new_sweep(request: &SweepRequest, base: &Design, seed: u64, points: &[Point]) -> NewSweep {
+    let doe = match request.doe {
+        Doe::FullFactorial => "full_factorial",
+        Doe::OneAtATime => "one_at_a_time",
+        Doe::LatinHypercube => "latin_hypercube",
+    };
+    let mut stored_request = request.clone();
+    stored_request.seed = Some(seed);
+    NewSweep {
+        name: request.name.clone(),
+        request_json: serde_json::to_string(&stored_request).unwrap_or_default(),
+        base_json: serde_json::to_string(base).unwrap_or_default(),
+        doe: doe.into(),
+        seed,
+        solver_version: solver_version(),
+        priority: request.priority,
+        tags: request.tags.clone(),
+        points: points
+            .iter()
+            .map(|p| NewPoint {
+                hash: p.hash.clone(),
+                params: p.params.clone(),
+                design_json: serde_json::to_string(&p.design).unwrap_or_default(),
+            })
+            .collect(),
+    }
+}

@@ -1,0 +1,306 @@
+//! What a solve produced, as stored: the one definition of the result columns. The
+//! `result_columns!` table below gives, per column, its name, Rust type and, for the numeric
+//! outputs that results can be filtered, sorted, plotted and exported on, their place in that
+//! list; from it come the `ResultRecord` struct (and so its JSON), the select list, the insert and
+//! its binds, the row read, `OUTPUTS` and `OUTPUT_FIELDS`. The SQL texts are built once from
+//! these constant names; nothing a request sends reaches them.
+
+use std::sync::LazyLock;
+
+use sqlx::any::{AnyArguments, AnyRow};
+use sqlx::query::Query;
+use sqlx::{Any, Row};
+
+use super::Result;
+
+/// A Rust type stored in one result column.
+trait Column: Sized {
+    fn bind<'q>(
+        &'q self,
+        query: Query<'q, Any, AnyArguments<'q>>,
+    ) -> Query<'q, Any, AnyArguments<'q>>;
+    fn read(row: &AnyRow, name: &str) -> Result<Self>;
+}
+
+impl Column for f64 {
+    fn bind<'q>(
+        &'q self,
+        query: Query<'q, Any, AnyArguments<'q>>,
+    ) -> Query<'q, Any, AnyArguments<'q>> {
+        query.bind(*self)
+    }
+    fn read(row: &AnyRow, name: &str) -> Result<Self> {
+        Ok(row.try_get(name)?)
+    }
+}
+
+impl Column for i64 {
+    fn bind<'q>(
+        &'q self,
+        query: Query<'q, Any, AnyArguments<'q>>,
+    ) -> Query<'q, Any, AnyArguments<'q>> {
+        query.bind(*self)
+    }
+    fn read(row: &AnyRow, name: &str) -> Result<Self> {
+        Ok(row.try_get(name)?)
+    }
+}
+
+/// Booleans are integer columns (0 or 1): both backends read them back the same way.
+impl Column for bool {
+    fn bind<'q>(
+        &'q self,
+        query: Query<'q, Any, AnyArguments<'q>>,
+    ) -> Query<'q, Any, AnyArguments<'q>> {
+        query.bind(i64::from(*self))
+    }
+    fn read(row: &AnyRow, name: &str) -> Result<Self> {
+        Ok(row.try_get::<i64, _>(name)? != 0)
+    }
+}
+
+impl Column for String {
+    fn bind<'q>(
+        &'q self,
+        query: Query<'q, Any, AnyArguments<'q>>,
+    ) -> Query<'q, Any, AnyArguments<'q>> {
+        query.bind(self.as_str())
+    }
+    fn read(row: &AnyRow, name: &str) -> Result<Self> {
+        Ok(row.try_get(name)?)
+    }
+}
+
+/// A column type that can be an output: a number.
+pub trait OutputValue: Copy {
+    fn to_f64(self) -> f64;
+}
+
+impl OutputValue for f64 {
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+impl OutputValue for i64 {
+    fn to_f64(self) -> f64 {
+        // Counts far below 2^53: exact.
+        self as f64
+    }
+}
+
+/// A numeric output of a result, by name.
+#[derive(Clone, Copy)]
+pub struct Output {
+    pub name: &'static str,
+    pub value: fn(&ResultRecord) -> f64,
+}
+
+impl std::fmt::Debug for Output {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name)
+    }
+}
+
+macro_rules! result_columns {
+    ($( $(#[doc = $doc:literal])* $name:ident: $ty:ty $(=> output $rank:literal)? ),+ $(,)?) => {
+        /// What a solve produced, as stored.
+        #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, utoipa::ToSchema)]
+        pub struct ResultRecord {
+            pub solver_version: String,
+            $( $(#[doc = $doc])* pub $name: $ty, )+
+            #[serde(skip)]
+            pub history_json: Option<String>,
+        }
+
+        /// The value columns in table order (the key and the history are not among them).
+        const VALUE_COLUMNS: &[&str] = &[$( stringify!($name) ),+];
+
+        const OUTPUT_COUNT: usize = [$( $( $rank, )? )+].len();
+
+        /// The numeric outputs in their listed order (CSV columns, error messages).
+        pub const OUTPUTS: [Output; OUTPUT_COUNT] = {
+            let mut table = [Output { name: "", value: |_| f64::NAN }; OUTPUT_COUNT];
+            $( $(
+                table[$rank] = Output {
+                    name: stringify!($name),
+                    value: |r: &ResultRecord| OutputValue::to_f64(r.$name),
+                };
+            )? )+
+            // Every place taken once: a repeated or skipped rank leaves a gap.
+            let mut i = 0;
+            while i < OUTPUT_COUNT {
+                assert!(!table[i].name.is_empty(), "output ranks must be 0, 1, … without gaps");
+                i += 1;
+            }
+            table
+        };
+
+        fn bind_values<'q>(
+            record: &'q ResultRecord,
+            query: Query<'q, Any, AnyArguments<'q>>,
+        ) -> Query<'q, Any, AnyArguments<'q>> {
+            let query = query;
+            $( let query = Column::bind(&record.$name, query); )+
+            query
+        }
+
+        fn read_values(row: &AnyRow, solver_version: String) -> Result<ResultRecord> {
+            Ok(ResultRecord {
+                solver_version,
+                $( $name: Column::read(row, stringify!($name))?, )+
+                history_json: None,
+            })
+        }
+    };
+}
+
+result_columns! {
+    mean_thrust_gf: f64 => output 0,
+    mean_roll_nmm: f64 => output 1,
+    mean_pitch_nmm: f64 => output 2,
+    mean_yaw_nmm: f64 => output 3,
+    peak_roll_nmm: f64 => output 4,
+    peak_pitch_nmm: f64 => output 5,
+    peak_yaw_nmm: f64 => output 6,
+    power_mw: f64 => output 7,
+    tip_displacement_mm: f64 => output 8,
+    pitch_amplitude_deg: f64 => output 9,
+    mid_stroke_aoa_deg: f64 => output 10,
+    wing_mass_g: f64 => output 11,
+    vehicle_mass_g: f64 => output 12,
+    cycles: i64 => output 14,
+    steps: i64,
+    newton_iterations: i64,
+    periodic: bool,
+    solve_s: f64 => output 13,
+    warnings: String,
+}
+
+/// The numeric outputs of a result by name: what results can be filtered and sorted on.
+pub const OUTPUT_FIELDS: [&str; OUTPUT_COUNT] = {
+    let mut names = [""; OUTPUT_COUNT];
+    let mut i = 0;
+    while i < OUTPUT_COUNT {
+        names[i] = OUTPUTS[i].name;
+        i += 1;
+    }
+    names
+};
+
+impl ResultRecord {
+    /// A numeric output by name; None for a name that is not one.
+    pub fn output(&self, name: &str) -> Option<f64> {
+        OUTPUTS
+            .iter()
+            .find(|o| o.name == name)
+            .map(|o| (o.value)(self))
+    }
+}
+
+/// The result columns of a select over `results r`, the version aliased so that a left join that
+/// found no result reads as a null `r_version`.
+pub(super) static SELECT_LIST: LazyLock<String> = LazyLock::new(|| {
+    let mut list = String::from("r.solver_version AS r_version");
+    for name in VALUE_COLUMNS {
+        list.push_str(", r.");
+        list.push_str(name);
+    }
+    list
+});
+
+/// Inserts a result once: `$1` the point hash, `$2` the version, then the value columns, then
+/// the history, the creation time and whether there is a history (nullable columns are written
+/// through a CASE on a flag; see the module doc of `store`).
+static INSERT: LazyLock<String> = LazyLock::new(|| {
+    let n = VALUE_COLUMNS.len();
+    let placeholders: Vec<String> = (3..3 + n).map(|i| format!("${i}")).collect();
+    format!(
+        "INSERT INTO results (point_hash, solver_version, {columns}, history_json, created_at) \
+         VALUES ($1, $2, {values}, CASE WHEN ${flag} = 1 THEN ${history} END, ${created}) \
+         ON CONFLICT (point_hash, solver_version) DO NOTHING",
+        columns = VALUE_COLUMNS.join(", "),
+        values = placeholders.join(", "),
+        history = n + 3,
+        created = n + 4,
+        flag = n + 5,
+    )
+});
+
+/// The insert of `result` for `hash`, created at `now`, its values bound.
+pub(super) fn insert<'q>(
+    hash: &'q str,
+    result: &'q ResultRecord,
+    now: f64,
+) -> Query<'q, Any, AnyArguments<'q>> {
+    let query = sqlx::query(INSERT.as_str())
+        .bind(hash)
+        .bind(result.solver_version.as_str());
+    bind_values(result, query)
+        .bind(result.history_json.as_deref().unwrap_or_default())
+        .bind(now)
+        .bind(i64::from(result.history_json.is_some()))
+}
+
+/// The result in a row selected with [`SELECT_LIST`] (and `r.history_json` when `with_history`);
+/// None when the row has no result (a left join that found none).
+pub(super) fn read(row: &AnyRow, with_history: bool) -> Result<Option<ResultRecord>> {
+    let Some(solver_version) = row.try_get::<Option<String>, _>("r_version")? else {
+        return Ok(None);
+    };
+    let mut record = read_values(row, solver_version)?;
+    if with_history {
+        record.history_json = row.try_get("history_json")?;
+    }
+    Ok(Some(record))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn outputs_keep_their_listed_order() {
+        assert_eq!(OUTPUT_FIELDS.len(), 15);
+        assert_eq!(OUTPUT_FIELDS[0], "mean_thrust_gf");
+        assert_eq!(
+            &OUTPUT_FIELDS[12..],
+            ["vehicle_mass_g", "solve_s", "cycles"]
+        );
+    }
+
+    #[test]
+    fn outputs_read_their_fields() {
+        let r = ResultRecord {
+            mean_thrust_gf: 12.5,
+            cycles: 4,
+            solve_s: 0.25,
+            ..ResultRecord::default()
+        };
+        assert_eq!(r.output("mean_thrust_gf"), Some(12.5));
+        assert_eq!(r.output("cycles"), Some(4.0));
+        assert_eq!(r.output("solve_s"), Some(0.25));
+        // Stored but not an output.
+        assert_eq!(r.output("steps"), None);
+        assert_eq!(r.output("warnings"), None);
+    }
+
+    #[test]
+    fn the_insert_numbers_every_column_once() {
+        let n = VALUE_COLUMNS.len();
+        assert_eq!(n, 19);
+        assert!(
+            INSERT.contains("$21, CASE WHEN $24 = 1 THEN $22 END, $23)"),
+            "{}",
+            *INSERT
+        );
+        assert!(INSERT.starts_with(
+            "INSERT INTO results (point_hash, solver_version, mean_thrust_gf, mean_roll_nmm,"
+        ));
+        assert!(
+            SELECT_LIST.ends_with("r.solve_s, r.warnings"),
+            "{}",
+            *SELECT_LIST
+        );
+    }
+}
