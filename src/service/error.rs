@@ -17,8 +17,8 @@ use crate::store::StoreError;
 #[derive(Debug)]
 pub struct ApiError {
     pub(crate) status: StatusCode,
-    field: Option<String>,
-    message: String,
+    pub(crate) field: Option<String>,
+    pub(crate) message: String,
 }
 
 pub type ApiResult<T> = Result<T, ApiError>;

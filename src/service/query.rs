@@ -259,3 +259,95 @@ pub struct PlotQuery {
     #[serde(default, deserialize_with = "finite")]
     pub weight_g: Option<f64>,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::service::results::FilterOp;
+
+    fn rejected<T: DeserializeOwned + std::fmt::Debug>(raw: &str) -> (String, String) {
+        let e = parse::<T>(raw).expect_err("rejected");
+        assert_eq!(e.status, axum::http::StatusCode::BAD_REQUEST);
+        (e.field.unwrap_or_default(), e.message)
+    }
+
+    #[test]
+    fn results_queries_parse_into_their_fields() {
+        let q: ResultsQuery = parse(
+            "status=done&filter=frequency_hz:ge:10,power_mw:lt:3&filter=rigid_wing:eq:1\
+             &sort=mean_thrust_gf&order=desc&limit=1e2&offset=%204&format=csv&limit=50",
+        )
+        .expect("query");
+        assert_eq!(q.status, Some(PointStatus::Done));
+        assert_eq!(q.filters.len(), 3);
+        assert_eq!(q.filters[1].op, FilterOp::Lt);
+        assert_eq!(q.sort.as_deref(), Some("mean_thrust_gf"));
+        assert_eq!(q.order, Some(Order::Desc));
+        // The last of a repeated key counts; numbers may be written with an exponent or blanks.
+        assert_eq!((q.limit, q.offset), (50, 4));
+        assert_eq!(q.format, Some(Format::Csv));
+        let q: ResultsQuery = parse("").expect("query");
+        assert_eq!((q.limit, q.offset, q.filters.len()), (1000, 0, 0));
+    }
+
+    #[test]
+    fn rejections_name_the_key() {
+        assert_eq!(
+            rejected::<ResultsQuery>("format=xml&colour=red"),
+            (
+                "colour".into(),
+                "unknown query parameter; allowed: status, filter, sort, order, limit, offset, format"
+                    .into()
+            )
+        );
+        assert_eq!(
+            rejected::<ResultsQuery>("status=lost"),
+            (
+                "status".into(),
+                "'lost' is not one of queued, running, done, failed, cancelled".into()
+            )
+        );
+        assert_eq!(
+            rejected::<ResultsQuery>("order=up"),
+            ("order".into(), "'up' is not asc or desc".into())
+        );
+        assert_eq!(
+            rejected::<ResultsQuery>("limit=0"),
+            ("limit".into(), "must be an integer from 1 to 100000".into())
+        );
+        assert_eq!(
+            rejected::<ResultsQuery>("offset=1.5"),
+            ("offset".into(), "must be a non-negative integer".into())
+        );
+        assert_eq!(rejected::<ResultsQuery>("filter=a>1").0, "filter");
+        assert_eq!(
+            rejected::<FeasibilityQuery>("weight_g=NaN"),
+            ("weight_g".into(), "'NaN' is not a finite number".into())
+        );
+        assert_eq!(
+            rejected::<FeasibilityQuery>("weight_g=0").1,
+            "must be a positive mass in grams"
+        );
+        assert_eq!(
+            rejected::<FeasibilityQuery>("margin_pct=-1").1,
+            "must be zero or positive"
+        );
+        assert_eq!(
+            rejected::<SweepsQuery>("status=done"),
+            (
+                "status".into(),
+                "'done' is not one of queued, running, completed, cancelled".into()
+            )
+        );
+        assert_eq!(
+            rejected::<SweepsQuery>("tag=a%00b"),
+            ("tag".into(), "must not contain control characters".into())
+        );
+        // Plots take any finite weight.
+        let q: PlotQuery = parse("weight_g=-2&x=frequency_hz").expect("query");
+        assert_eq!(
+            (q.weight_g, q.x.as_deref(), q.y),
+            (Some(-2.0), Some("frequency_hz"), None)
+        );
+    }
+}

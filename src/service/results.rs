@@ -415,3 +415,210 @@ fn weight_line(series: &Series, w: f64) -> (String, Vec<(f64, f64)>) {
         });
     (format!("weight {w} g"), vec![(lo, w), (hi, w)])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::ResultRecord;
+
+    /// Four points over frequency_hz 9, 10, 11, 12 and rigid_wing; thrust f²/10 when done.
+    fn points() -> Vec<PointRecord> {
+        let point = |idx: i64, f: f64, rigid: bool, status: PointStatus| PointRecord {
+            point_id: 100 + idx,
+            idx,
+            hash: format!("h{idx}"),
+            params: BTreeMap::from([
+                ("frequency_hz".to_string(), Value::from(f)),
+                ("rigid_wing".to_string(), Value::from(rigid)),
+            ]),
+            status,
+            attempts: 1,
+            error: (status == PointStatus::Failed).then(|| "diverged, \"badly\"".to_string()),
+            result: (status == PointStatus::Done).then(|| ResultRecord {
+                mean_thrust_gf: f * f / 10.0,
+                cycles: 3,
+                ..ResultRecord::default()
+            }),
+        };
+        vec![
+            point(0, 9.0, false, PointStatus::Done),
+            point(1, 10.0, true, PointStatus::Done),
+            point(2, 11.0, false, PointStatus::Failed),
+            point(3, 12.0, true, PointStatus::Done),
+        ]
+    }
+
+    fn indices(points: &[PointRecord]) -> Vec<i64> {
+        points.iter().map(|p| p.idx).collect()
+    }
+
+    fn selection(filters: &str, sort: Option<&str>, order: Order) -> Selection {
+        Selection {
+            status: None,
+            filters: Filter::parse_list(filters).expect("filters"),
+            sort: sort.map(str::to_string),
+            order,
+        }
+    }
+
+    #[test]
+    fn filters_parse_name_op_and_value() {
+        assert_eq!(
+            Filter::parse("frequency_hz:ge:10"),
+            Ok(Filter {
+                name: "frequency_hz".into(),
+                op: FilterOp::Ge,
+                value: 10.0
+            })
+        );
+        assert_eq!(Filter::parse_list(",,").map(|f| f.len()), Ok(0));
+        let e = Filter::parse("frequency_hz>10").unwrap_err();
+        assert_eq!(e.key(), "filter");
+        assert!(e.to_string().contains("NAME:OP:VALUE"), "{e}");
+        assert_eq!(
+            Filter::parse("a:xx:1").unwrap_err().to_string(),
+            "'xx' is not one of eq, ne, lt, le, gt, ge"
+        );
+        assert_eq!(
+            Filter::parse("a:eq:nan").unwrap_err().to_string(),
+            "'nan' is not a finite number"
+        );
+    }
+
+    #[test]
+    fn filters_keep_points_with_the_value_only() {
+        let all = points();
+        // 10 ≤ f < 12: indices 1 and 2.
+        let s = select(
+            all.clone(),
+            &selection("frequency_hz:ge:10,frequency_hz:lt:12", None, Order::Asc),
+        );
+        assert_eq!(indices(&s.expect("select")), [1, 2]);
+        // Booleans compare as 0 and 1.
+        let s = select(all.clone(), &selection("rigid_wing:eq:1", None, Order::Asc));
+        assert_eq!(indices(&s.expect("select")), [1, 3]);
+        // Thrust f²/10 > 9 keeps 10 Hz (10) and 12 Hz (14.4); the failed 11 Hz has no value.
+        let s = select(
+            all.clone(),
+            &selection("mean_thrust_gf:gt:9", None, Order::Asc),
+        );
+        assert_eq!(indices(&s.expect("select")), [1, 3]);
+        let s = select(all, &selection("mean_thrust_gf:ne:0", None, Order::Asc));
+        assert_eq!(indices(&s.expect("select")), [0, 1, 3]);
+    }
+
+    #[test]
+    fn status_selects_and_sorting_puts_missing_values_last() {
+        let failed = Selection {
+            status: Some(PointStatus::Failed),
+            ..Selection::default()
+        };
+        assert_eq!(indices(&select(points(), &failed).expect("select")), [2]);
+        let s = select(
+            points(),
+            &selection("", Some("mean_thrust_gf"), Order::Desc),
+        );
+        assert_eq!(indices(&s.expect("select")), [3, 1, 0, 2]);
+        let s = select(points(), &selection("", Some("mean_thrust_gf"), Order::Asc));
+        assert_eq!(indices(&s.expect("select")), [0, 1, 3, 2]);
+        let s = select(points(), &selection("", None, Order::Desc));
+        assert_eq!(indices(&s.expect("select")), [3, 2, 1, 0]);
+        let s = select(points(), &selection("", Some("index"), Order::Desc));
+        assert_eq!(indices(&s.expect("select")), [3, 2, 1, 0]);
+    }
+
+    #[test]
+    fn unknown_names_are_rejected_with_what_is_known() {
+        let e = select(points(), &selection("", Some("wingspan"), Order::Asc)).unwrap_err();
+        assert_eq!(e.key(), "sort");
+        assert!(
+            e.to_string()
+                .starts_with("'wingspan' is not a varied parameter (frequency_hz, rigid_wing) or an output (mean_thrust_gf, "),
+            "{e}"
+        );
+        let e = select(points(), &selection("index:eq:1", None, Order::Asc)).unwrap_err();
+        assert_eq!(e.key(), "filter");
+    }
+
+    #[test]
+    fn pages_stop_at_the_end() {
+        let all = points();
+        assert_eq!(indices(page(&all, 1, 2)), [1, 2]);
+        assert_eq!(indices(page(&all, 3, 1000)), [3]);
+        assert!(page(&all, 10, 5).is_empty());
+        assert_eq!(indices(page(&all, 0, usize::MAX)), [0, 1, 2, 3]);
+    }
+
+    #[test]
+    fn csv_has_a_column_per_parameter_and_output() {
+        let all = points();
+        let text = csv(&all[1..3], &varied_parameters(&all));
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 3, "{text}");
+        let header = format!(
+            "point_id,index,hash,status,frequency_hz,rigid_wing,{},error",
+            OUTPUT_FIELDS.join(",")
+        );
+        assert_eq!(lines[0], header);
+        // 10 Hz: thrust 10.0, zeros elsewhere, solve_s 0.0, cycles 3.0, no error.
+        let outputs = "10.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,3.0";
+        assert_eq!(lines[1], format!("101,1,h1,done,10.0,true,{outputs},"));
+        // The failed point: no outputs, its error quoted with quotes doubled.
+        assert_eq!(
+            lines[2],
+            format!(
+                "102,2,h2,failed,11.0,false{},\"diverged, \"\"badly\"\"\"",
+                ",".repeat(15)
+            )
+        );
+    }
+
+    #[test]
+    fn charts_draw_one_line_per_other_parameter_value() {
+        let drawn = chart(7, &points(), None, None, Some(12.0)).expect("chart");
+        assert_eq!(
+            (drawn.x.as_str(), drawn.y.as_str()),
+            ("frequency_hz", "mean_thrust_gf")
+        );
+        assert_eq!(
+            drawn.series,
+            vec![
+                ("rigid_wing = false".to_string(), vec![(9.0, 8.1)]),
+                (
+                    "rigid_wing = true".to_string(),
+                    vec![(10.0, 10.0), (12.0, 14.4)]
+                ),
+                ("weight 12 g".to_string(), vec![(9.0, 12.0), (12.0, 12.0)]),
+            ]
+        );
+        assert_eq!(
+            drawn.markers[0].1,
+            vec![(9.0, 8.1), (10.0, 10.0), (12.0, 14.4)]
+        );
+        let e = chart_err(chart_of(Some("rigid_wing"), None));
+        assert_eq!(
+            (
+                e.key(),
+                e.to_string().contains("not a numeric varied parameter")
+            ),
+            ("x", true)
+        );
+        assert_eq!(chart_err(chart_of(None, Some("lift"))).key(), "y");
+        let none: Vec<PointRecord> = points()
+            .into_iter()
+            .filter(|p| p.status != PointStatus::Done)
+            .collect();
+        assert_eq!(
+            chart(7, &none, None, None, None),
+            Err(ResultsError::NothingFinished(7))
+        );
+    }
+
+    fn chart_of(x: Option<&str>, y: Option<&str>) -> Result<Chart, ResultsError> {
+        chart(7, &points(), x, y, None)
+    }
+
+    fn chart_err(r: Result<Chart, ResultsError>) -> ResultsError {
+        r.expect_err("rejected")
+    }
+}

@@ -246,30 +246,64 @@ async fn claim_loop(ctx: Arc<Context>, wake: Arc<Notify>, mut stop: watch::Recei
 /// Outcome of one solve on the rayon pool.
 type Solved = (std::thread::Result<Result<ResultRecord, VehicleError>>, f64);
 
+/// One claimed point: from the cache if its result is stored, else solved, then recorded.
 async fn run_point(ctx: &Context, point: Claimed) {
+    if completed_from_cache(ctx, &point).await {
+        return;
+    }
+    let Some(design) = read_design(ctx, &point).await else {
+        return;
+    };
+    let outcome = solve(ctx, &point, design).await;
+    if let Err(e) = record(ctx, &point, outcome).await {
+        // The lease runs out and the reaper requeues the point; a result already stored stays.
+        warn!(error = %e, "recording the outcome");
+    }
+}
+
+/// Marks the point done if its result is already stored (another sweep computed it meanwhile).
+async fn completed_from_cache(ctx: &Context, point: &Claimed) -> bool {
     let store = &ctx.store;
-    let owner = &ctx.settings.owner;
-    let version = solver_version();
-    match store.has_result(&point.hash, &version).await {
+    match store.has_result(&point.hash, &solver_version()).await {
         Ok(true) => {
-            if let Err(e) = store.complete_cached(&point, owner).await {
+            if let Err(e) = store.complete_cached(point, &ctx.settings.owner).await {
                 warn!(error = %e, "marking a cached point done");
             }
-            return;
+            true
         }
-        Ok(false) => {}
-        Err(e) => warn!(error = %e, "checking the cache"),
+        Ok(false) => false,
+        Err(e) => {
+            warn!(error = %e, "checking the cache");
+            false
+        }
     }
-    let design: Design = match serde_json::from_str(&point.design_json) {
-        Ok(d) => d,
+}
+
+/// The point's stored design; an unreadable one fails the point for good.
+async fn read_design(ctx: &Context, point: &Claimed) -> Option<Design> {
+    match serde_json::from_str(&point.design_json) {
+        Ok(d) => Some(d),
         Err(e) => {
             let message = format!("stored design is unreadable: {e}");
-            if let Err(e) = store.fail(&point, owner, &message, false, 0).await {
+            if let Err(e) = ctx
+                .store
+                .fail(point, &ctx.settings.owner, &message, false, 0)
+                .await
+            {
                 warn!(error = %e, "recording a failure");
             }
-            return;
+            None
         }
-    };
+    }
+}
+
+/// Solves on the rayon pool while renewing the lease; a lost lease or a hard stop cancels the
+/// solve at its next time step. Err when the solver thread went away without an answer.
+async fn solve(
+    ctx: &Context,
+    point: &Claimed,
+    design: Design,
+) -> Result<Solved, oneshot::error::RecvError> {
     let cancel = Arc::new(AtomicBool::new(false));
     let (tx, mut rx) = oneshot::channel::<Solved>();
     {
@@ -286,11 +320,11 @@ async fn run_point(ctx: &Context, point: Claimed) {
     let beat = Duration::from_secs_f64((ctx.settings.lease_s / 3.0).clamp(0.02, 1.0));
     let mut heartbeat = tokio::time::interval_at(tokio::time::Instant::now() + beat, beat);
     let mut hard_stop = ctx.hard_stop.clone();
-    let outcome = loop {
+    loop {
         tokio::select! {
             r = &mut rx => break r,
             _ = heartbeat.tick() => {
-                match store.heartbeat(&point, owner, ctx.settings.lease_s).await {
+                match ctx.store.heartbeat(point, &ctx.settings.owner, ctx.settings.lease_s).await {
                     Ok(true) => {}
                     Ok(false) => cancel.store(true, Ordering::Relaxed),
                     Err(e) => warn!(error = %e, "renewing a lease"),
@@ -298,57 +332,53 @@ async fn run_point(ctx: &Context, point: Claimed) {
             }
             Ok(()) = hard_stop.changed() => cancel.store(true, Ordering::Relaxed),
         }
-    };
-    let result = match outcome {
+    }
+}
+
+/// Stores what the solve came to: the result, a failure (final for a solver error, which the
+/// same design repeats; retried for a panic or a lost thread), or nothing for a cancel.
+async fn record(
+    ctx: &Context,
+    point: &Claimed,
+    outcome: Result<Solved, oneshot::error::RecvError>,
+) -> Result<bool, crate::store::StoreError> {
+    let (store, owner) = (&ctx.store, ctx.settings.owner.as_str());
+    let retries = ctx.settings.max_attempts;
+    match outcome {
         Ok((Ok(Ok(record)), elapsed)) => {
             ctx.metrics.observe_solve(elapsed, true);
-            complete_with_retries(store, &point, owner, &record).await
+            complete_with_retries(store, point, owner, &record).await
         }
         Ok((Ok(Err(VehicleError::Cancelled { steps })), _)) => {
             // Cancelled in the store, or shutting down (the point is released afterwards).
             info!(steps, "solve cancelled");
-            return;
+            Ok(false)
         }
         Ok((Ok(Err(e)), elapsed)) => {
-            // The solver is deterministic: the same design fails the same way again.
             ctx.metrics.observe_solve(elapsed, false);
             warn!(error = %e, "point failed");
-            store.fail(&point, owner, &e.to_string(), false, 0).await
+            store.fail(point, owner, &e.to_string(), false, 0).await
         }
         Ok((Err(panic), elapsed)) => {
             ctx.metrics.observe_solve(elapsed, false);
-            let what = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown panic".into());
+            let what = panic_message(panic.as_ref());
             warn!(panic = %what, "solver panicked");
-            store
-                .fail(
-                    &point,
-                    owner,
-                    &format!("the solver panicked: {what}"),
-                    true,
-                    ctx.settings.max_attempts,
-                )
-                .await
+            let message = format!("the solver panicked: {what}");
+            store.fail(point, owner, &message, true, retries).await
         }
         Err(_) => {
-            store
-                .fail(
-                    &point,
-                    owner,
-                    "the solver thread was lost",
-                    true,
-                    ctx.settings.max_attempts,
-                )
-                .await
+            let message = "the solver thread was lost";
+            store.fail(point, owner, message, true, retries).await
         }
-    };
-    if let Err(e) = result {
-        // The lease runs out and the reaper requeues the point; a result already stored stays.
-        warn!(error = %e, "recording the outcome");
     }
+}
+
+fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_else(|| "unknown panic".into())
 }
 
 /// Stores a finished solve, retrying a failing store (a busy SQLite writer, a PostgreSQL

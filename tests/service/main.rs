@@ -451,3 +451,67 @@ async fn health_metrics_and_openapi() {
     }
     server.stop().await;
 }
+
+/// The routes, the OpenAPI document and docs/api.md agree: every operation docs/api.md heads a
+/// section with is in the document and nothing else is, and every documented operation is
+/// routed (none falls through to the 404 for unknown paths or the 405 for unknown methods).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_route_is_documented() {
+    let db = databases("routes").await.remove(0);
+    let server = start(&db.url, |c| c.api_token = Some("s3cret".into())).await;
+    let (_, doc) = server.get("/api/openapi.json").await;
+    let mut documented = BTreeSet::new();
+    for (path, item) in doc["paths"].as_object().expect("paths") {
+        for method in item.as_object().expect("path item").keys() {
+            documented.insert(format!("{} {path}", method.to_uppercase()));
+        }
+    }
+    let api_md = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/api.md"))
+        .expect("docs/api.md");
+    let mut headed = BTreeSet::new();
+    for line in api_md.lines().filter(|l| l.starts_with("## ")) {
+        for part in line.split('`').skip(1).step_by(2) {
+            if part.starts_with("GET ") || part.starts_with("POST ") || part.starts_with("DELETE ")
+            {
+                headed.insert(part.to_string());
+            }
+        }
+    }
+    assert_eq!(documented, headed, "OpenAPI document against docs/api.md");
+    for operation in &documented {
+        let (method, path) = operation.split_once(' ').expect("METHOD PATH");
+        let path = path
+            .replace("{id}", "999999")
+            .replace("{hash}", &"0".repeat(64));
+        let method = reqwest::Method::from_bytes(method.as_bytes()).expect("method");
+        let r = server
+            .client
+            .request(method, server.url(&path))
+            .send()
+            .await
+            .expect("request");
+        let status = r.status().as_u16();
+        let body: Value = r.json().await.unwrap_or(Value::Null);
+        assert_ne!(status, 405, "{operation}: {body}");
+        assert_ne!(
+            body["error"]["field"], "path",
+            "{operation} is not routed: {body}"
+        );
+    }
+    // The token guards the writing methods only: another method is still a plain 405.
+    let r = server
+        .client
+        .delete(server.url("/api/sweeps"))
+        .send()
+        .await
+        .expect("DELETE");
+    assert_eq!(r.status().as_u16(), 405);
+    let r = server
+        .client
+        .get(server.url("/api/sweeps/1/cancel"))
+        .send()
+        .await
+        .expect("GET");
+    assert_eq!(r.status().as_u16(), 405);
+    server.stop().await;
+}
