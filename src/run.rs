@@ -248,7 +248,7 @@ pub fn run_deck(
             let every = *output_every;
             let t_end = settings.t_end;
             let d = solve_dynamic(&mut system, &mut state, settings, |t, system, s| {
-                if count % every == 0 {
+                if count.is_multiple_of(every) {
                     recorder.record(t, system, s);
                 }
                 count += 1;

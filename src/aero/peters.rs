@@ -219,10 +219,10 @@ impl PetersInflow {
         }
         let mut b = DVector::zeros(n);
         for i in 1..n {
-            let sign = if (i - 1) % 2 == 0 { 1.0 } else { -1.0 };
+            let sign = if (i - 1).is_multiple_of(2) { 1.0 } else { -1.0 };
             b[i - 1] = sign * factorial(n + i - 1) / (factorial(n - i - 1) * factorial(i).powi(2));
         }
-        b[n - 1] = if (n + 1) % 2 == 0 { 1.0 } else { -1.0 };
+        b[n - 1] = if (n + 1).is_multiple_of(2) { 1.0 } else { -1.0 };
         let c = DVector::from_fn(n, |i, _| 2.0 / (i + 1) as f64);
         let mut d = DVector::zeros(n);
         d[0] = 0.5;
