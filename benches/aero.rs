@@ -2,6 +2,8 @@
 //! surface, and one time step of the flapping wing (configs/decks/flapping-wing.toml) with and
 //! without its lifting surface. docs/performance.md records the figures; run with
 //! `cargo bench --bench aero`.
+// criterion_main! defines a public `main` that cannot carry a doc comment.
+#![allow(missing_docs)]
 
 use std::hint::black_box;
 

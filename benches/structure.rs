@@ -1,6 +1,8 @@
 //! Structural-solver benchmarks: one dynamic step of a tip-loaded cantilever at 8, 32 and 128
 //! elements (54, 198 and 774 DOF), its parts (assembly, factorisation), and the static roll-up.
 //! docs/performance.md records the figures; run with `cargo bench --bench structure`.
+// criterion_main! defines a public `main` that cannot carry a doc comment.
+#![allow(missing_docs)]
 
 use std::hint::black_box;
 

@@ -2,6 +2,8 @@
 //! of a step (structure assembly, both lifting surfaces, the sparse LU), and a whole design point
 //! to periodic steady state. docs/performance.md records the figures and the split; run with
 //! `cargo bench --bench vehicle`.
+// criterion_main! defines a public `main` that cannot carry a doc comment.
+#![allow(missing_docs)]
 
 use std::hint::black_box;
 
