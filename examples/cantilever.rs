@@ -1,5 +1,6 @@
-//! A cantilever built in code, without a deck: a 1 m steel-like beam clamped at one end, a small
-//! tip force, and the static deflection against Euler–Bernoulli's P L³/(3 E I).
+//! A cantilever built in code, without a deck: a 1 m beam clamped at one end, a small tip force,
+//! and the static deflection against Euler–Bernoulli's P L³/(3 E I). The two-node element's
+//! constant curvature puts n elements' tip at (1 − 1/(4n²)) of it.
 //!
 //! Run with `cargo run --release --example cantilever`.
 
@@ -25,7 +26,7 @@ fn main() -> Result<(), SolveError> {
     let beam = model.add_beam(&BeamSpec {
         name: "cantilever".into(),
         line: ReferenceLine::Polyline(vec![Vector3::zeros(), Vector3::x() * length_m]),
-        elements: 8,
+        elements: 8, // n
         section_axis2: Some(Vector3::y()),
         twist_rad: Vec::new(),
         section,
@@ -59,6 +60,7 @@ fn main() -> Result<(), SolveError> {
     )?;
     let computed = state.position[tip].z;
     let closed_form = force_n * length_m.powi(3) / (3.0 * ei_nm2);
-    println!("tip deflection {computed:.6e} m, P L³/(3EI) = {closed_form:.6e} m");
+    let meshed = closed_form * (1.0 - 1.0 / (4.0 * 8.0f64.powi(2)));
+    println!("tip deflection {computed:.6e} m; P L³/(3EI) = {closed_form:.6e} m, × (1 − 1/4n²) = {meshed:.6e} m");
     Ok(())
 }
