@@ -162,7 +162,7 @@ fn climb_crosses_the_weight_near_14_hz() {
         })
         .collect();
     let runs = seed_runs(&cases);
-    let weight = runs[0].summary.vehicle_mass_g;
+    let weight = validation::VEHICLE_MASS_G;
     let crossing = runs
         .windows(2)
         .position(|w| w[0].summary.mean_thrust_gf < weight && w[1].summary.mean_thrust_gf >= weight)
