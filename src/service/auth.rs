@@ -14,6 +14,8 @@ use crate::service::error::ApiError;
 /// The configured token; None lets every request through.
 pub type Token = Option<Arc<str>>;
 
+/// The middleware: passes the request on when no token is configured or the request presents it
+/// as `Authorization: Bearer TOKEN`, else answers 401 with field `authorization`.
 pub async fn require_token(State(token): State<Token>, request: Request, next: Next) -> Response {
     match &token {
         Some(token) if !presents(&request, token) => ApiError::new(

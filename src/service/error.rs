@@ -21,9 +21,11 @@ pub struct ApiError {
     pub(crate) message: String,
 }
 
+/// What a handler returns: its answer, or the error it is answered with.
 pub type ApiResult<T> = Result<T, ApiError>;
 
 impl ApiError {
+    /// An error with any status, for `field` (None when no field is at fault).
     pub fn new(status: StatusCode, field: Option<&str>, message: impl Into<String>) -> Self {
         Self {
             status,
@@ -32,14 +34,17 @@ impl ApiError {
         }
     }
 
+    /// A 400 for `field`: a malformed request (unparsable JSON or query, a bad id or hash).
     pub fn bad(field: &str, message: impl Into<String>) -> Self {
         Self::new(StatusCode::BAD_REQUEST, Some(field), message)
     }
 
+    /// A 422 for `field`: a well-formed request whose content is invalid.
     pub fn unprocessable(field: &str, message: impl Into<String>) -> Self {
         Self::new(StatusCode::UNPROCESSABLE_ENTITY, Some(field), message)
     }
 
+    /// A 404 for `field`: the sweep or point it names does not exist.
     pub fn not_found(field: &str, message: impl Into<String>) -> Self {
         Self::new(StatusCode::NOT_FOUND, Some(field), message)
     }
@@ -88,15 +93,19 @@ impl IntoResponse for ApiError {
 /// The body of every error answer.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ErrorBody {
+    /// What was rejected and why.
     pub error: ErrorDetail,
 }
 
+/// The status, the offending field and the problem.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ErrorDetail {
     /// The HTTP status again.
     pub status: u16,
     /// The offending field: a JSON path into the body (`vary.frequency_hz.count`), a query
-    /// parameter, or `id`, `hash`, `body`, `authorization`, `path`; null for server errors.
+    /// parameter, or `id`, `hash`, `body`, `authorization`, `path`, `method`; null for server
+    /// errors.
     pub field: Option<String>,
+    /// The problem, in words.
     pub message: String,
 }

@@ -38,18 +38,25 @@ use crate::service::{openapi, ServerConfig};
 use crate::store::{Counts, Store, SweepRecord};
 use crate::sweep::{solver_version, SweepRequest};
 
+/// What every handler shares.
 #[derive(Clone)]
 pub struct AppState {
+    /// The sweep store.
     pub store: Store,
+    /// The server's settings (body limit, token, point limit, vehicles directory).
     pub config: Arc<ServerConfig>,
     /// Notified when points are queued, so idle workers claim at once.
     pub wake: Arc<Notify>,
+    /// The solve counters and histogram that `/metrics` renders.
     pub metrics: Arc<Metrics>,
+    /// Points this server solves at once (ETAs and `flapsweep_workers`).
     pub workers: usize,
     /// Turns true when the server is shutting down (event streams end).
     pub stopping: tokio::sync::watch::Receiver<bool>,
 }
 
+/// The whole HTTP service: every route with its token layer, the JSON 404 and 405 fallbacks, the
+/// body limit, request tracing and the OpenAPI document.
 pub fn router(state: AppState) -> Router {
     let limit = state.config.body_limit_bytes;
     let token: Token = state.config.api_token.as_deref().map(Arc::from);

@@ -12,7 +12,8 @@ pub const SOLVE_BUCKETS_S: [f64; 10] = [0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0, 30.
 
 #[derive(Debug, Default)]
 struct Histogram {
-    /// Observations at or below each bound (cumulative counts are formed at render time).
+    /// Observations per bucket: above the previous bound, at or below this one (cumulative
+    /// counts are formed at render time).
     buckets: [u64; SOLVE_BUCKETS_S.len()],
     count: u64,
     sum_s: f64,
@@ -20,12 +21,14 @@ struct Histogram {
     failed: u64,
 }
 
+/// The metrics this process keeps: solve times and outcomes, shared by the workers and `/metrics`.
 #[derive(Debug, Default)]
 pub struct Metrics {
     solves: Mutex<Histogram>,
 }
 
 impl Metrics {
+    /// Counts one finished solve of `seconds` wall time, succeeded (`ok`) or failed.
     pub fn observe_solve(&self, seconds: f64, ok: bool) {
         let mut h = match self.solves.lock() {
             Ok(g) => g,

@@ -30,23 +30,43 @@ use tracing::info;
 use crate::service::worker::{Evaluator, WorkerPool, WorkerSettings};
 use crate::store::{Store, StoreError};
 
+/// Why the server could not start or stopped serving.
 #[derive(Debug, Error)]
 pub enum ServiceError {
+    /// The config file could not be read or is not valid TOML for [`ServerConfig`].
     #[error("reading {path}: {message}")]
-    Config { path: String, message: String },
+    Config {
+        /// The config file.
+        path: String,
+        /// The I/O or TOML error.
+        message: String,
+    },
+    /// A setting is out of range (`bind` not `ADDR:PORT`, a zero count, a non-positive time).
     #[error("{field}: {message}")]
-    Setting { field: String, message: String },
+    Setting {
+        /// The setting's name in configs/server.toml.
+        field: String,
+        /// What is wrong with its value.
+        message: String,
+    },
+    /// `bind` is not a loopback address and no API token is set.
     #[error("refusing to bind {0}, which is not a loopback address, without an API token (set api_token or FLAPSWEEP_API_TOKEN)")]
     OpenWithoutToken(SocketAddr),
+    /// The listening socket could not be bound.
     #[error("binding {addr}: {source}")]
     Bind {
+        /// The address asked for.
         addr: SocketAddr,
+        /// The operating system's error.
         source: std::io::Error,
     },
+    /// Connecting to or migrating the database failed.
     #[error(transparent)]
     Store(#[from] StoreError),
+    /// The rayon pool of the solver threads could not be built.
     #[error("starting the solver pool: {0}")]
     Pool(#[from] rayon::ThreadPoolBuildError),
+    /// The HTTP server failed while serving (or reading its bound address).
     #[error("serving HTTP: {0}")]
     Serve(std::io::Error),
 }
@@ -55,6 +75,7 @@ pub enum ServiceError {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ServerConfig {
+    /// `ADDR:PORT` to listen on; a non-loopback address needs `api_token`.
     pub bind: String,
     /// `sqlite://PATH` (created and migrated at start), a file path, or `postgres://…`.
     pub database: String,
@@ -62,10 +83,15 @@ pub struct ServerConfig {
     pub workers: Option<usize>,
     /// Bearer token required by writing endpoints when set.
     pub api_token: Option<String>,
+    /// Largest number of points one sweep may expand to (more is a 422).
     pub max_points_per_sweep: usize,
+    /// Largest request body, bytes (more is a 413).
     pub body_limit_bytes: usize,
+    /// Length of a claim's lease, s; renewed every third of it, at least once a second.
     pub lease_s: f64,
+    /// Attempts after which a point whose worker keeps being lost is failed.
     pub max_attempts: i64,
+    /// Interval of the queue poll when nothing wakes the workers, s.
     pub poll_s: f64,
     /// How long running points may finish after a shutdown signal before they are released.
     pub shutdown_grace_s: f64,
@@ -97,9 +123,13 @@ impl Default for ServerConfig {
 /// Values given on the command line or in the environment; `None` keeps the file's value.
 #[derive(Debug, Clone, Default)]
 pub struct Overrides {
+    /// `--bind` or `FLAPSWEEP_BIND`.
     pub bind: Option<String>,
+    /// `--database` or `FLAPSWEEP_DATABASE`.
     pub database: Option<String>,
+    /// `--workers` or `FLAPSWEEP_WORKERS`.
     pub workers: Option<usize>,
+    /// `FLAPSWEEP_API_TOKEN`; an empty token means none.
     pub api_token: Option<String>,
 }
 

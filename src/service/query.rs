@@ -192,8 +192,10 @@ fn tag<'de, D: Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepsQuery {
+    /// `status`: only sweeps with this status.
     #[serde(default, deserialize_with = "variant")]
     pub status: Option<SweepStatus>,
+    /// `tag`: only sweeps carrying this tag (plain text, at most 64 bytes).
     #[serde(default, deserialize_with = "tag")]
     pub tag: Option<String>,
 }
@@ -202,8 +204,10 @@ pub struct SweepsQuery {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Format {
+    /// `json`: a [`ResultsPage`](crate::service::views::ResultsPage).
     #[default]
     Json,
+    /// `csv`: the page as `text/csv`, one column per varied parameter and output.
     Csv,
 }
 
@@ -211,23 +215,32 @@ pub enum Format {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ResultsQuery {
+    /// `status`: only points with this status.
     #[serde(default, deserialize_with = "variant")]
     pub status: Option<PointStatus>,
+    /// `filter`: every `NAME:OP:VALUE` of every `filter` value, all of which must hold.
     #[serde(default, rename = "filter", deserialize_with = "filters")]
     pub filters: Vec<Filter>,
+    /// `sort`: a varied parameter, an output or `index`; None keeps the sweep's order.
     #[serde(default)]
     pub sort: Option<String>,
+    /// `order`: `asc` (the default) or `desc`.
     #[serde(default, deserialize_with = "variant")]
     pub order: Option<Order>,
+    /// `limit`: rows per page, 1 to 100 000 (default 1000).
     #[serde(default = "default_limit", deserialize_with = "limit")]
     pub limit: usize,
+    /// `offset`: rows skipped before the page (default 0).
     #[serde(default, deserialize_with = "offset")]
     pub offset: usize,
+    /// `format`: `json` (the default) or `csv`.
     #[serde(default, deserialize_with = "variant")]
     pub format: Option<Format>,
 }
 
 impl ResultsQuery {
+    /// The status, filters and sort that [`results::select`](crate::service::results::select)
+    /// applies (paging and format are the handler's).
     pub fn selection(&self) -> Selection {
         Selection {
             status: self.status,
@@ -242,8 +255,10 @@ impl ResultsQuery {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FeasibilityQuery {
+    /// `weight_g`: the vehicle weight, g, positive; None uses each design's own mass.
     #[serde(default, deserialize_with = "positive_mass")]
     pub weight_g: Option<f64>,
+    /// `margin_pct`: thrust reserve over the weight needed to climb, per cent (default 0).
     #[serde(default, deserialize_with = "non_negative")]
     pub margin_pct: f64,
 }
@@ -252,10 +267,13 @@ pub struct FeasibilityQuery {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlotQuery {
+    /// `x`: the varied numeric parameter on the horizontal axis (default: the first).
     #[serde(default)]
     pub x: Option<String>,
+    /// `y`: the output on the vertical axis (default `mean_thrust_gf`).
     #[serde(default)]
     pub y: Option<String>,
+    /// `weight_g`: a weight, g, drawn as a horizontal line (any finite number).
     #[serde(default, deserialize_with = "finite")]
     pub weight_g: Option<f64>,
 }

@@ -17,25 +17,45 @@ use crate::store::{PointRecord, PointStatus, OUTPUT_FIELDS};
 /// A rejected selection or plot, with the query key it concerns.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ResultsError {
+    /// A filter that is not three `:`-separated parts.
     #[error("'{0}' is not NAME:OP:VALUE (e.g. frequency_hz:ge:10)")]
     FilterSyntax(String),
+    /// A filter whose OP is not one of `eq ne lt le gt ge`.
     #[error("'{op}' is not {choices}")]
-    FilterOp { op: String, choices: String },
+    FilterOp {
+        /// The OP as given.
+        op: String,
+        /// The accepted operators, as the message lists them.
+        choices: String,
+    },
+    /// A filter whose VALUE is not a finite number.
     #[error("'{0}' is not a finite number")]
     FilterValue(String),
     /// A filter or sort names neither a varied parameter of the sweep nor an output.
     #[error("'{name}' is not {known}")]
     UnknownName {
+        /// `filter` or `sort`.
         key: &'static str,
+        /// The name as given.
         name: String,
+        /// The sweep's varied parameters and the outputs, as the message lists them.
         known: String,
     },
+    /// A plot's `x` that is not a parameter the sweep varies with numbers.
     #[error("'{name}' is not a numeric varied parameter of this sweep ({numeric})")]
-    NotNumeric { name: String, numeric: String },
+    NotNumeric {
+        /// The `x` as given.
+        name: String,
+        /// The sweep's numeric varied parameters, comma-separated.
+        numeric: String,
+    },
+    /// A plot without `x` of a sweep that varies no parameter with numbers.
     #[error("this sweep varies no numeric parameter to plot against")]
     NothingToPlotAgainst,
+    /// A plot's `y` that is not an output.
     #[error("'{0}' is not an output ({outputs})", outputs = OUTPUT_FIELDS.join(", "))]
     NotAnOutput(String),
+    /// A plot of a sweep (by id) with no finished point yet; answered 409.
     #[error("sweep {0} has no finished point to plot yet")]
     NothingFinished(i64),
 }
@@ -57,11 +77,17 @@ impl ResultsError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FilterOp {
+    /// `eq`: equal to the value.
     Eq,
+    /// `ne`: not equal to the value.
     Ne,
+    /// `lt`: below the value.
     Lt,
+    /// `le`: at or below the value.
     Le,
+    /// `gt`: above the value.
     Gt,
+    /// `ge`: at or above the value.
     Ge,
 }
 
@@ -81,8 +107,11 @@ impl FilterOp {
 /// A filter `name:op:value` on a parameter or an output.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Filter {
+    /// A varied parameter or an output.
     pub name: String,
+    /// The comparison of the point's value with `value`.
     pub op: FilterOp,
+    /// The finite number compared with.
     pub value: f64,
 }
 
@@ -127,19 +156,23 @@ impl Filter {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Order {
+    /// `asc`: smallest first.
     #[default]
     Asc,
+    /// `desc`: largest first.
     Desc,
 }
 
 /// Which points, in which order.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Selection {
+    /// Only points with this status; None keeps all.
     pub status: Option<PointStatus>,
     /// All must hold.
     pub filters: Vec<Filter>,
     /// A varied parameter, an output or `index`; None keeps the sweep's order.
     pub sort: Option<String>,
+    /// Direction of the sort (of the sweep's order without one).
     pub order: Order,
 }
 
@@ -310,7 +343,9 @@ pub type Series = Vec<(String, Vec<(f64, f64)>)>;
 /// A chart of one output against one varied parameter, ready to draw.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chart {
+    /// The varied parameter on the horizontal axis.
     pub x: String,
+    /// The output on the vertical axis.
     pub y: String,
     /// One line per combination of the other varied parameters (sorted by x), then the weight.
     pub series: Series,

@@ -17,13 +17,16 @@ use crate::sweep::feasibility::{self, PointFeasibility, PointThrust, Threshold, 
 pub enum SweepStatus {
     /// No point has started.
     Queued,
+    /// Some point is running, done or failed, and some are still queued or running.
     Running,
     /// Every point is done or failed.
     Completed,
+    /// Cancelled by a user: no point runs any more.
     Cancelled,
 }
 
 impl SweepStatus {
+    /// The status of a stored sweep: cancelled if a user cancelled it, else from its counts.
     pub fn of(s: &SweepRecord) -> Self {
         let c = &s.counts;
         if s.state == SweepState::Cancelled {
@@ -43,31 +46,44 @@ impl SweepStatus {
     }
 }
 
+/// Paths of the sweep's endpoints.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct SweepLinks {
+    /// The sweep: `/api/sweeps/{id}`.
     #[serde(rename = "self")]
     pub this: String,
+    /// Its progress as server-sent events: `/api/sweeps/{id}/events`.
     pub events: String,
+    /// Its points: `/api/sweeps/{id}/results`.
     pub results: String,
+    /// Its climb-weight feasibility: `/api/sweeps/{id}/feasibility`.
     pub feasibility: String,
 }
 
 /// A sweep with its progress.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct SweepView {
+    /// The sweep id.
     pub id: i64,
+    /// The name given at submission.
     pub name: String,
+    /// Queued, running, completed or cancelled.
     pub status: SweepStatus,
     /// `full_factorial`, `one_at_a_time` or `latin_hypercube`.
     pub doe: String,
     /// The Latin-hypercube seed (stored for every sweep, so the points can be regenerated).
     pub seed: u64,
+    /// The solver version the sweep's points are computed with.
     pub solver_version: String,
+    /// Higher runs first.
     pub priority: i64,
+    /// Tags for filtering, sorted.
     pub tags: Vec<String>,
     /// Unix seconds.
     pub created_at: f64,
+    /// Number of points (identical designs counted once).
     pub points: i64,
+    /// Points by status.
     pub counts: Counts,
     /// Finished (done, failed or cancelled) points over all points.
     pub progress: f64,
@@ -77,6 +93,7 @@ pub struct SweepView {
     /// The varied parameters as submitted.
     #[schema(value_type = Object)]
     pub vary: Value,
+    /// Paths of the sweep's endpoints.
     pub links: SweepLinks,
     /// On submission only: points already done from the cache.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -84,6 +101,7 @@ pub struct SweepView {
 }
 
 impl SweepView {
+    /// The view of a stored sweep, its ETA for `workers` solving at once.
     pub fn of(s: &SweepRecord, workers: usize) -> Self {
         let c: &Counts = &s.counts;
         let total = c.total().max(1) as f64;
@@ -122,25 +140,32 @@ impl SweepView {
     }
 }
 
+/// The answer of `GET /api/sweeps`.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct SweepList {
+    /// The sweeps, newest first.
     pub sweeps: Vec<SweepView>,
 }
 
 /// One point of a sweep.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ResultRow {
+    /// The point's id.
     pub point_id: i64,
     /// Position in the sweep's expansion.
     pub index: i64,
+    /// SHA-256 of the canonical design, 64 hex digits (`GET /api/points/{hash}`).
     pub hash: String,
+    /// Queued, running, done, failed or cancelled.
     pub status: PointStatus,
+    /// Times a worker claimed the point (claims given back at shutdown not counted).
     pub attempts: i64,
     /// The varied parameters' values.
     #[schema(value_type = Object)]
     pub params: BTreeMap<String, Value>,
     /// The outputs once done.
     pub outputs: Option<ResultRecord>,
+    /// Why the point failed, or why its last attempt did while it is retried.
     pub error: Option<String>,
 }
 
@@ -159,27 +184,41 @@ impl From<&PointRecord> for ResultRow {
     }
 }
 
+/// A page of a sweep's points (`GET /api/sweeps/{id}/results`).
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ResultsPage {
+    /// The sweep id.
     pub sweep_id: i64,
     /// Rows after filtering, before paging.
     pub total: usize,
+    /// Rows skipped before this page.
     pub offset: usize,
+    /// Largest number of rows on a page.
     pub limit: usize,
+    /// The page's rows, filtered and sorted.
     pub rows: Vec<ResultRow>,
 }
 
+/// Climb-weight feasibility of a sweep's done points (`GET /api/sweeps/{id}/feasibility`).
 #[derive(Debug, Serialize, ToSchema)]
 pub struct FeasibilityReport {
+    /// The sweep id.
     pub sweep_id: i64,
     /// The weight asked for; null when each design's own mass model was used.
     pub weight_g: Option<f64>,
+    /// Where the weights come from: `request`, or `vehicle mass model of each design`.
     pub weight_source: String,
+    /// Thrust reserve over the weight required to climb, per cent.
     pub margin_pct: f64,
+    /// Points with a result (the ones assessed).
     pub points_done: usize,
+    /// All points of the sweep.
     pub points_total: i64,
+    /// Points whose verdict is `climb`.
     pub climbing_points: usize,
+    /// Each done point's margin, verdict and climb acceleration.
     pub points: Vec<PointFeasibility>,
+    /// Where thrust crosses the weight plus margin along each varied parameter.
     pub thresholds: Vec<Threshold>,
 }
 
@@ -231,9 +270,12 @@ impl FeasibilityReport {
 /// One design point in full.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct PointView {
+    /// SHA-256 of the canonical design, 64 lowercase hex digits.
     pub hash: String,
+    /// Every design field with its value.
     #[schema(value_type = Object)]
     pub design: Value,
+    /// The newest stored result of the design, of any solver version; null before one.
     pub result: Option<ResultRecord>,
     /// The last cycle's histories (`t_s`, `stroke_deg`, `thrust_gf`, `roll_nmm`, `pitch_nmm`,
     /// `yaw_nmm`), when stored.
@@ -241,9 +283,13 @@ pub struct PointView {
     pub history: Value,
 }
 
+/// The answer of `GET /healthz` when the database answers.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct Health {
+    /// `ok`.
     pub status: String,
+    /// The backend: `sqlite` or `postgres`.
     pub database: String,
+    /// The solver version this server computes results with.
     pub solver_version: String,
 }

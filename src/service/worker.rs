@@ -30,6 +30,8 @@ pub trait Evaluator: Send + Sync + 'static {
 /// The flexible FSI solver of `vehicle::simulate`, storing the last cycle's histories.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct FsiSolver {
+    /// Keep the last cycle's histories (`t_s`, `stroke_deg`, `thrust_gf`, moments) in
+    /// `ResultRecord::history_json`.
     pub store_histories: bool,
 }
 
@@ -83,6 +85,7 @@ impl Evaluator for FsiSolver {
     }
 }
 
+/// How the pool claims and runs points.
 #[derive(Debug, Clone)]
 pub struct WorkerSettings {
     /// Points solved at once (the rayon pool's size).
