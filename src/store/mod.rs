@@ -37,25 +37,41 @@ pub use result::{Output, ResultRecord, OUTPUTS, OUTPUT_FIELDS};
 static SQLITE_MIGRATIONS: sqlx::migrate::Migrator = sqlx::migrate!("migrations/sqlite");
 static POSTGRES_MIGRATIONS: sqlx::migrate::Migrator = sqlx::migrate!("migrations/postgres");
 
+/// A failed store operation.
 #[derive(Debug, Error)]
 pub enum StoreError {
+    /// A database URL that is none of `sqlite:…`, `postgres://…`, `postgresql://…` or a plain
+    /// path (no `://`).
     #[error(
         "unsupported database URL '{0}': expected sqlite://PATH, a file path, or postgres://…"
     )]
     Url(String),
+    /// The database refused or failed a connection or a statement.
     #[error("database error: {0}")]
     Sqlx(#[from] sqlx::Error),
+    /// Applying the migrations at connection failed.
     #[error("migrating the database: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
+    /// A stored status or parameter JSON that does not parse, or parameters that cannot be
+    /// written as JSON.
     #[error("stored {what} is unreadable: {message}")]
-    Corrupt { what: &'static str, message: String },
+    Corrupt {
+        /// What was being read, e.g. `point status`.
+        what: &'static str,
+        /// The parse error.
+        message: String,
+    },
 }
 
+/// A store operation's outcome; the error is a [`StoreError`] unless given.
 pub type Result<T, E = StoreError> = std::result::Result<T, E>;
 
+/// The database behind a [`Store`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Backend {
+    /// An embedded SQLite file in WAL mode: one machine.
     Sqlite,
+    /// A PostgreSQL server, whose queue several servers can share.
     Postgres,
 }
 
@@ -133,10 +149,12 @@ impl Store {
         Ok(Self { pool, backend })
     }
 
+    /// Which database this store is on.
     pub fn backend(&self) -> Backend {
         self.backend
     }
 
+    /// Closes the connection pool, waiting for connections in use to be returned.
     pub async fn close(&self) {
         self.pool.close().await;
     }

@@ -14,10 +14,16 @@ use super::{Result, StoreError};
 )]
 #[serde(rename_all = "lowercase")]
 pub enum PointStatus {
+    /// Waiting for a worker.
     Queued,
+    /// Claimed by a worker and being solved.
     Running,
+    /// Its result is stored.
     Done,
+    /// Failed for good: a solver error, or its worker lost or panicking on every attempt;
+    /// `error` says why.
     Failed,
+    /// Its sweep was cancelled before it finished.
     Cancelled,
 }
 
@@ -61,7 +67,9 @@ impl PartialEq<&str> for PointStatus {
 /// running or completed follows from its points.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SweepState {
+    /// `active`: its points are computed.
     Active,
+    /// `cancelled`: a user cancelled it.
     Cancelled,
 }
 
@@ -81,35 +89,54 @@ impl SweepState {
 /// A sweep to insert with its points.
 #[derive(Debug, Clone)]
 pub struct NewSweep {
+    /// `sweeps.name`: the name given at submission.
     pub name: String,
+    /// `sweeps.request_json`: the request as submitted, with the seed used.
     pub request_json: String,
+    /// `sweeps.base_json`: the resolved base design.
     pub base_json: String,
+    /// `sweeps.doe`: `full_factorial`, `one_at_a_time` or `latin_hypercube`.
     pub doe: String,
+    /// `sweeps.seed`: the Latin-hypercube seed (stored as its bits in a signed column).
     pub seed: u64,
+    /// `sweeps.solver_version` and `points.solver_version`: the version that computes the points.
     pub solver_version: String,
+    /// `sweeps.priority` and `points.priority`: higher is claimed first.
     pub priority: i64,
+    /// Rows of `sweep_tags`.
     pub tags: Vec<String>,
+    /// Rows of `points`, in expansion order (their `idx`).
     pub points: Vec<NewPoint>,
 }
 
+/// A point to insert with its sweep.
 #[derive(Debug, Clone)]
 pub struct NewPoint {
+    /// `points.point_hash`: SHA-256 of the canonical design, 64 hex digits.
     pub hash: String,
+    /// `points.params_json` and the rows of `point_params`: the varied parameters' values.
     pub params: BTreeMap<String, Value>,
+    /// `points.design_json`: the full design.
     pub design_json: String,
 }
 
 /// Points of a sweep by status.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, utoipa::ToSchema)]
 pub struct Counts {
+    /// Waiting for a worker.
     pub queued: i64,
+    /// Being solved.
     pub running: i64,
+    /// With a stored result.
     pub done: i64,
+    /// Failed for good.
     pub failed: i64,
+    /// Cancelled with their sweep.
     pub cancelled: i64,
 }
 
 impl Counts {
+    /// Points of every status.
     pub fn total(&self) -> i64 {
         self.queued + self.running + self.done + self.failed + self.cancelled
     }
@@ -126,19 +153,32 @@ impl Counts {
     }
 }
 
+/// A stored sweep with its tags and its points' counts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepRecord {
+    /// `sweeps.id`.
     pub id: i64,
+    /// `sweeps.name`.
     pub name: String,
+    /// `sweeps.request_json`: the request as submitted, with its seed.
     pub request_json: String,
+    /// `sweeps.doe`.
     pub doe: String,
+    /// `sweeps.seed`.
     pub seed: u64,
+    /// `sweeps.solver_version`.
     pub solver_version: String,
+    /// `sweeps.priority`.
     pub priority: i64,
+    /// `sweeps.status`.
     pub state: SweepState,
+    /// `sweeps.point_count`.
     pub point_count: i64,
+    /// `sweeps.created_at`, Unix seconds.
     pub created_at: f64,
+    /// The sweep's `sweep_tags`, sorted.
     pub tags: Vec<String>,
+    /// Its points by status.
     pub counts: Counts,
     /// Mean solve time of the points this sweep computed itself (cache hits excluded).
     pub mean_solve_s: Option<f64>,
@@ -147,30 +187,46 @@ pub struct SweepRecord {
 /// A claimed point, leased to its owner.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Claimed {
+    /// `points.id`.
     pub point_id: i64,
+    /// `points.sweep_id`.
     pub sweep_id: i64,
+    /// `points.point_hash`.
     pub hash: String,
+    /// `points.design_json`: the design to solve.
     pub design_json: String,
+    /// `points.attempts` after this claim: with the owner, what identifies the claim.
     pub attempts: i64,
 }
 
 /// One point of a sweep with its result when done.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointRecord {
+    /// `points.id`.
     pub point_id: i64,
+    /// `points.idx`: position in the sweep's expansion.
     pub idx: i64,
+    /// `points.point_hash`.
     pub hash: String,
+    /// `points.params_json`: the varied parameters' values.
     pub params: BTreeMap<String, Value>,
+    /// `points.status`.
     pub status: PointStatus,
+    /// `points.attempts`.
     pub attempts: i64,
+    /// `points.error`: why the point failed (a requeued point keeps its last error).
     pub error: Option<String>,
+    /// The result of the point's hash and solver version, when the point is done (without its
+    /// history).
     pub result: Option<super::ResultRecord>,
 }
 
 /// Totals over the whole store, for /metrics.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Totals {
+    /// Points of all sweeps by status.
     pub points: Counts,
+    /// Rows of `results`.
     pub results: i64,
 }
 

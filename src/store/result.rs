@@ -73,6 +73,7 @@ impl Column for String {
 
 /// A column type that can be an output: a number.
 pub trait OutputValue: Copy {
+    /// The value as a float, as filters, sorts, plots and the CSV compare it.
     fn to_f64(self) -> f64;
 }
 
@@ -92,7 +93,9 @@ impl OutputValue for i64 {
 /// A numeric output of a result, by name.
 #[derive(Clone, Copy)]
 pub struct Output {
+    /// The column and JSON field name, e.g. `mean_thrust_gf`.
     pub name: &'static str,
+    /// Reads the output from a result.
     pub value: fn(&ResultRecord) -> f64,
 }
 
@@ -107,8 +110,11 @@ macro_rules! result_columns {
         /// What a solve produced, as stored.
         #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, utoipa::ToSchema)]
         pub struct ResultRecord {
+            /// The solver version that computed the result.
             pub solver_version: String,
             $( $(#[doc = $doc])* pub $name: $ty, )+
+            /// The last cycle's histories as JSON, when stored; answered only by
+            /// `GET /api/points/{hash}`, as `history`.
             #[serde(skip)]
             pub history_json: Option<String>,
         }
@@ -156,24 +162,45 @@ macro_rules! result_columns {
 }
 
 result_columns! {
+    /// Mean thrust over the last cycle, gf: the vertical (z) aerodynamic force on both wings.
     mean_thrust_gf: f64 => output 0,
+    /// Mean aerodynamic roll moment (about x, forward) over the last cycle, N·mm.
     mean_roll_nmm: f64 => output 1,
+    /// Mean aerodynamic pitch moment (about y, right) over the last cycle, N·mm.
     mean_pitch_nmm: f64 => output 2,
+    /// Mean aerodynamic yaw moment (about z, up) over the last cycle, N·mm.
     mean_yaw_nmm: f64 => output 3,
+    /// Largest magnitude of the roll moment over the last cycle, N·mm.
     peak_roll_nmm: f64 => output 4,
+    /// Largest magnitude of the pitch moment over the last cycle, N·mm.
     peak_pitch_nmm: f64 => output 5,
+    /// Largest magnitude of the yaw moment over the last cycle, N·mm.
     peak_yaw_nmm: f64 => output 6,
+    /// Mean aerodynamic power over the last cycle, mW.
     power_mw: f64 => output 7,
+    /// Largest distance of the right rod tip from its rigid-flapping position, mm (0 for a
+    /// rigid wing).
     tip_displacement_mm: f64 => output 8,
+    /// Half the peak-to-peak passive pitch of the right main wing at 75 % span, deg.
     pitch_amplitude_deg: f64 => output 9,
+    /// Mean effective angle of attack (magnitude) of the right wing at 75 % span where the
+    /// stroke angle changes sign, deg.
     mid_stroke_aoa_deg: f64 => output 10,
+    /// Mass of both wings (rods and main wings), g.
     wing_mass_g: f64 => output 11,
+    /// Mass of the whole vehicle: mechanism, control and payload plus both wings, g.
     vehicle_mass_g: f64 => output 12,
+    /// Flapping cycles run.
     cycles: i64 => output 14,
+    /// Time steps taken.
     steps: i64,
+    /// Full Newton iterations over all steps.
     newton_iterations: i64,
+    /// Whether the cycle-mean thrust became periodic within the design's `max_cycles`.
     periodic: bool,
+    /// Wall time of the solve, s.
     solve_s: f64 => output 13,
+    /// The solver's warnings (e.g. not periodic), joined with `; `; empty when none.
     warnings: String,
 }
 

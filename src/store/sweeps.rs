@@ -179,6 +179,7 @@ impl Store {
         Ok(())
     }
 
+    /// The sweep `id` with its tags, counts and mean solve time; None if there is none.
     pub async fn sweep(&self, id: i64) -> Result<Option<SweepRecord>> {
         let row = sqlx::query(
             "SELECT id, name, request_json, doe, seed, solver_version, priority, status, \
@@ -319,6 +320,7 @@ impl Store {
         Ok(Some((design_json, result)))
     }
 
+    /// Points of all sweeps by status, and the number of stored results.
     pub async fn totals(&self) -> Result<Totals> {
         let mut totals = Totals::default();
         for row in sqlx::query("SELECT status, COUNT(*) AS n FROM points GROUP BY status")
