@@ -12,7 +12,6 @@ pub mod aero;
 pub mod deck;
 pub mod plot;
 pub mod run;
-pub mod section_deck;
 pub mod service;
 pub mod solver;
 pub mod store;

@@ -591,7 +591,7 @@ fn section(
     quiet: bool,
 ) -> Result<()> {
     let text = read_deck(path)?;
-    let deck = flapsweep::section_deck::SectionDeck::parse(&text)
+    let deck = flapsweep::deck::section::SectionDeck::parse(&text)
         .with_context(|| format!("in deck {}", path.display()))?;
     let (case, model) = deck
         .build()

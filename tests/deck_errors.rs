@@ -25,18 +25,21 @@ fn error_of(text: &str) -> String {
 fn errors_name_the_key_and_the_problem() {
     let cases: &[(&str, &str, &[&str])] = &[
         ("load_steps = 20", "load_steps = 20\nsolver = 3", &["unknown field", "solver"]),
-        ("type = \"static\"", "type = \"transient\"", &["analysis.type", "transient", "expected"]),
+        ("type = \"static\"", "type = \"transient\"", &["analysis: unknown variant `transient`", "expected"]),
         ("EI2 = 100.0\n", "", &["section.EI2", "missing"]),
         ("EA = 1e4", "EA = -1e4", &["section.EA", "positive"]),
         ("b = \"spar:root\"", "b = \"wing:root\"", &["joint[0].b", "no beam named 'wing'"]),
         ("at = \"spar:s=5.0\"", "at = \"spar:s=12.0\"", &["probe[1].at", "outside", "length 10"]),
         ("at = \"spar:s=5.0\"", "at = \"spar:middle\"", &["probe[1].at", "BEAM:s="]),
         ("load_steps = 20", "load_steps = 0", &["analysis.load_steps", "at least 1"]),
-        ("load_steps = 20", "load_steps = 20\ndt = 0.1", &["analysis.dt", "does not apply to a static"]),
+        ("load_steps = 20", "load_steps = 20\ndt = 0.1", &["analysis: unknown field `dt`"]),
+        ("load_steps = 20", "load_steps = -20", &["load_steps = -20", "usize"]),
         ("section_axis2 = [0, 1, 0]", "section_axis2 = [1, 0, 0]", &["section_axis2", "parallel"]),
         ("section_axis2 = [0, 1, 0]", "section_axis2 = [0, 1, 0]\ntwist_deg = [0, 10, 20]", &["twist_deg", "one value per key point (2)"]),
         ("elements = 10", "elements = 0", &["elements", "at least 1"]),
-        ("type = \"clamp\"", "type = \"weld\"", &["joint[0].type", "weld", "expected"]),
+        ("type = \"clamp\"", "type = \"weld\"", &["joint[0]: unknown variant `weld`", "expected"]),
+        ("type = \"clamp\"", "type = \"clamp\"\naxis = [0, 0, 1]", &["joint[0]: unknown field `axis`"]),
+        ("type = \"clamp\"", "type = \"clamp\"\nat = [0, 0]", &["at = [0, 0]", "length 3"]),
         ("type = \"clamp\"", "type = \"revolute\"", &["joint[0].axis", "required"]),
         ("a = \"ground\"", "a = \"spar:tip\"", &["joint[0].a", "clamp attaches to \"ground\""]),
         ("moment = [0.0, 0.0, 62.83185307179586]", "follower = true", &["load[0]", "force` or `moment"]),
@@ -71,7 +74,7 @@ fn dynamic_and_modal_settings_are_checked() {
         (
             "t_end = 2.0",
             "t_end = 2.0\nload_steps = 3",
-            "does not apply to a dynamic",
+            "unknown field `load_steps`",
         ),
     ] {
         let message = error_of(&dynamic.replacen(from, to, 1));

@@ -259,7 +259,10 @@ fn stiffness_proportional_damping_ratio() {
     d.loads[0].time = Some(flapsweep::deck::TimeDeck::Table {
         points: vec![[0.0, 1.0], [0.5, 1.0], [0.501, 0.0]],
     });
-    d.analysis.t_end = Some(12.0);
+    let flapsweep::deck::AnalysisDeck::Dynamic(a) = &mut d.analysis else {
+        panic!("dynamic deck")
+    };
+    a.t_end = Some(12.0);
     let md = build(&d);
     let Analysis::Dynamic { settings, .. } = md.analysis else {
         panic!("dynamic deck")

@@ -90,8 +90,11 @@ fn provider_spring_static_deflection() {
 fn provider_damper_settles_dynamics() {
     let mut d = common::deck("cantilever-step.toml");
     d.loads[0].force = Some([0.0, 1e-3, 0.0]);
-    d.analysis.t_end = Some(6.0);
-    d.analysis.dt = Some(2e-3);
+    let flapsweep::deck::AnalysisDeck::Dynamic(a) = &mut d.analysis else {
+        panic!("dynamic deck")
+    };
+    a.t_end = Some(6.0);
+    a.dt = Some(2e-3);
     let md = common::build(&d);
     let tip = md.probes["tip"];
     let damper = TipSpring {

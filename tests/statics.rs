@@ -5,6 +5,7 @@ mod common;
 use std::f64::consts::{PI, TAU};
 
 use common::{deck, last, run};
+use flapsweep::deck::AnalysisDeck;
 
 /// A straight cantilever rolled into a full circle by an end moment M = 2π EI/L: every load step
 /// lies on the exact arc of radius EI/M (Euler's elastica, constant curvature). Requirement: tip
@@ -53,7 +54,10 @@ fn rollup_full_circle_is_exact() {
 fn rollup_two_turns() {
     let mut d = deck("rollup.toml");
     d.loads[0].moment = Some([0.0, 0.0, 2.0 * 62.83185307179586]);
-    d.analysis.load_steps = Some(40);
+    let AnalysisDeck::Static(a) = &mut d.analysis else {
+        panic!("static deck")
+    };
+    a.load_steps = Some(40);
     let out = run(&d);
     let tip = &out.probes["tip"];
     for (k, f) in out.steps.iter().enumerate() {
@@ -337,7 +341,10 @@ fn distributed_load_and_point_mass_under_gravity() {
 #[test]
 fn static_cut_back_recovers_from_one_load_step() {
     let mut d = deck("rollup.toml");
-    d.analysis.load_steps = Some(1);
+    let AnalysisDeck::Static(a) = &mut d.analysis else {
+        panic!("static deck")
+    };
+    a.load_steps = Some(1);
     let out = run(&d);
     assert!(
         out.diagnostics.cutbacks > 0,

@@ -4,42 +4,16 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::aero::coefficients::{CoefficientModel, Dickinson, TableModel, ThinAirfoil};
+use crate::aero::coefficients::CoefficientModel;
 use crate::aero::peters::MAX_STATES;
 use crate::aero::section::{SectionData, WakeForcing};
 use crate::aero::simulate::{SectionCase, Signal};
-use crate::deck::{finite, invalid, non_negative, positive, DeckError};
 use crate::solver::functions::Table;
 
-/// A coefficient model by name, or a table.
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(untagged)]
-pub enum CoefficientsDeck {
-    Named(String),
-    Table { table: Vec<[f64; 4]> },
-}
-
-impl CoefficientsDeck {
-    pub fn build(&self, what: &str) -> Result<Box<dyn CoefficientModel>, DeckError> {
-        match self {
-            CoefficientsDeck::Named(name) => match name.as_str() {
-                "thin_airfoil" => Ok(Box::new(ThinAirfoil)),
-                "dickinson" => Ok(Box::new(Dickinson)),
-                other => Err(invalid(
-                    what,
-                    format!("'{other}': expected \"thin_airfoil\", \"dickinson\" or {{ table = [[alpha_deg, cl, cd, cm], ...] }}"),
-                )),
-            },
-            CoefficientsDeck::Table { table } => Ok(Box::new(TableModel::new(table).map_err(|e| invalid(format!("{what}.table"), e))?)),
-        }
-    }
-}
-
-impl Default for CoefficientsDeck {
-    fn default() -> Self {
-        CoefficientsDeck::Named("thin_airfoil".into())
-    }
-}
+use super::checks::{
+    count, finite, from_text, invalid, non_negative, positive, DeckError, KeyedCheck,
+};
+use super::types::CoefficientsDeck;
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -152,23 +126,33 @@ fn pitch(what: &str, p: &Option<PitchDeck>) -> Result<Signal, DeckError> {
             phase_deg,
             offset_deg,
         }) => Signal::Sinusoid {
-            amplitude: finite(&format!("{what}.amplitude_deg"), *amplitude_deg)?.to_radians(),
-            frequency_hz: non_negative(&format!("{what}.frequency_hz"), *frequency_hz)?,
-            phase_rad: finite(&format!("{what}.phase_deg"), *phase_deg)?.to_radians(),
-            offset: finite(&format!("{what}.offset_deg"), *offset_deg)?.to_radians(),
+            amplitude: finite(*amplitude_deg)
+                .key(format!("{what}.amplitude_deg"))?
+                .to_radians(),
+            frequency_hz: non_negative(*frequency_hz).key(format!("{what}.frequency_hz"))?,
+            phase_rad: finite(*phase_deg)
+                .key(format!("{what}.phase_deg"))?
+                .to_radians(),
+            offset: finite(*offset_deg)
+                .key(format!("{what}.offset_deg"))?
+                .to_radians(),
         },
         Some(PitchDeck::Step {
             amplitude_deg,
             at,
             rise_s,
         }) => Signal::Step {
-            amplitude: finite(&format!("{what}.amplitude_deg"), *amplitude_deg)?.to_radians(),
-            at_s: finite(&format!("{what}.at"), *at)?,
-            rise_s: non_negative(&format!("{what}.rise_s"), *rise_s)?,
+            amplitude: finite(*amplitude_deg)
+                .key(format!("{what}.amplitude_deg"))?
+                .to_radians(),
+            at_s: finite(*at).key(format!("{what}.at"))?,
+            rise_s: non_negative(*rise_s).key(format!("{what}.rise_s"))?,
         },
         Some(PitchDeck::Ramp { rate_deg_s, start }) => Signal::Ramp {
-            rate: finite(&format!("{what}.rate_deg_s"), *rate_deg_s)?.to_radians(),
-            start_s: finite(&format!("{what}.start"), *start)?,
+            rate: finite(*rate_deg_s)
+                .key(format!("{what}.rate_deg_s"))?
+                .to_radians(),
+            start_s: finite(*start).key(format!("{what}.start"))?,
         },
         Some(PitchDeck::Table { points_deg }) => {
             let rad: Vec<[f64; 2]> = points_deg
@@ -189,23 +173,25 @@ fn plunge(what: &str, p: &Option<PlungeDeck>) -> Result<Signal, DeckError> {
             phase_deg,
             offset,
         }) => Signal::Sinusoid {
-            amplitude: finite(&format!("{what}.amplitude"), *amplitude)?,
-            frequency_hz: non_negative(&format!("{what}.frequency_hz"), *frequency_hz)?,
-            phase_rad: finite(&format!("{what}.phase_deg"), *phase_deg)?.to_radians(),
-            offset: finite(&format!("{what}.offset"), *offset)?,
+            amplitude: finite(*amplitude).key(format!("{what}.amplitude"))?,
+            frequency_hz: non_negative(*frequency_hz).key(format!("{what}.frequency_hz"))?,
+            phase_rad: finite(*phase_deg)
+                .key(format!("{what}.phase_deg"))?
+                .to_radians(),
+            offset: finite(*offset).key(format!("{what}.offset"))?,
         },
         Some(PlungeDeck::Step {
             amplitude,
             at,
             rise_s,
         }) => Signal::Step {
-            amplitude: finite(&format!("{what}.amplitude"), *amplitude)?,
-            at_s: finite(&format!("{what}.at"), *at)?,
-            rise_s: non_negative(&format!("{what}.rise_s"), *rise_s)?,
+            amplitude: finite(*amplitude).key(format!("{what}.amplitude"))?,
+            at_s: finite(*at).key(format!("{what}.at"))?,
+            rise_s: non_negative(*rise_s).key(format!("{what}.rise_s"))?,
         },
         Some(PlungeDeck::Ramp { rate, start }) => Signal::Ramp {
-            rate: finite(&format!("{what}.rate"), *rate)?,
-            start_s: finite(&format!("{what}.start"), *start)?,
+            rate: finite(*rate).key(format!("{what}.rate"))?,
+            start_s: finite(*start).key(format!("{what}.start"))?,
         },
         Some(PlungeDeck::Table { points }) => {
             Signal::Table(Table::new(points, &format!("{what}.points"))?)
@@ -215,26 +201,16 @@ fn plunge(what: &str, p: &Option<PlungeDeck>) -> Result<Signal, DeckError> {
 
 impl SectionDeck {
     pub fn parse(text: &str) -> Result<Self, DeckError> {
-        if text.trim_start().starts_with('{') {
-            serde_json::from_str(text).map_err(DeckError::from)
-        } else {
-            toml::from_str(text).map_err(DeckError::from)
-        }
+        from_text(text)
     }
 
     /// Validates the deck: the case and its coefficient model.
     pub fn build(&self) -> Result<(SectionCase, Box<dyn CoefficientModel>), DeckError> {
         let s = &self.section;
-        let states = s.inflow_states;
-        if !(1..=MAX_STATES).contains(&states) {
-            return Err(invalid(
-                "section.inflow_states",
-                format!("must be 1 to {MAX_STATES}, got {states}"),
-            ));
-        }
-        let freestream = non_negative("section.freestream", s.freestream)?;
-        let t_end = positive("run.t_end", self.run.t_end)?;
-        let dt = positive("run.dt", self.run.dt)?;
+        let states = count(s.inflow_states, 1, MAX_STATES).key("section.inflow_states")?;
+        let freestream = non_negative(s.freestream).key("section.freestream")?;
+        let t_end = positive(self.run.t_end).key("run.t_end")?;
+        let dt = positive(self.run.dt).key("run.dt")?;
         if dt > t_end {
             return Err(invalid(
                 "run.dt",
@@ -243,19 +219,19 @@ impl SectionDeck {
         }
         let case = SectionCase {
             data: SectionData {
-                semichord: positive("section.semichord", s.semichord)?,
-                air_density: positive("section.air_density", s.air_density)?,
+                semichord: positive(s.semichord).key("section.semichord")?,
+                air_density: positive(s.air_density).key("section.air_density")?,
                 wake_forcing: s.wake_forcing,
             },
             freestream,
-            pivot: finite("section.pivot", s.pivot)?,
+            pivot: finite(s.pivot).key("section.pivot")?,
             inflow_states: states,
             t_end,
             dt,
             pitch: pitch("motion.pitch", &self.motion.pitch)?,
             plunge: plunge("motion.plunge", &self.motion.plunge)?,
             wake_speed_floor: match s.wake_speed_floor {
-                Some(v) => non_negative("section.wake_speed_floor", v)?,
+                Some(v) => non_negative(v).key("section.wake_speed_floor")?,
                 None => 0.05 * freestream,
             },
         };
