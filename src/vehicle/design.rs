@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::aero::section::WakeForcing;
+use crate::deck::checks::{self, Violation};
 use crate::vehicle::VehicleError;
 
 /// A vein: where it leaves the root (fraction of the root chord behind the leading edge) and its
@@ -155,38 +156,27 @@ impl Default for Design {
     }
 }
 
-/// Checks `value` against [lo, hi] (inclusive; use infinities for open ends) and finiteness.
-fn range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), VehicleError> {
-    if !value.is_finite() || value < lo || value > hi {
-        return Err(VehicleError::Field {
-            field: field.into(),
-            value: value.to_string(),
-            allowed: format!("a finite number in [{lo}, {hi}]"),
-        });
-    }
-    Ok(())
+/// A failed check as the error for `field`.
+fn field<T>(field: &str, checked: Result<T, Violation>) -> Result<(), VehicleError> {
+    checked.map(drop).map_err(|v| VehicleError::Field {
+        field: field.into(),
+        value: v.value,
+        allowed: v.allowed,
+    })
 }
 
-fn positive(field: &str, value: f64, hi: f64) -> Result<(), VehicleError> {
-    if !value.is_finite() || value <= 0.0 || value > hi {
-        return Err(VehicleError::Field {
-            field: field.into(),
-            value: value.to_string(),
-            allowed: format!("a finite number in (0, {hi}]"),
-        });
-    }
-    Ok(())
+/// `value` finite in [lo, hi] (inclusive; use infinities for open ends).
+fn range(name: &str, value: f64, lo: f64, hi: f64) -> Result<(), VehicleError> {
+    field(name, checks::range(value, lo, hi))
 }
 
-fn count(field: &str, value: usize, lo: usize, hi: usize) -> Result<(), VehicleError> {
-    if value < lo || value > hi {
-        return Err(VehicleError::Field {
-            field: field.into(),
-            value: value.to_string(),
-            allowed: format!("an integer in [{lo}, {hi}]"),
-        });
-    }
-    Ok(())
+/// `value` finite in (0, hi].
+fn positive(name: &str, value: f64, hi: f64) -> Result<(), VehicleError> {
+    field(name, checks::positive_at_most(value, hi))
+}
+
+fn count(name: &str, value: usize, lo: usize, hi: usize) -> Result<(), VehicleError> {
+    field(name, checks::count(value, lo, hi))
 }
 
 impl Design {
