@@ -1,11 +1,11 @@
 //! flapsweep: design-space exploration for flexible flapping-wing micro aerial vehicles.
 //!
 //! [`solver`] is the pure numerical core (multibody dynamics) and [`aero`] the unsteady
-//! aerodynamics; [`deck`] reads and validates model decks and turns them into solver models;
-//! [`run`] drives an analysis of a deck and collects its results for output; [`vehicle`] is the
-//! parametric flapping-wing vehicle (design, sections, model builder, hover simulation, the
-//! paper's validation cases); [`sweep`] expands sweep requests into design points and judges
-//! feasibility. These modules are the library: they do no I/O and build without the service.
+//! aerodynamics; [`deck`] reads and validates model decks (and the 2D section deck) and turns them
+//! into solver models; [`run`] drives an analysis of a deck and collects its results for output;
+//! [`vehicle`] is the parametric flapping-wing vehicle (design, sections, model builder, hover
+//! simulation, the paper's validation cases); [`sweep`] expands sweep requests into design points
+//! and judges feasibility. These modules are the library: they do no I/O and build without the service.
 //!
 //! With the `service` feature (on by default), `plot` draws results as SVG, `store` is the only
 //! place with SQL and `service` is the HTTP server and its worker pool; the `flapsweep`
@@ -19,7 +19,6 @@ pub mod deck;
 #[cfg(feature = "service")]
 pub mod plot;
 pub mod run;
-pub mod section_deck;
 #[cfg(feature = "service")]
 pub mod service;
 pub mod solver;

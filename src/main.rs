@@ -541,7 +541,7 @@ fn solve(args: &SolveArgs) -> Result<()> {
 fn section(args: &SectionArgs) -> Result<()> {
     let path = &args.deck;
     let text = read_deck(path)?;
-    let deck = flapsweep::section_deck::SectionDeck::parse(&text)
+    let deck = flapsweep::deck::section::SectionDeck::parse(&text)
         .with_context(|| format!("in deck {}", path.display()))?;
     let (case, model) = deck
         .build()
