@@ -27,6 +27,7 @@ use thiserror::Error;
 use tokio::sync::Notify;
 use tracing::info;
 
+use crate::deck::checks;
 use crate::service::worker::{Evaluator, WorkerPool, WorkerSettings};
 use crate::store::{Store, StoreError};
 
@@ -178,25 +179,25 @@ impl ServerConfig {
         if self.bind.parse::<SocketAddr>().is_err() {
             return bad("bind", format!("'{}' is not ADDR:PORT", self.bind));
         }
-        if self.workers == Some(0) {
-            return bad("workers", "must be at least 1".into());
-        }
-        if self.max_points_per_sweep == 0 {
-            return bad("max_points_per_sweep", "must be at least 1".into());
-        }
+        let at_least_one = |field: &str, n: usize| match checks::at_least(n, 1) {
+            Ok(_) => Ok(()),
+            Err(_) => bad(field, "must be at least 1".into()),
+        };
+        at_least_one("workers", self.workers.unwrap_or(1))?;
+        at_least_one("max_points_per_sweep", self.max_points_per_sweep)?;
         for (field, v) in [
             ("lease_s", self.lease_s),
             ("poll_s", self.poll_s),
             ("shutdown_grace_s", self.shutdown_grace_s),
         ] {
-            if !(v.is_finite() && v > 0.0) {
+            if checks::positive(v).is_err() {
                 return bad(field, format!("{v} must be a positive number of seconds"));
             }
         }
-        if self.max_attempts < 1 {
-            return bad("max_attempts", "must be at least 1".into());
-        }
-        Ok(())
+        at_least_one(
+            "max_attempts",
+            usize::try_from(self.max_attempts).unwrap_or(0),
+        )
     }
 
     /// Workers to run: the setting, or cores − 1.

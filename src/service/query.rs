@@ -9,6 +9,7 @@ use serde::de::{self, DeserializeOwned, Deserializer, IntoDeserializer, Visitor}
 use serde::Deserialize;
 use thiserror::Error;
 
+use crate::deck::checks;
 use crate::service::error::ApiError;
 use crate::service::results::{Filter, Order, Selection};
 use crate::service::views::SweepStatus;
@@ -103,14 +104,16 @@ impl<'de> Deserializer<'de> for Values<'de> {
     }
 }
 
-// Value checks. Their messages are part of the API (tests/service/requests.rs reads them).
+// Value checks: the rules are `deck::checks`', shared with decks and designs; the messages are
+// the API's own (tests/service/requests.rs reads them).
 
 /// A finite number, blanks around it allowed.
 fn finite_number(text: &str) -> Result<f64, ValueError> {
-    match text.trim().parse::<f64>() {
-        Ok(x) if x.is_finite() => Ok(x),
-        _ => Err(ValueError(format!("'{text}' is not a finite number"))),
-    }
+    text.trim()
+        .parse::<f64>()
+        .ok()
+        .and_then(|x| checks::finite(x).ok())
+        .ok_or_else(|| ValueError(format!("'{text}' is not a finite number")))
 }
 
 fn finite<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
@@ -119,35 +122,33 @@ fn finite<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
 }
 
 fn positive_mass<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-    let w = finite(d)?;
-    if w.is_some_and(|w| w <= 0.0) {
-        return Err(de::Error::custom("must be a positive mass in grams"));
-    }
-    Ok(w)
+    finite(d)?
+        .map(checks::positive)
+        .transpose()
+        .map_err(|_| de::Error::custom("must be a positive mass in grams"))
 }
 
 fn non_negative<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    let x = finite(d)?.unwrap_or(0.0);
-    if x < 0.0 {
-        return Err(de::Error::custom("must be zero or positive"));
-    }
-    Ok(x)
+    checks::non_negative(finite(d)?.unwrap_or(0.0))
+        .map_err(|_| de::Error::custom("must be zero or positive"))
+}
+
+/// A whole number in [lo, hi], written as a number.
+fn whole(x: f64, lo: f64, hi: f64) -> Option<usize> {
+    checks::range(x, lo, hi)
+        .ok()
+        .filter(|x| x.fract() == 0.0)
+        .map(|x| x as usize)
 }
 
 fn offset<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
-    let x = finite(d)?.unwrap_or(0.0);
-    if x < 0.0 || x.fract() != 0.0 {
-        return Err(de::Error::custom("must be a non-negative integer"));
-    }
-    Ok(x as usize)
+    whole(finite(d)?.unwrap_or(0.0), 0.0, f64::INFINITY)
+        .ok_or_else(|| de::Error::custom("must be a non-negative integer"))
 }
 
 fn limit<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
-    let x = finite(d)?.unwrap_or(DEFAULT_LIMIT as f64);
-    if !(1.0..=100_000.0).contains(&x) || x.fract() != 0.0 {
-        return Err(de::Error::custom("must be an integer from 1 to 100000"));
-    }
-    Ok(x as usize)
+    whole(finite(d)?.unwrap_or(DEFAULT_LIMIT as f64), 1.0, 100_000.0)
+        .ok_or_else(|| de::Error::custom("must be an integer from 1 to 100000"))
 }
 
 const DEFAULT_LIMIT: usize = 1000;
