@@ -22,29 +22,24 @@ trait Column: Sized {
     fn read(row: &AnyRow, name: &str) -> Result<Self>;
 }
 
-impl Column for f64 {
-    fn bind<'q>(
-        &'q self,
-        query: Query<'q, Any, AnyArguments<'q>>,
-    ) -> Query<'q, Any, AnyArguments<'q>> {
-        query.bind(*self)
-    }
-    fn read(row: &AnyRow, name: &str) -> Result<Self> {
-        Ok(row.try_get(name)?)
-    }
+/// Types both backends bind and read as they are.
+macro_rules! native_column {
+    ($($t:ty),*) => {$(
+        impl Column for $t {
+            fn bind<'q>(
+                &'q self,
+                query: Query<'q, Any, AnyArguments<'q>>,
+            ) -> Query<'q, Any, AnyArguments<'q>> {
+                query.bind(*self)
+            }
+            fn read(row: &AnyRow, name: &str) -> Result<Self> {
+                Ok(row.try_get(name)?)
+            }
+        }
+    )*};
 }
 
-impl Column for i64 {
-    fn bind<'q>(
-        &'q self,
-        query: Query<'q, Any, AnyArguments<'q>>,
-    ) -> Query<'q, Any, AnyArguments<'q>> {
-        query.bind(*self)
-    }
-    fn read(row: &AnyRow, name: &str) -> Result<Self> {
-        Ok(row.try_get(name)?)
-    }
-}
+native_column!(f64, i64);
 
 /// Booleans are integer columns (0 or 1): both backends read them back the same way.
 impl Column for bool {
