@@ -19,7 +19,9 @@ use super::types::{default_air_density, AeroDeck, AeroProbeDeck, AirDeck, Coeffi
 /// A validated lifting surface, ready to become a load provider.
 #[derive(Debug, Clone)]
 pub struct SurfaceDeck {
+    /// The surface laid out on its beam: name, stations, inflow states, wake settings.
     pub spec: SurfaceSpec,
+    /// The coefficient model, validated and rebuilt for each run.
     pub coefficients: CoefficientsDeck,
 }
 

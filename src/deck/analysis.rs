@@ -9,12 +9,18 @@ use super::types::{AnalysisDeck, DynamicDeck, ModalDeck, StaticDeck};
 /// The analysis a deck asks for.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Analysis {
+    /// A static solve with these settings.
     Static(StaticSettings),
+    /// A dynamic solve.
     Dynamic {
+        /// End time, step, ρ∞ and Newton controls.
         settings: DynamicSettings,
+        /// Record every n-th step (n ≥ 1; t = 0 is always recorded).
         output_every: usize,
     },
+    /// A modal analysis.
     Modal {
+        /// Number of modes reported, lowest first (≥ 1).
         modes: usize,
         /// Some: linearise about the static state reached with these settings.
         about_static: Option<StaticSettings>,

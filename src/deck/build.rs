@@ -22,12 +22,19 @@ use super::types::{Deck, ProbeDeck};
 /// their probes (name → surface index, station index).
 #[derive(Debug, Clone)]
 pub struct ModelDeck {
+    /// The deck's `title`.
     pub title: String,
+    /// The solver model: nodes, beams, bodies, joints, loads and gravity.
     pub model: Model,
+    /// The validated analysis settings.
     pub analysis: Analysis,
+    /// Each `[[probe]]`'s node index, by name.
     pub probes: BTreeMap<String, usize>,
+    /// The `[air]` (still air at density 1.225 without the table).
     pub air: Air,
+    /// The lifting surfaces, in deck order.
     pub surfaces: Vec<SurfaceDeck>,
+    /// Each `[[aero_probe]]`'s (surface index, station index), by name.
     pub aero_probes: BTreeMap<String, (usize, usize)>,
 }
 

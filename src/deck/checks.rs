@@ -14,10 +14,15 @@ use crate::solver::error::ModelError;
 /// no separate `source` that error reporters would print a second time.
 #[derive(Debug, Error)]
 pub enum DeckError {
+    /// The text is not valid TOML, or does not fit the deck's types (an unknown or missing key, a
+    /// value of the wrong type); the parser's message names the place.
     #[error("cannot parse the deck as TOML: {0}")]
     Toml(toml::de::Error),
+    /// The text starts with `{` but is not valid JSON, or does not fit the deck's types.
     #[error("cannot parse the deck as JSON: {0}")]
     Json(serde_json::Error),
+    /// The deck parsed but a value failed validation, or the model rejected it; the message names
+    /// the key and the problem.
     #[error("invalid deck: {0}")]
     Invalid(ModelError),
 }
@@ -59,11 +64,14 @@ pub fn from_text<T: DeserializeOwned>(text: &str) -> Result<T, DeckError> {
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 #[error("must be {allowed}, got {value}")]
 pub struct Violation {
+    /// The offending value as written.
     pub value: String,
+    /// What is allowed, e.g. "a positive number".
     pub allowed: String,
 }
 
 impl Violation {
+    /// The violation of `allowed` by `value`.
     pub fn new(value: impl ToString, allowed: impl Into<String>) -> Self {
         Violation {
             value: value.to_string(),
@@ -74,6 +82,7 @@ impl Violation {
 
 /// Turns a check's [`Violation`] into a [`DeckError`] that names the key.
 pub trait KeyedCheck<T> {
+    /// The value, or the violation as a [`DeckError::Invalid`] for `key`.
     fn key(self, key: impl Into<String>) -> Result<T, DeckError>;
 }
 

@@ -15,19 +15,30 @@ use super::checks::{
 };
 use super::types::CoefficientsDeck;
 
+/// `[section]`: the rigid 2D section and its aerodynamic model (docs/aero.md).
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SectionBlock {
+    /// `semichord`: half the chord, b (length), > 0.
     pub semichord: f64,
+    /// `freestream`: free-stream speed (length/time), ≥ 0.
     pub freestream: f64,
+    /// `air_density`: air density ρ (mass/length³), > 0.
     pub air_density: f64,
+    /// `pivot`: pitch axis, in semichords aft of midchord (Theodorsen's a); default 0.
     #[serde(default)]
     pub pivot: f64,
+    /// `coefficients`: the aerofoil coefficient model; default `"thin_airfoil"`.
     #[serde(default)]
     pub coefficients: CoefficientsDeck,
+    /// `inflow_states`: number of Peters inflow states, 1 … 10; default 6.
     #[serde(default = "default_states")]
     pub inflow_states: usize,
+    /// `wake_speed_floor`: lower bound of the wake convection speed (length/time), ≥ 0;
+    /// default 5 % of `freestream`.
     pub wake_speed_floor: Option<f64>,
+    /// `wake_forcing`: what drives the inflow states, `"kinematic"` (default) or
+    /// `"circulation"`.
     #[serde(default)]
     pub wake_forcing: WakeForcing,
 }
@@ -36,83 +47,124 @@ fn default_states() -> usize {
     6
 }
 
+/// `[run]`: the duration and step of the time integration.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunBlock {
+    /// `t_end`: end time, > 0.
     pub t_end: f64,
+    /// `dt`: fixed time step, > 0 and not above `t_end`.
     pub dt: f64,
 }
 
+/// `motion.pitch`: the prescribed pitch angle θ about the pivot (nose-up positive), by `kind`.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum PitchDeck {
+    /// `kind = "sinusoid"`: offset + amplitude·sin(2πft + phase).
     Sinusoid {
+        /// `amplitude_deg`: amplitude, degrees.
         amplitude_deg: f64,
+        /// `frequency_hz`: frequency f, cycles per unit time (Hz in SI), ≥ 0.
         frequency_hz: f64,
+        /// `phase_deg`: phase, degrees; default 0.
         #[serde(default)]
         phase_deg: f64,
+        /// `offset_deg`: mean angle, degrees; default 0.
         #[serde(default)]
         offset_deg: f64,
     },
+    /// `kind = "step"`: 0 before `at`, `amplitude_deg` after, over `rise_s` by a smooth ramp.
     Step {
+        /// `amplitude_deg`: the angle after the step, degrees.
         amplitude_deg: f64,
+        /// `at`: start of the change (time); default 0.
         #[serde(default)]
         at: f64,
+        /// `rise_s`: duration of the change (time), ≥ 0; default 0 (a jump).
         #[serde(default)]
         rise_s: f64,
     },
+    /// `kind = "ramp"`: rate·(t − start) after `start`, 0 before.
     Ramp {
+        /// `rate_deg_s`: pitch rate, degrees per unit time.
         rate_deg_s: f64,
+        /// `start`: start time; default 0.
         #[serde(default)]
         start: f64,
     },
+    /// `kind = "table"`: piecewise linear.
     Table {
+        /// `points_deg`: rows `[t, deg]`, times increasing.
         points_deg: Vec<[f64; 2]>,
     },
 }
 
+/// `motion.plunge`: the prescribed plunge h of the pivot (length, positive downward), by `kind`.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum PlungeDeck {
+    /// `kind = "sinusoid"`: offset + amplitude·sin(2πft + phase).
     Sinusoid {
+        /// `amplitude`: amplitude (length).
         amplitude: f64,
+        /// `frequency_hz`: frequency f, cycles per unit time (Hz in SI), ≥ 0.
         frequency_hz: f64,
+        /// `phase_deg`: phase, degrees; default 0.
         #[serde(default)]
         phase_deg: f64,
+        /// `offset`: mean plunge (length); default 0.
         #[serde(default)]
         offset: f64,
     },
+    /// `kind = "step"`: 0 before `at`, `amplitude` after, over `rise_s` by a smooth ramp.
     Step {
+        /// `amplitude`: the plunge after the step (length).
         amplitude: f64,
+        /// `at`: start of the change (time); default 0.
         #[serde(default)]
         at: f64,
+        /// `rise_s`: duration of the change (time), ≥ 0; default 0 (a jump).
         #[serde(default)]
         rise_s: f64,
     },
+    /// `kind = "ramp"`: rate·(t − start) after `start`, 0 before (a step in angle of attack).
     Ramp {
+        /// `rate`: plunge speed (length/time).
         rate: f64,
+        /// `start`: start time; default 0.
         #[serde(default)]
         start: f64,
     },
+    /// `kind = "table"`: piecewise linear.
     Table {
+        /// `points`: rows `[t, h]`, times increasing.
         points: Vec<[f64; 2]>,
     },
 }
 
+/// `[motion]`: the prescribed pitch and plunge, each optional (absent: zero).
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct MotionBlock {
+    /// `pitch`: the pitch angle; default none (0).
     pub pitch: Option<PitchDeck>,
+    /// `plunge`: the plunge; default none (0).
     pub plunge: Option<PlungeDeck>,
 }
 
+/// A `flapsweep section` deck: a rigid 2D section, its run settings and its prescribed motion.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SectionDeck {
+    /// `title`: shown in plots and output; default empty.
     #[serde(default)]
     pub title: String,
+    /// `[section]` (required): the section and its aerodynamics.
     pub section: SectionBlock,
+    /// `[run]` (required): duration and time step.
     pub run: RunBlock,
+    /// `[motion]`: the prescribed pitch and plunge; default none (at rest).
     #[serde(default)]
     pub motion: MotionBlock,
 }
@@ -200,6 +252,8 @@ fn plunge(what: &str, p: &Option<PlungeDeck>) -> Result<Signal, DeckError> {
 }
 
 impl SectionDeck {
+    /// Parses TOML, or JSON when the text starts with '{'; the values are checked by
+    /// [`build`](Self::build).
     pub fn parse(text: &str) -> Result<Self, DeckError> {
         from_text(text)
     }
