@@ -1,6 +1,6 @@
-//! Connection points ("ground", "BODY", "BEAM:root", "BEAM:tip", "BEAM:s=<arc length>"): parsed
-//! once from every joint, load, probe and point mass before the beams are meshed (a named station
-//! becomes a node), then resolved to model endpoints.
+//! Connection points (`"ground"`, `"BODY"`, `"BEAM:root"`, `"BEAM:tip"`,
+//! `"BEAM:s=<arc length>"`): parsed once from every joint, load, probe and point mass before the
+//! beams are meshed (a named station becomes a node), then resolved to model endpoints.
 
 use crate::solver::model::{Endpoint, Model};
 
