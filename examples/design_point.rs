@@ -23,9 +23,9 @@ fn main() -> Result<(), VehicleError> {
     let mut at_14_hz = serde_json::Map::new();
     at_14_hz.insert("frequency_hz".into(), 14.0.into());
     let seed = Design::default().with_overrides(&at_14_hz)?;
-    let mut wider = at_14_hz.clone();
-    wider.insert("aspect_ratio".into(), 4.5.into());
-    let changed = seed.with_overrides(&wider)?;
+    let mut slender = at_14_hz.clone();
+    slender.insert("aspect_ratio".into(), 4.5.into());
+    let changed = seed.with_overrides(&slender)?;
     for (label, design) in [("seed", &seed), ("aspect ratio 4.5", &changed)] {
         eprintln!("{label}:");
         let r = fly(design)?;

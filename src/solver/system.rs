@@ -186,9 +186,10 @@ struct EquationSlots {
 
 /// The assembled system of a model, with storage reused across evaluations.
 ///
-/// A rigid pendulum from code: a 0.1 kg point-like body 0.5 m from a revolute about y, under
-/// gravity. At rest in the reference configuration the residual is the weight (in the scaled node
-/// rows) and the joint holds it; the constraint equations are satisfied exactly.
+/// A rigid pendulum from code: a 0.1 kg point-like body 0.5 m out from a revolute about y, under
+/// gravity. At rest in the reference configuration, with the multipliers still zero, the node
+/// rows of the residual hold the unbalanced weight and the constraint equations are satisfied
+/// exactly.
 ///
 /// ```
 /// use flapsweep::prelude::*;
