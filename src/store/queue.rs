@@ -4,6 +4,8 @@
 //! the reaper requeues points whose lease ran out. Each is one statement or a short transaction,
 //! never held across a solve.
 
+use sqlx::any::{Any, AnyArguments};
+use sqlx::query::Query;
 use sqlx::Row;
 
 use super::{now_s, result, Backend, Claimed, Result, ResultRecord, Store};
@@ -80,11 +82,7 @@ impl Store {
              WHERE id = $2 AND lease_owner = $3 AND attempts = $4 AND status = 'running'",
             self.now_sql()
         );
-        Ok(sqlx::query(&sql)
-            .bind(lease_s)
-            .bind(claim.point_id)
-            .bind(owner)
-            .bind(claim.attempts)
+        Ok(held(sqlx::query(&sql).bind(lease_s), claim, owner)
             .execute(&self.pool)
             .await?
             .rows_affected()
@@ -123,10 +121,7 @@ impl Store {
              WHERE id = $1 AND lease_owner = $2 AND attempts = $3 AND status = 'running'",
             self.now_sql()
         );
-        let ours = sqlx::query(&sql)
-            .bind(claim.point_id)
-            .bind(owner)
-            .bind(claim.attempts)
+        let ours = held(sqlx::query(&sql), claim, owner)
             .execute(&mut *tx)
             .await?
             .rows_affected()
@@ -153,10 +148,7 @@ impl Store {
              WHERE id = $1 AND lease_owner = $2 AND attempts = $3 AND status = 'running'",
             self.now_sql()
         );
-        Ok(sqlx::query(&sql)
-            .bind(claim.point_id)
-            .bind(owner)
-            .bind(claim.attempts)
+        Ok(held(sqlx::query(&sql), claim, owner)
             .execute(&self.pool)
             .await?
             .rows_affected()
@@ -180,13 +172,11 @@ impl Store {
              WHERE id = $4 AND lease_owner = $5 AND attempts = $6 AND status = 'running'",
             self.now_sql()
         );
-        Ok(sqlx::query(&sql)
+        let query = sqlx::query(&sql)
             .bind(i64::from(retry))
             .bind(max_attempts)
-            .bind(error)
-            .bind(claim.point_id)
-            .bind(owner)
-            .bind(claim.attempts)
+            .bind(error);
+        Ok(held(query, claim, owner)
             .execute(&self.pool)
             .await?
             .rows_affected()
@@ -224,4 +214,14 @@ impl Store {
             .await?
             .rows_affected())
     }
+}
+
+/// Binds the guard of a statement on a point this worker holds: `id`, `lease_owner` and
+/// `attempts`, in that order, as the last three parameters (the claim is (owner, attempt)).
+fn held<'q>(
+    query: Query<'q, Any, AnyArguments<'q>>,
+    claim: &Claimed,
+    owner: &'q str,
+) -> Query<'q, Any, AnyArguments<'q>> {
+    query.bind(claim.point_id).bind(owner).bind(claim.attempts)
 }

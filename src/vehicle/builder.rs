@@ -344,64 +344,76 @@ impl WingFrame {
 
 /// The hub on its prescribed flapping revolute about z, faded in over `FADE_IN_CYCLES`.
 fn add_hub(model: &mut Model, d: &Design, f: &WingFrame) -> usize {
-    let tag = f.tag;
-    let hub = model.add_body(
-        &format!("{tag} hub"),
-        1e-4,
-        Matrix3::identity() * 1e-10,
-        f.hinge,
-        f.hinge,
-        UnitQuaternion::identity(),
-    );
-    model.joints.push(revolute(
-        format!("{tag} flapping"),
-        Endpoint::Ground,
-        Endpoint::Node(hub),
-        f.hinge,
-        Vector3::z(),
-        JointKind::Revolute {
-            stiffness: 0.0,
-            damping: 0.0,
-            prescribed: Some(Motion {
-                kind: MotionKind::Sinusoid {
-                    amplitude_rad: f.side * d.stroke_amplitude_deg.to_radians(),
-                    frequency_hz: d.frequency_hz,
-                    phase_rad: 0.0,
-                    offset_rad: 0.0,
-                },
-                ramp_s: FADE_IN_CYCLES * d.period_s(),
-            }),
-            stop: None,
+    let stroke = Motion {
+        kind: MotionKind::Sinusoid {
+            amplitude_rad: f.side * d.stroke_amplitude_deg.to_radians(),
+            frequency_hz: d.frequency_hz,
+            phase_rad: 0.0,
+            offset_rad: 0.0,
         },
-    ));
-    hub
+        ramp_s: FADE_IN_CYCLES * d.period_s(),
+    };
+    let names = [format!("{} hub", f.tag), format!("{} flapping", f.tag)];
+    add_driven_body(
+        model,
+        names,
+        (1e-4, 1e-10),
+        (f.hinge, Vector3::z()),
+        Endpoint::Ground,
+        stroke,
+    )
 }
 
 /// The connecting rod at the root, turned about the span axis by the control motion.
 fn add_connecting_rod(model: &mut Model, f: &WingFrame, hub: usize, control: &Motion) -> usize {
-    let tag = f.tag;
-    let conrod = model.add_body(
-        &format!("{tag} connecting rod"),
-        1e-5,
-        Matrix3::identity() * 1e-11,
-        f.root,
-        f.root,
+    let names = [
+        format!("{} connecting rod", f.tag),
+        format!("{} control", f.tag),
+    ];
+    let parent = Endpoint::Node(hub);
+    add_driven_body(
+        model,
+        names,
+        (1e-5, 1e-11),
+        (f.root, f.span_axis),
+        parent,
+        control.clone(),
+    )
+}
+
+/// A light body (mass, kg, and isotropic inertia, kg·m²) at `point`, on a revolute about `axis`
+/// from `parent` driven by `motion`: the carriers of the prescribed stroke and control twist.
+/// `names` are the body's and the joint's.
+fn add_driven_body(
+    model: &mut Model,
+    [body_name, joint_name]: [String; 2],
+    (mass_kg, inertia_kg_m2): (f64, f64),
+    (point, axis): (Vector3<f64>, Vector3<f64>),
+    parent: Endpoint,
+    motion: Motion,
+) -> usize {
+    let body = model.add_body(
+        &body_name,
+        mass_kg,
+        Matrix3::identity() * inertia_kg_m2,
+        point,
+        point,
         UnitQuaternion::identity(),
     );
     model.joints.push(revolute(
-        format!("{tag} control"),
-        Endpoint::Node(hub),
-        Endpoint::Node(conrod),
-        f.root,
-        f.span_axis,
+        joint_name,
+        parent,
+        Endpoint::Node(body),
+        point,
+        axis,
         JointKind::Revolute {
             stiffness: 0.0,
             damping: 0.0,
-            prescribed: Some(control.clone()),
+            prescribed: Some(motion),
             stop: None,
         },
     ));
-    conrod
+    body
 }
 
 /// The rod's inertia about the hinge (in the section frame) and the main wing's about its root,
