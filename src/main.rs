@@ -121,6 +121,18 @@ struct ServeArgs {
     /// Points solved at once [default: cores − 1].
     #[arg(long, env = "FLAPSWEEP_WORKERS")]
     workers: Option<usize>,
+    /// A directory of vehicle configs (NAME.toml) to offer beside the embedded seed.
+    #[arg(long = "vehicles", env = "FLAPSWEEP_VEHICLES", value_name = "DIR")]
+    vehicles_dir: Option<PathBuf>,
+    /// Host names the service answers to besides the loopback ones (comma-separated), e.g. the
+    /// name a lab network reaches this machine by.
+    #[arg(
+        long,
+        env = "FLAPSWEEP_ALLOWED_HOSTS",
+        value_name = "HOST,…",
+        value_delimiter = ','
+    )]
+    allowed_hosts: Vec<String>,
     /// The server configuration file.
     #[arg(long, env = "FLAPSWEEP_CONFIG", default_value = "configs/server.toml")]
     config: PathBuf,
@@ -158,6 +170,8 @@ fn serve(args: ServeArgs) -> Result<()> {
         database: args.database,
         workers: args.workers,
         api_token: std::env::var("FLAPSWEEP_API_TOKEN").ok(),
+        vehicles_dir: args.vehicles_dir,
+        allowed_hosts: args.allowed_hosts,
     };
     let config = args.config.as_path();
     let explicit = std::env::var_os("FLAPSWEEP_CONFIG").is_some()

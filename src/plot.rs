@@ -1,6 +1,8 @@
 //! SVG plots (plotters, rendered to a string): probe displacement histories for static and
 //! dynamic runs, the frequency spectrum for modal runs, section load histories, and general
-//! line-and-marker charts (the vehicle validation figures). The caller writes the file.
+//! line-and-marker charts (the vehicle validation figures, the service's sweep plots) and maps of
+//! a value over two parameters with its zero line. The caller writes the file. Text is escaped by
+//! the SVG backend, so user-given names are safe in the picture.
 
 use plotters::prelude::*;
 
@@ -177,7 +179,8 @@ fn lines(
             .draw_series(points.iter().map(|&p| Circle::new(p, 5, c.filled())))
             .map_err(|e| e.to_string())?
             .label(name)
-            .legend(move |(x, y)| Circle::new((x + 9, y), 5, c.filled()));
+            // A square in the legend: every circle of a chart is a data point.
+            .legend(move |(x, y)| Rectangle::new([(x + 4, y - 5), (x + 14, y + 5)], c.filled()));
     }
     chart
         .configure_series_labels()
@@ -203,4 +206,104 @@ pub fn render_chart(
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)
+}
+
+/// A map of a value over two parameters: coloured cells (`((x0, y0), (x1, y1), value)`), red
+/// below zero and green above, the zero line drawn over them, the points marked, and a colour
+/// bar.
+pub fn render_map(
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    cells: &[((f64, f64), (f64, f64), f64)],
+    zero_line: &[((f64, f64), (f64, f64))],
+    points: &[(f64, f64)],
+) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (main, bar) = root.split_horizontally(790);
+        let (x0, x1) = bounds(cells.iter().flat_map(|c| [c.0 .0, c.1 .0]));
+        let (y0, y1) = bounds(cells.iter().flat_map(|c| [c.0 .1, c.1 .1]));
+        let scale = cells.iter().fold(1e-12f64, |m, c| m.max(c.2.abs()));
+        let mut chart = ChartBuilder::on(&main)
+            .caption(title, ("sans-serif", 20))
+            .margin(16)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(
+                cells
+                    .iter()
+                    .map(|&(a, b, v)| Rectangle::new([a, b], diverging(v / scale).filled())),
+            )
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(
+                zero_line
+                    .iter()
+                    .map(|&(a, b)| PathElement::new(vec![a, b], BLACK.stroke_width(3))),
+            )
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(points.iter().map(|&p| Circle::new(p, 3, BLACK.filled())))
+            .map_err(|e| e.to_string())?;
+        colour_bar(&bar, scale)?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}
+
+/// White at zero, to red at −1 and green at +1.
+fn diverging(t: f64) -> RGBColor {
+    let t = t.clamp(-1.0, 1.0);
+    let (end, s) = if t < 0.0 {
+        (RGBColor(214, 39, 40), -t)
+    } else {
+        (RGBColor(44, 160, 44), t)
+    };
+    let mix = |c: u8| (255.0 + s * (f64::from(c) - 255.0)).round() as u8;
+    RGBColor(mix(end.0), mix(end.1), mix(end.2))
+}
+
+/// The colour scale from −`scale` to +`scale`.
+fn colour_bar(
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    scale: f64,
+) -> Result<(), String> {
+    let mut bar = ChartBuilder::on(area)
+        .margin_top(50)
+        .margin_bottom(56)
+        .margin_right(50)
+        .y_label_area_size(0)
+        .right_y_label_area_size(44)
+        .build_cartesian_2d(0.0..1.0, -scale..scale)
+        .map_err(|e| e.to_string())?;
+    bar.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_labels(5)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let steps = 40;
+    bar.draw_series((0..steps).map(|i| {
+        let lo = -scale + 2.0 * scale * i as f64 / steps as f64;
+        let hi = lo + 2.0 * scale / steps as f64;
+        Rectangle::new(
+            [(0.0, lo), (1.0, hi)],
+            diverging(0.5 * (lo + hi) / scale).filled(),
+        )
+    }))
+    .map_err(|e| e.to_string())?;
+    Ok(())
 }

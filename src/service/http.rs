@@ -24,18 +24,22 @@ use utoipa_axum::router::{OpenApiRouter, UtoipaMethodRouter};
 use utoipa_axum::routes;
 
 use crate::service::auth::{self, Token};
+use crate::service::charts;
 use crate::service::error::{ApiError, ApiResult, ErrorBody};
 use crate::service::metrics::Metrics;
 use crate::service::query::{
-    FeasibilityQuery, Format, PlotQuery, Query, ResultsQuery, SweepsQuery,
+    plot_selection, FeasibilityQuery, Format, HistoryQuery, MarginQuery, MomentsQuery, PlotQuery,
+    Query, ResultsQuery, SweepsQuery,
 };
-use crate::service::results;
+use crate::service::results::{self, Filter};
 use crate::service::submit;
+use crate::service::vehicles::{Catalogue, Vehicle};
 use crate::service::views::{
     FeasibilityReport, Health, PointView, ResultRow, ResultsPage, SweepList, SweepStatus, SweepView,
 };
+use crate::service::{guard, web};
 use crate::service::{openapi, ServerConfig};
-use crate::store::{Counts, Store, SweepRecord};
+use crate::store::{Counts, PointRecord, PointStatus, Store, SweepRecord};
 use crate::sweep::{solver_version, SweepRequest};
 
 /// What every handler shares.
@@ -53,6 +57,8 @@ pub struct AppState {
     pub workers: usize,
     /// Turns true when the server is shutting down (event streams end).
     pub stopping: tokio::sync::watch::Receiver<bool>,
+    /// The named base designs on offer.
+    pub vehicles: Arc<Catalogue>,
 }
 
 /// The whole HTTP service: every route with its token layer, the JSON 404 and 405 fallbacks, the
@@ -60,8 +66,10 @@ pub struct AppState {
 pub fn router(state: AppState) -> Router {
     let limit = state.config.body_limit_bytes;
     let token: Token = state.config.api_token.as_deref().map(Arc::from);
+    let hosts = guard::Hosts::new(&state.config.allowed_hosts_with_bind());
     let (routes, document) = api_routes(token).split_for_parts();
     routes
+        .merge(web::routes())
         .fallback(|| async {
             ApiError::new(
                 StatusCode::NOT_FOUND,
@@ -78,6 +86,7 @@ pub fn router(state: AppState) -> Router {
         })
         .layer(Extension(Arc::new(document)))
         .layer(DefaultBodyLimit::max(limit))
+        .layer(middleware::from_fn_with_state(hosts, guard::browser_safety))
         .layer(TraceLayer::new_for_http())
         .with_state(state)
 }
@@ -92,6 +101,7 @@ pub(crate) fn api_routes(token: Token) -> OpenApiRouter<AppState> {
         .routes(routes!(healthz))
         .routes(routes!(metrics))
         .routes(routes!(openapi_document))
+        .routes(routes!(vehicles))
         .routes(routes!(list_sweeps))
         .routes(write(routes!(create_sweep)))
         .routes(routes!(get_sweep))
@@ -101,7 +111,10 @@ pub(crate) fn api_routes(token: Token) -> OpenApiRouter<AppState> {
         .routes(routes!(results))
         .routes(routes!(feasibility_of))
         .routes(routes!(plot))
+        .routes(routes!(margin_plot))
+        .routes(routes!(moments_plot))
         .routes(routes!(point))
+        .routes(routes!(history_plot))
 }
 
 fn sweep_id(raw: &str) -> ApiResult<i64> {
@@ -163,6 +176,22 @@ pub(crate) async fn openapi_document(
     Json(document.as_ref()).into_response()
 }
 
+/// The named base designs a sweep may start from, with every field's value.
+#[utoipa::path(get, path = "/api/vehicles", tag = "sweeps",
+    responses((status = 200, description = "The designs on offer", body = VehicleList)))]
+pub(crate) async fn vehicles(State(state): State<AppState>) -> Json<VehicleList> {
+    Json(VehicleList {
+        vehicles: state.vehicles.all().cloned().collect(),
+    })
+}
+
+/// The answer of `GET /api/vehicles`.
+#[derive(Debug, serde::Serialize, utoipa::ToSchema)]
+pub struct VehicleList {
+    /// The designs, by name.
+    pub vehicles: Vec<Vehicle>,
+}
+
 /// Submits a sweep: a base design, the parameters to vary and a design of experiments. Points
 /// whose result is already stored start done (a resubmitted sweep resumes).
 #[utoipa::path(post, path = "/api/sweeps", tag = "sweeps", request_body = SweepRequest,
@@ -179,9 +208,11 @@ pub(crate) async fn create_sweep(
     let request: SweepRequest = submit::parse_json(body)?;
     submit::check_labels(&request)?;
     let base = submit::resolve_base(&state, &request.base).await?;
-    let seed = request.seed.unwrap_or_else(rand::random);
+    // 53 random bits: within MAX_SEED.
+    let seed = request.seed.unwrap_or_else(|| rand::random::<u64>() >> 11);
     let max = state.config.max_points_per_sweep;
     let points = submit::expand_points(&request, &base, seed, max).await?;
+    submit::check_work(&request, &points, state.config.max_work_per_point)?;
     let id = state
         .store
         .create_sweep(&submit::new_sweep(&request, &base, seed, &points))
@@ -208,7 +239,7 @@ pub(crate) async fn create_sweep(
 /// All sweeps, newest first.
 #[utoipa::path(get, path = "/api/sweeps", tag = "sweeps",
     params(("status" = Option<String>, Query, description = "queued, running, completed or cancelled"),
-           ("tag" = Option<String>, Query, description = "only sweeps with this tag")),
+           ("tag" = Option<String>, Query, max_length = 64, description = "only sweeps with this tag")),
     responses((status = 200, description = "The sweeps", body = SweepList),
               (status = 400, description = "Bad filter", body = ErrorBody)))]
 pub(crate) async fn list_sweeps(
@@ -240,18 +271,38 @@ pub(crate) async fn get_sweep(
 #[utoipa::path(post, path = "/api/sweeps/{id}/cancel", tag = "sweeps", security(("bearer" = [])),
     params(("id" = i64, Path, description = "Sweep id")),
     responses((status = 200, description = "Cancelled", body = SweepView),
+              (status = 409, description = "Already completed or cancelled: left as it is", body = ErrorBody),
               (status = 401, description = "Missing or wrong token", body = ErrorBody), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
 pub(crate) async fn cancel_sweep(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> ApiResult<Json<SweepView>> {
-    let id = sweep_id(&id)?;
+    let sweep = load_sweep(&state, &id).await?;
+    let id = sweep.id;
+    let status = SweepStatus::of(&sweep);
+    if status.is_final() {
+        return Err(left_as_it_is(id, status));
+    }
     if !state.store.cancel_sweep(id).await? {
-        return Err(ApiError::not_found("id", format!("no sweep {id}")));
+        // It finished (or was deleted) since it was read.
+        let now = load_sweep(&state, &id.to_string()).await?;
+        return Err(left_as_it_is(id, SweepStatus::of(&now)));
     }
     info_span!("sweep", sweep_id = id).in_scope(|| info!("sweep cancelled"));
     let sweep = load_sweep(&state, &id.to_string()).await?;
     Ok(Json(SweepView::of(&sweep, state.workers)))
+}
+
+/// The 409 for cancelling a sweep that has nothing left to run.
+fn left_as_it_is(id: i64, status: SweepStatus) -> ApiError {
+    ApiError::new(
+        StatusCode::CONFLICT,
+        Some("status"),
+        format!(
+            "sweep {id} is already {}; it stays as it is",
+            status.as_str()
+        ),
+    )
 }
 
 /// Deletes a sweep and its points; results stay as the cache.
@@ -363,8 +414,8 @@ impl Progress {
            ("filter" = Option<String>, Query, description = "NAME:OP:VALUE[,…] on a varied parameter or an output; OP is eq, ne, lt, le, gt or ge; repeatable"),
            ("sort" = Option<String>, Query, description = "a varied parameter, an output, or index"),
            ("order" = Option<String>, Query, description = "asc (default) or desc"),
-           ("limit" = Option<usize>, Query, description = "rows per page, 1 to 100000 (default 1000)"),
-           ("offset" = Option<usize>, Query, description = "rows to skip"),
+           ("limit" = Option<usize>, Query, minimum = 1, maximum = 100000, description = "rows per page, 1 to 100000 (default 1000)"),
+           ("offset" = Option<usize>, Query, minimum = 0, description = "rows to skip"),
            ("format" = Option<String>, Query, description = "json (default) or csv")),
     responses((status = 200, description = "A page of rows (JSON or CSV)", body = ResultsPage), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
 pub(crate) async fn results(
@@ -405,8 +456,8 @@ pub(crate) async fn results(
 /// per varied parameter where thrust crosses the weight (plus margin).
 #[utoipa::path(get, path = "/api/sweeps/{id}/feasibility", tag = "results",
     params(("id" = i64, Path, description = "Sweep id"),
-           ("weight_g" = Option<f64>, Query, description = "vehicle weight; default: each design's mass model (mechanism, control and payload masses plus its wings)"),
-           ("margin_pct" = Option<f64>, Query, description = "thrust reserve required to count as climbing, per cent of the weight (default 0)")),
+           ("weight_g" = Option<f64>, Query, exclusive_minimum = 0, description = "vehicle weight, g; default: each design's mass model (mechanism, control and payload masses plus its wings)"),
+           ("margin_pct" = Option<f64>, Query, minimum = 0, description = "thrust reserve required to count as climbing, per cent of the weight (default 0)")),
     responses((status = 200, description = "Feasibility", body = FeasibilityReport), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
 pub(crate) async fn feasibility_of(
     State(state): State<AppState>,
@@ -423,13 +474,18 @@ pub(crate) async fn feasibility_of(
     )))
 }
 
-/// An output against a varied parameter as an SVG chart: one line per combination of the other
-/// varied parameters, the finished points marked, and with `weight_g` the weight to beat.
+/// An output against a varied parameter as an SVG chart: a line per value of the `series`
+/// parameter (or per combination of the other varied parameters), the finished points marked
+/// (one circle each), and with `weight_g` the weight to beat. The status and filters select the
+/// points as for results.
 #[utoipa::path(get, path = "/api/sweeps/{id}/plot.svg", tag = "results",
     params(("id" = i64, Path, description = "Sweep id"),
            ("x" = Option<String>, Query, description = "a varied numeric parameter (default: the first)"),
            ("y" = Option<String>, Query, description = "an output (default mean_thrust_gf)"),
-           ("weight_g" = Option<f64>, Query, description = "draw this weight as a horizontal line")),
+           ("series" = Option<String>, Query, description = "a varied parameter: a line per value"),
+           ("weight_g" = Option<f64>, Query, exclusive_minimum = 0, description = "draw this weight (g, positive) as a horizontal line"),
+           ("status" = Option<String>, Query, description = "as for results"),
+           ("filter" = Option<String>, Query, description = "as for results; repeatable")),
     responses((status = 200, description = "The chart", content_type = "image/svg+xml", body = String),
               (status = 409, description = "No finished point yet", body = ErrorBody), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
 pub(crate) async fn plot(
@@ -437,29 +493,147 @@ pub(crate) async fn plot(
     Path(id): Path<String>,
     Query(query): Query<PlotQuery>,
 ) -> ApiResult<Response> {
-    let sweep = load_sweep(&state, &id).await?;
-    let points = state.store.points(sweep.id).await?;
-    let chart = results::chart(
+    let (sweep, points) = plotted_points(&state, &id, query.status, &query.filters).await?;
+    let chart = charts::chart(
         sweep.id,
         &points,
         query.x.as_deref(),
         query.y.as_deref(),
+        query.series.as_deref(),
         query.weight_g,
     )?;
-    let svg = crate::plot::render_chart(
-        &format!("{}: {} against {}", sweep.name, chart.y, chart.x),
+    let title = format!("{}: {} against {}", sweep.name, chart.y, chart.x);
+    svg(crate::plot::render_chart(
+        &title,
         &chart.x,
         &chart.y,
         &chart.series,
         &chart.markers,
-    )
-    .map_err(|e| ApiError::internal("drawing a plot", &e, "internal error while drawing"))?;
+    ))
+}
+
+/// The thrust margin (mean thrust − weight, gf) over two varied parameters as an SVG map, with
+/// the feasibility boundary (zero margin) drawn on it.
+#[utoipa::path(get, path = "/api/sweeps/{id}/margin.svg", tag = "results",
+    params(("id" = i64, Path, description = "Sweep id"),
+           ("x" = Option<String>, Query, description = "a varied numeric parameter (default: the first)"),
+           ("y" = Option<String>, Query, description = "another varied numeric parameter (default: the next)"),
+           ("weight_g" = Option<f64>, Query, exclusive_minimum = 0, description = "the weight, g, positive (default 23.2)"),
+           ("status" = Option<String>, Query, description = "as for results"),
+           ("filter" = Option<String>, Query, description = "as for results; repeatable")),
+    responses((status = 200, description = "The map", content_type = "image/svg+xml", body = String),
+              (status = 409, description = "No finished point yet", body = ErrorBody), (status = 400, description = "Fewer than two numeric varied parameters, or a malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
+pub(crate) async fn margin_plot(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    Query(query): Query<MarginQuery>,
+) -> ApiResult<Response> {
+    let (sweep, points) = plotted_points(&state, &id, query.status, &query.filters).await?;
+    let weight_g = query.weight_g.unwrap_or(DEFAULT_WEIGHT_G);
+    let map = charts::margin_map(
+        sweep.id,
+        &points,
+        query.x.as_deref(),
+        query.y.as_deref(),
+        weight_g,
+    )?;
+    let title = format!(
+        "{}: thrust margin (gf) for {} g, boundary at zero",
+        sweep.name, map.weight_g
+    );
+    svg(crate::plot::render_map(
+        &title,
+        &map.x,
+        &map.y,
+        &map.cells,
+        &map.boundary,
+        &map.points,
+    ))
+}
+
+/// The three mean control moments (roll, pitch, yaw) against a varied parameter, as an SVG
+/// chart.
+#[utoipa::path(get, path = "/api/sweeps/{id}/moments.svg", tag = "results",
+    params(("id" = i64, Path, description = "Sweep id"),
+           ("x" = Option<String>, Query, description = "a varied numeric parameter (default: the first control input varied)"),
+           ("status" = Option<String>, Query, description = "as for results"),
+           ("filter" = Option<String>, Query, description = "as for results; repeatable")),
+    responses((status = 200, description = "The chart", content_type = "image/svg+xml", body = String),
+              (status = 409, description = "No finished point yet", body = ErrorBody), (status = 400, description = "Malformed request", body = ErrorBody), (status = 404, description = "No such sweep", body = ErrorBody)))]
+pub(crate) async fn moments_plot(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    Query(query): Query<MomentsQuery>,
+) -> ApiResult<Response> {
+    let (sweep, points) = plotted_points(&state, &id, query.status, &query.filters).await?;
+    let chart = charts::moments(sweep.id, &points, query.x.as_deref())?;
+    let title = format!("{}: control moments against {}", sweep.name, chart.x);
+    svg(crate::plot::render_chart(
+        &title,
+        &chart.x,
+        &chart.y,
+        &chart.series,
+        &chart.markers,
+    ))
+}
+
+/// The vehicle weight of the paper's hover test, g: the margin map's default.
+const DEFAULT_WEIGHT_G: f64 = 23.2;
+
+/// A sweep and its points selected by `status` and `filters`, as the results table selects them.
+async fn plotted_points(
+    state: &AppState,
+    id: &str,
+    status: Option<PointStatus>,
+    filters: &[Filter],
+) -> ApiResult<(SweepRecord, Vec<PointRecord>)> {
+    let sweep = load_sweep(state, id).await?;
+    let points = state.store.points(sweep.id).await?;
+    let selected = results::select(points, &plot_selection(status, filters))?;
+    Ok((sweep, selected))
+}
+
+/// An SVG answer, or the 500 for a drawing failure.
+fn svg(drawn: Result<String, String>) -> ApiResult<Response> {
+    let svg = drawn
+        .map_err(|e| ApiError::internal("drawing a plot", &e, "internal error while drawing"))?;
     Ok(([(header::CONTENT_TYPE, "image/svg+xml")], svg).into_response())
+}
+
+/// One stored history of a point over its last cycle, as an SVG chart.
+#[utoipa::path(get, path = "/api/points/{hash}/history.svg", tag = "results",
+    params(("hash" = String, Path, pattern = "^[0-9a-fA-F]{64}$", description = "Point hash"),
+           ("channel" = Option<String>, Query, description = "thrust_gf (default), moments, tip_displacement_mm, pitch_75_deg or tip_angular_velocity_rad_s")),
+    responses((status = 200, description = "The chart", content_type = "image/svg+xml", body = String),
+              (status = 409, description = "No stored history", body = ErrorBody),
+              (status = 400, description = "Not a hash or not a channel", body = ErrorBody),
+              (status = 404, description = "No such point", body = ErrorBody)))]
+pub(crate) async fn history_plot(
+    State(state): State<AppState>,
+    Path(hash): Path<String>,
+    Query(query): Query<HistoryQuery>,
+) -> ApiResult<Response> {
+    let view = load_point(&state, &hash).await?;
+    let channel = query.channel.as_deref().unwrap_or("thrust_gf");
+    let (y_desc, series) = charts::history(&view.history, channel)?;
+    let name = view
+        .design
+        .get("name")
+        .and_then(Value::as_str)
+        .unwrap_or("point");
+    let title = format!("{name} {}: {y_desc} over the last cycle", &view.hash[..8]);
+    svg(crate::plot::render_chart(
+        &title,
+        "time in the last cycle (ms)",
+        &y_desc,
+        &series,
+        &[],
+    ))
 }
 
 /// One design point in full: its design, newest result and stored histories.
 #[utoipa::path(get, path = "/api/points/{hash}", tag = "results",
-    params(("hash" = String, Path, description = "Point hash (SHA-256 of the canonical design, 64 hex digits)")),
+    params(("hash" = String, Path, pattern = "^[0-9a-fA-F]{64}$", description = "Point hash (SHA-256 of the canonical design, 64 hex digits)")),
     responses((status = 200, description = "The point", body = PointView),
               (status = 400, description = "Not a hash", body = ErrorBody),
               (status = 404, description = "No such point", body = ErrorBody)))]
@@ -467,6 +641,10 @@ pub(crate) async fn point(
     State(state): State<AppState>,
     Path(hash): Path<String>,
 ) -> ApiResult<Json<PointView>> {
+    load_point(&state, &hash).await.map(Json)
+}
+
+async fn load_point(state: &AppState, hash: &str) -> ApiResult<PointView> {
     if hash.len() != 64 || !hash.bytes().all(|b| b.is_ascii_hexdigit()) {
         return Err(ApiError::bad(
             "hash",
@@ -483,10 +661,10 @@ pub(crate) async fn point(
         .and_then(|r| r.history_json.as_deref())
         .and_then(|h| serde_json::from_str(h).ok())
         .unwrap_or(Value::Null);
-    Ok(Json(PointView {
+    Ok(PointView {
         hash,
         design,
         result,
         history,
-    }))
+    })
 }

@@ -6,14 +6,18 @@
 //! resolves.
 
 pub mod auth;
+pub mod charts;
 pub mod error;
+pub mod guard;
 pub mod http;
 pub mod metrics;
 pub mod openapi;
 pub mod query;
 pub mod results;
 pub mod submit;
+pub mod vehicles;
 pub mod views;
+pub mod web;
 mod wire;
 pub mod worker;
 
@@ -96,10 +100,17 @@ pub struct ServerConfig {
     pub poll_s: f64,
     /// How long running points may finish after a shutdown signal before they are released.
     pub shutdown_grace_s: f64,
-    /// Where named base designs (`"base": "seed"`) are found.
-    pub vehicles_dir: PathBuf,
+    /// A directory of vehicle configs (`NAME.toml`) offered as named base designs beside the
+    /// embedded seed; a file named like an embedded design replaces it. Read at start.
+    pub vehicles_dir: Option<PathBuf>,
     /// Keep each point's last-cycle histories with its result.
     pub store_histories: bool,
+    /// Host names (without port) the service answers to besides the loopback names; a request
+    /// naming another `Host` is refused (DNS rebinding).
+    pub allowed_hosts: Vec<String>,
+    /// Largest work of one point, in multiples of the seed design point's work (time steps ×
+    /// the cost of a step, which grows with the elements and the stations); more is a 422.
+    pub max_work_per_point: f64,
 }
 
 impl Default for ServerConfig {
@@ -115,8 +126,10 @@ impl Default for ServerConfig {
             max_attempts: 3,
             poll_s: 1.0,
             shutdown_grace_s: 30.0,
-            vehicles_dir: PathBuf::from("configs/vehicles"),
+            vehicles_dir: None,
             store_histories: true,
+            allowed_hosts: Vec::new(),
+            max_work_per_point: 20.0,
         }
     }
 }
@@ -132,6 +145,10 @@ pub struct Overrides {
     pub workers: Option<usize>,
     /// `FLAPSWEEP_API_TOKEN`; an empty token means none.
     pub api_token: Option<String>,
+    /// `--vehicles` or `FLAPSWEEP_VEHICLES`.
+    pub vehicles_dir: Option<PathBuf>,
+    /// `--allowed-hosts` or `FLAPSWEEP_ALLOWED_HOSTS`, added to the file's.
+    pub allowed_hosts: Vec<String>,
 }
 
 impl ServerConfig {
@@ -162,6 +179,12 @@ impl ServerConfig {
         if let Some(v) = &overrides.api_token {
             config.api_token = Some(v.clone());
         }
+        if let Some(v) = &overrides.vehicles_dir {
+            config.vehicles_dir = Some(v.clone());
+        }
+        config
+            .allowed_hosts
+            .extend(overrides.allowed_hosts.iter().cloned());
         if config.api_token.as_deref() == Some("") {
             config.api_token = None;
         }
@@ -185,7 +208,20 @@ impl ServerConfig {
         };
         at_least_one("workers", self.workers.unwrap_or(1))?;
         at_least_one("max_points_per_sweep", self.max_points_per_sweep)?;
+        for (i, host) in self.allowed_hosts.iter().enumerate() {
+            let plain = !host.is_empty()
+                && host
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || ".-:[]".contains(c));
+            if !plain {
+                return bad(
+                    &format!("allowed_hosts[{i}]"),
+                    format!("'{host}' is not a host name (letters, digits, '.', '-'; IPv6 in [])"),
+                );
+            }
+        }
         for (field, v) in [
+            ("max_work_per_point", self.max_work_per_point),
             ("lease_s", self.lease_s),
             ("poll_s", self.poll_s),
             ("shutdown_grace_s", self.shutdown_grace_s),
@@ -198,6 +234,22 @@ impl ServerConfig {
             "max_attempts",
             usize::try_from(self.max_attempts).unwrap_or(0),
         )
+    }
+
+    /// The configured host names and, when the service listens on one address that is not
+    /// loopback, that address: clients reach it by its number.
+    pub fn allowed_hosts_with_bind(&self) -> Vec<String> {
+        let mut hosts = self.allowed_hosts.clone();
+        if let Ok(addr) = self.bind.parse::<SocketAddr>() {
+            let ip = addr.ip();
+            if !ip.is_loopback() && !ip.is_unspecified() {
+                hosts.push(match ip {
+                    std::net::IpAddr::V4(v4) => v4.to_string(),
+                    std::net::IpAddr::V6(v6) => format!("[{v6}]"),
+                });
+            }
+        }
+        hosts
     }
 
     /// Workers to run: the setting, or cores − 1.
@@ -225,6 +277,10 @@ pub async fn run(
     })?;
     if !addr.ip().is_loopback() && config.api_token.is_none() {
         return Err(ServiceError::OpenWithoutToken(addr));
+    }
+    let vehicles = Arc::new(vehicles::Catalogue::load(config.vehicles_dir.as_deref())?);
+    for v in vehicles.all() {
+        info!(name = %v.name, source = %v.source, "offering base design");
     }
     let store = Store::connect(&config.database).await?;
     let workers = config.worker_count();
@@ -268,6 +324,7 @@ pub async fn run(
         metrics,
         workers,
         stopping: stopping.clone(),
+        vehicles,
     };
     let listener = tokio::net::TcpListener::bind(addr)
         .await

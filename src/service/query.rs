@@ -274,9 +274,77 @@ pub struct PlotQuery {
     /// `y`: the output on the vertical axis (default `mean_thrust_gf`).
     #[serde(default)]
     pub y: Option<String>,
-    /// `weight_g`: a weight, g, drawn as a horizontal line (any finite number).
-    #[serde(default, deserialize_with = "finite")]
+    /// `series`: a varied parameter with a line per value (default: a line per combination of
+    /// the other varied parameters).
+    #[serde(default)]
+    pub series: Option<String>,
+    /// `weight_g`: a weight, g, drawn as a horizontal line; positive, as for feasibility.
+    #[serde(default, deserialize_with = "positive_mass")]
     pub weight_g: Option<f64>,
+    /// `status`: only points with this status, as for results.
+    #[serde(default, deserialize_with = "variant")]
+    pub status: Option<PointStatus>,
+    /// `filter`: as for results; the plot shows the points the table shows.
+    #[serde(default, rename = "filter", deserialize_with = "filters")]
+    pub filters: Vec<Filter>,
+}
+
+/// `GET /api/sweeps/{id}/margin.svg`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarginQuery {
+    /// `x`: the varied numeric parameter across (default: the first).
+    #[serde(default)]
+    pub x: Option<String>,
+    /// `y`: the varied numeric parameter up (default: the first other than x).
+    #[serde(default)]
+    pub y: Option<String>,
+    /// `weight_g`: the weight the margin is taken against, g, positive (default 23.2, the
+    /// paper's vehicle).
+    #[serde(default, deserialize_with = "positive_mass")]
+    pub weight_g: Option<f64>,
+    /// `status`: as for results.
+    #[serde(default, deserialize_with = "variant")]
+    pub status: Option<PointStatus>,
+    /// `filter`: as for results.
+    #[serde(default, rename = "filter", deserialize_with = "filters")]
+    pub filters: Vec<Filter>,
+}
+
+/// `GET /api/sweeps/{id}/moments.svg`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MomentsQuery {
+    /// `x`: the varied numeric parameter on the horizontal axis (default: the first control
+    /// input varied, else the first).
+    #[serde(default)]
+    pub x: Option<String>,
+    /// `status`: as for results.
+    #[serde(default, deserialize_with = "variant")]
+    pub status: Option<PointStatus>,
+    /// `filter`: as for results.
+    #[serde(default, rename = "filter", deserialize_with = "filters")]
+    pub filters: Vec<Filter>,
+}
+
+/// `GET /api/points/{hash}/history.svg`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HistoryQuery {
+    /// `channel`: `thrust_gf` (the default), `moments`, `tip_displacement_mm`, `pitch_75_deg`
+    /// or `tip_angular_velocity_rad_s`.
+    #[serde(default)]
+    pub channel: Option<String>,
+}
+
+/// The points a plot shows: those the results table shows with the same status and filters.
+pub fn plot_selection(status: Option<PointStatus>, filters: &[Filter]) -> Selection {
+    Selection {
+        status,
+        filters: filters.to_vec(),
+        sort: None,
+        order: Order::default(),
+    }
 }
 
 #[cfg(test)]
@@ -362,11 +430,26 @@ mod tests {
             rejected::<SweepsQuery>("tag=a%00b"),
             ("tag".into(), "must not contain control characters".into())
         );
-        // Plots take any finite weight.
-        let q: PlotQuery = parse("weight_g=-2&x=frequency_hz").expect("query");
+        // Plots take the weight by feasibility's rule, and the results' filters.
         assert_eq!(
-            (q.weight_g, q.x.as_deref(), q.y),
-            (Some(-2.0), Some("frequency_hz"), None)
+            rejected::<PlotQuery>("weight_g=-1e308").1,
+            "must be a positive mass in grams"
+        );
+        assert_eq!(
+            rejected::<MarginQuery>("weight_g=0").1,
+            "must be a positive mass in grams"
+        );
+        let q: PlotQuery =
+            parse("weight_g=2&x=frequency_hz&filter=aspect_ratio:gt:4&status=done").expect("query");
+        assert_eq!(
+            (q.weight_g, q.x.as_deref(), q.y, q.filters.len(), q.status),
+            (
+                Some(2.0),
+                Some("frequency_hz"),
+                None,
+                1,
+                Some(PointStatus::Done)
+            )
         );
     }
 }

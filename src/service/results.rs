@@ -5,7 +5,7 @@
 //! [`ResultsError`] naming the query key it concerns.
 
 use std::cmp::Ordering;
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 
 use serde::Deserialize;
 use serde_json::Value;
@@ -41,10 +41,12 @@ pub enum ResultsError {
         /// The sweep's varied parameters and the outputs, as the message lists them.
         known: String,
     },
-    /// A plot's `x` that is not a parameter the sweep varies with numbers.
+    /// A plot's `x` or `y` that is not a parameter the sweep varies with numbers.
     #[error("'{name}' is not a numeric varied parameter of this sweep ({numeric})")]
     NotNumeric {
-        /// The `x` as given.
+        /// `x` or `y`.
+        key: &'static str,
+        /// The parameter as given.
         name: String,
         /// The sweep's numeric varied parameters, comma-separated.
         numeric: String,
@@ -55,6 +57,35 @@ pub enum ResultsError {
     /// A plot's `y` that is not an output.
     #[error("'{0}' is not an output ({outputs})", outputs = OUTPUT_FIELDS.join(", "))]
     NotAnOutput(String),
+    /// A plot's `series` that the sweep does not vary.
+    #[error("'{name}' is not a varied parameter of this sweep ({varied})")]
+    NotVaried {
+        /// `series`.
+        key: &'static str,
+        /// The name as given.
+        name: String,
+        /// The sweep's varied parameters, comma-separated.
+        varied: String,
+    },
+    /// A margin map of a sweep that varies fewer than two numeric parameters, or with `x` = `y`.
+    #[error("a margin map needs two different numeric varied parameters as x and y")]
+    NeedsTwoParameters,
+    /// A margin map where two finished points share (x, y): another parameter varies.
+    #[error(
+        "several points share each ({x}, {y}): another parameter varies; filter it to one value"
+    )]
+    Ambiguous {
+        /// The parameter across.
+        x: String,
+        /// The parameter up.
+        y: String,
+    },
+    /// A history channel that is not stored.
+    #[error("'{0}' is not a history channel (thrust_gf, moments, tip_displacement_mm, pitch_75_deg, tip_angular_velocity_rad_s)")]
+    NotAChannel(String),
+    /// A point without a stored history; answered 409.
+    #[error("this point has no stored history (not solved yet, or the server keeps none)")]
+    NoHistory,
     /// A plot of a sweep (by id) with no finished point yet; answered 409.
     #[error("sweep {0} has no finished point to plot yet")]
     NothingFinished(i64),
@@ -66,9 +97,13 @@ impl ResultsError {
         match self {
             Self::FilterSyntax(_) | Self::FilterOp { .. } | Self::FilterValue(_) => "filter",
             Self::UnknownName { key, .. } => key,
-            Self::NotNumeric { .. } | Self::NothingToPlotAgainst => "x",
-            Self::NotAnOutput(_) => "y",
+            Self::NotNumeric { key, .. } | Self::NotVaried { key, .. } => key,
+            Self::NothingToPlotAgainst => "x",
+            Self::NotAnOutput(_) | Self::NeedsTwoParameters => "y",
+            Self::Ambiguous { .. } => "filter",
+            Self::NotAChannel(_) => "channel",
             Self::NothingFinished(_) => "id",
+            Self::NoHistory => "hash",
         }
     }
 }
@@ -337,127 +372,15 @@ fn csv_field(text: &str) -> String {
     }
 }
 
-/// Labelled (x, y) lines of a chart.
-pub type Series = Vec<(String, Vec<(f64, f64)>)>;
-
-/// A chart of one output against one varied parameter, ready to draw.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Chart {
-    /// The varied parameter on the horizontal axis.
-    pub x: String,
-    /// The output on the vertical axis.
-    pub y: String,
-    /// One line per combination of the other varied parameters (sorted by x), then the weight.
-    pub series: Series,
-    /// Every finished point, as markers.
-    pub markers: Series,
-}
-
-/// The chart of output `y` (default `mean_thrust_gf`) against the varied numeric parameter `x`
-/// (default the first), with `weight_g` as a horizontal line when given.
-pub fn chart(
-    sweep_id: i64,
-    points: &[PointRecord],
-    x: Option<&str>,
-    y: Option<&str>,
-    weight_g: Option<f64>,
-) -> Result<Chart, ResultsError> {
-    let x = plot_parameter(points, x)?;
-    let y = y.unwrap_or("mean_thrust_gf");
-    if !OUTPUT_FIELDS.contains(&y) {
-        return Err(ResultsError::NotAnOutput(y.to_string()));
-    }
-    let lines = lines(points, &x, y);
-    if lines.is_empty() {
-        return Err(ResultsError::NothingFinished(sweep_id));
-    }
-    let mut series: Series = lines
-        .into_iter()
-        .map(|(label, mut pts)| {
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-            (label, pts)
-        })
-        .collect();
-    let markers = vec![(
-        "points".to_string(),
-        series.iter().flat_map(|(_, p)| p.iter().copied()).collect(),
-    )];
-    if let Some(w) = weight_g {
-        series.push(weight_line(&series, w));
-    }
-    Ok(Chart {
-        x,
-        y: y.to_string(),
-        series,
-        markers,
-    })
-}
-
-/// The parameter to plot against: `x` if the sweep varies it with numbers, else the first such.
-fn plot_parameter(points: &[PointRecord], x: Option<&str>) -> Result<String, ResultsError> {
-    let numeric: BTreeSet<String> = points
-        .iter()
-        .flat_map(|p| p.params.iter())
-        .filter(|(_, v)| v.is_number())
-        .map(|(k, _)| k.clone())
-        .collect();
-    match x {
-        Some(x) if numeric.contains(x) => Ok(x.to_string()),
-        Some(x) => Err(ResultsError::NotNumeric {
-            name: x.to_string(),
-            numeric: numeric.iter().cloned().collect::<Vec<_>>().join(", "),
-        }),
-        None => numeric
-            .into_iter()
-            .next()
-            .ok_or(ResultsError::NothingToPlotAgainst),
-    }
-}
-
-/// The finished points' (x, y), by the label of their other parameters' values.
-fn lines(points: &[PointRecord], x: &str, y: &str) -> BTreeMap<String, Vec<(f64, f64)>> {
-    let mut lines: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
-    for p in points {
-        let (Some(xv), Some(yv)) = (
-            field_value(p, x),
-            p.result.as_ref().and_then(|r| r.output(y)),
-        ) else {
-            continue;
-        };
-        let label: Vec<String> = p
-            .params
-            .iter()
-            .filter(|(k, _)| *k != x)
-            .map(|(k, v)| format!("{k} = {v}"))
-            .collect();
-        let label = if label.is_empty() {
-            y.to_string()
-        } else {
-            label.join(", ")
-        };
-        lines.entry(label).or_default().push((xv, yv));
-    }
-    lines
-}
-
-/// The weight across the plotted x range.
-fn weight_line(series: &Series, w: f64) -> (String, Vec<(f64, f64)>) {
-    let (lo, hi) = series
-        .iter()
-        .flat_map(|(_, p)| p.iter().map(|q| q.0))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    (format!("weight {w} g"), vec![(lo, w), (hi, w)])
-}
-
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
+    use std::collections::BTreeMap;
+
     use super::*;
     use crate::store::ResultRecord;
 
     /// Four points over frequency_hz 9, 10, 11, 12 and rigid_wing; thrust f²/10 when done.
-    fn points() -> Vec<PointRecord> {
+    pub(crate) fn points() -> Vec<PointRecord> {
         let point = |idx: i64, f: f64, rigid: bool, status: PointStatus| PointRecord {
             point_id: 100 + idx,
             idx,
@@ -606,54 +529,5 @@ mod tests {
                 ",".repeat(15)
             )
         );
-    }
-
-    #[test]
-    fn charts_draw_one_line_per_other_parameter_value() {
-        let drawn = chart(7, &points(), None, None, Some(12.0)).expect("chart");
-        assert_eq!(
-            (drawn.x.as_str(), drawn.y.as_str()),
-            ("frequency_hz", "mean_thrust_gf")
-        );
-        assert_eq!(
-            drawn.series,
-            vec![
-                ("rigid_wing = false".to_string(), vec![(9.0, 8.1)]),
-                (
-                    "rigid_wing = true".to_string(),
-                    vec![(10.0, 10.0), (12.0, 14.4)]
-                ),
-                ("weight 12 g".to_string(), vec![(9.0, 12.0), (12.0, 12.0)]),
-            ]
-        );
-        assert_eq!(
-            drawn.markers[0].1,
-            vec![(9.0, 8.1), (10.0, 10.0), (12.0, 14.4)]
-        );
-        let e = chart_err(chart_of(Some("rigid_wing"), None));
-        assert_eq!(
-            (
-                e.key(),
-                e.to_string().contains("not a numeric varied parameter")
-            ),
-            ("x", true)
-        );
-        assert_eq!(chart_err(chart_of(None, Some("lift"))).key(), "y");
-        let none: Vec<PointRecord> = points()
-            .into_iter()
-            .filter(|p| p.status != PointStatus::Done)
-            .collect();
-        assert_eq!(
-            chart(7, &none, None, None, None),
-            Err(ResultsError::NothingFinished(7))
-        );
-    }
-
-    fn chart_of(x: Option<&str>, y: Option<&str>) -> Result<Chart, ResultsError> {
-        chart(7, &points(), x, y, None)
-    }
-
-    fn chart_err(r: Result<Chart, ResultsError>) -> ResultsError {
-        r.expect_err("rejected")
     }
 }

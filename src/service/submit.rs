@@ -11,8 +11,11 @@ use serde::de::DeserializeOwned;
 use crate::service::error::{ApiError, ApiResult};
 use crate::service::http::AppState;
 use crate::service::query::plain_text;
+use crate::service::vehicles;
 use crate::store::{NewPoint, NewSweep};
-use crate::sweep::{expand, solver_version, BaseDesign, Doe, Point, SweepRequest};
+use crate::sweep::{
+    expand, solver_version, BaseDesign, Doe, Point, SweepRequest, MAX_SEED, MAX_TAGS,
+};
 use crate::vehicle::design::Design;
 use crate::vehicle::VehicleError;
 
@@ -54,9 +57,27 @@ pub fn parse_json<T: DeserializeOwned>(body: Result<Bytes, BytesRejection>) -> A
     Ok(value)
 }
 
-/// The name and tags are stored as they are: plain text of bounded length.
+/// What the expansion does not check: the name and tags, stored as they are (plain text of
+/// bounded length, a bounded number of tags), and a seed that every JSON client reads exactly.
 pub fn check_labels(request: &SweepRequest) -> ApiResult<()> {
     plain_text(&request.name, 200).map_err(|m| ApiError::unprocessable("name", m))?;
+    if request.seed.is_some_and(|s| s > MAX_SEED) {
+        return Err(ApiError::unprocessable(
+            "seed",
+            format!(
+                "a seed is at most 2^53 − 1 = {MAX_SEED}, so every JSON client reads it exactly"
+            ),
+        ));
+    }
+    if request.tags.len() > MAX_TAGS {
+        return Err(ApiError::unprocessable(
+            "tags",
+            format!(
+                "{} tags; a sweep has at most {MAX_TAGS}",
+                request.tags.len()
+            ),
+        ));
+    }
     for (i, tag) in request.tags.iter().enumerate() {
         let field = format!("tags[{i}]");
         if tag.trim().is_empty() || tag.len() > 64 {
@@ -91,49 +112,24 @@ pub async fn resolve_base(state: &AppState, base: &BaseDesign) -> ApiResult<Desi
     }
 }
 
-/// A vehicle config of the server's `vehicles_dir` by name (letters, digits, `_` and `-` only,
-/// so a name cannot leave the directory).
+/// A design the server offers by name (`GET /api/vehicles`).
 async fn named_base(state: &AppState, name: &str) -> ApiResult<Design> {
-    if name.is_empty()
-        || !name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-    {
+    if !vehicles::is_name(name) {
         return Err(ApiError::unprocessable(
             "base",
             format!("'{name}' is not a vehicle config name (letters, digits, _ and -)"),
         ));
     }
-    let dir = &state.config.vehicles_dir;
-    let Ok(text) = tokio::fs::read_to_string(dir.join(format!("{name}.toml"))).await else {
-        return Err(ApiError::unprocessable(
+    match state.vehicles.get(name) {
+        Some(v) => Ok(v.design.clone()),
+        None => Err(ApiError::unprocessable(
             "base",
             format!(
-                "no vehicle config '{name}' in {} (available: {})",
-                dir.display(),
-                available_bases(dir).await.join(", ")
+                "no vehicle '{name}' (available: {}; GET /api/vehicles lists them)",
+                state.vehicles.names().join(", ")
             ),
-        ));
-    };
-    Design::from_toml(&text)
-        .map_err(|e| ApiError::unprocessable("base", format!("vehicle config '{name}': {e}")))
-}
-
-/// The config names in `dir`, sorted.
-async fn available_bases(dir: &std::path::Path) -> Vec<String> {
-    let mut names = Vec::new();
-    if let Ok(mut entries) = tokio::fs::read_dir(dir).await {
-        while let Ok(Some(e)) = entries.next_entry().await {
-            let p = e.path();
-            if p.extension().is_some_and(|x| x == "toml") {
-                if let Some(stem) = p.file_stem().and_then(|s| s.to_str()) {
-                    names.push(stem.to_string());
-                }
-            }
-        }
+        )),
     }
-    names.sort();
-    names
 }
 
 /// The request's points, every design validated. Validating thousands of designs is CPU work,
@@ -155,6 +151,39 @@ pub async fn expand_points(
             )
         })?
         .map_err(|e| ApiError::unprocessable(&e.field, e.message))
+}
+
+/// Bounds the cost of each point: a design whose work exceeds `max_work` (multiples of the seed
+/// point's) is a 422 naming the field that drives it, where the request sets it.
+pub fn check_work(request: &SweepRequest, points: &[Point], max_work: f64) -> ApiResult<()> {
+    let Some(point) = points
+        .iter()
+        .find(|p| p.design.work_relative_to_seed() > max_work)
+    else {
+        return Ok(());
+    };
+    let design = &point.design;
+    let field = design.work_field();
+    let path = if request.vary.contains_key(field) {
+        format!("vary.{field}")
+    } else if request.overrides.contains_key(field) {
+        format!("overrides.{field}")
+    } else {
+        format!("base.{field}")
+    };
+    Err(ApiError::unprocessable(
+        &path,
+        format!(
+            "a point would cost up to {:.1} times the seed design point ({} steps per cycle × {} \
+             cycles, {} elements, {} stations); the server's ceiling is {max_work} times \
+             (max_work_per_point)",
+            design.work_relative_to_seed(),
+            design.steps_per_cycle,
+            design.max_cycles,
+            design.elements,
+            design.aero_stations,
+        ),
+    ))
 }
 
 /// The sweep as the store inserts it; the request is kept with its seed, so its points can be

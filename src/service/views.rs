@@ -40,6 +40,16 @@ impl SweepStatus {
         }
     }
 
+    /// The wire name: `queued`, `running`, `completed` or `cancelled`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Queued => "queued",
+            Self::Running => "running",
+            Self::Completed => "completed",
+            Self::Cancelled => "cancelled",
+        }
+    }
+
     /// Nothing will change any more.
     pub fn is_final(self) -> bool {
         matches!(self, Self::Completed | Self::Cancelled)
@@ -93,6 +103,9 @@ pub struct SweepView {
     /// The varied parameters as submitted.
     #[schema(value_type = Object)]
     pub vary: Value,
+    /// The request as submitted, with the seed the service picked when it had none.
+    #[schema(value_type = Object)]
+    pub request: Value,
     /// Paths of the sweep's endpoints.
     pub links: SweepLinks,
     /// On submission only: points already done from the cache.
@@ -129,6 +142,7 @@ impl SweepView {
             progress: finished / total,
             eta_s,
             vary: request.get("vary").cloned().unwrap_or(Value::Null),
+            request,
             links: SweepLinks {
                 this: format!("/api/sweeps/{}", s.id),
                 events: format!("/api/sweeps/{}/events", s.id),
@@ -277,8 +291,9 @@ pub struct PointView {
     pub design: Value,
     /// The newest stored result of the design, of any solver version; null before one.
     pub result: Option<ResultRecord>,
-    /// The last cycle's histories (`t_s`, `stroke_deg`, `thrust_gf`, `roll_nmm`, `pitch_nmm`,
-    /// `yaw_nmm`), when stored.
+    /// The last cycle's histories, when stored: `t_s`, `stroke_deg`, `thrust_gf`, `roll_nmm`,
+    /// `pitch_nmm`, `yaw_nmm`, `tip_displacement_mm`, `pitch_75_deg` and
+    /// `tip_angular_velocity_rad_s`, each at most 400 samples.
     #[schema(value_type = Object)]
     pub history: Value,
 }

@@ -17,7 +17,7 @@ use crate::service::metrics::Metrics;
 use crate::store::{Claimed, ResultRecord, Store};
 use crate::sweep::solver_version;
 use crate::vehicle::design::Design;
-use crate::vehicle::simulate::simulate;
+use crate::vehicle::simulate::{simulate, History};
 use crate::vehicle::VehicleError;
 
 /// What the pool runs on a design point. The service uses [`FsiSolver`]; benchmarks of the
@@ -40,25 +40,9 @@ impl Evaluator for FsiSolver {
         let started = Instant::now();
         let r = simulate(design, &mut |_| true, &|| cancel.load(Ordering::Relaxed))?;
         let s = &r.summary;
-        let history_json = if self.store_histories {
-            let h = &r.history;
-            let n = h.t_s.len();
-            let from = n.saturating_sub(design.steps_per_cycle);
-            let last = |v: &Vec<f64>| v.get(from..).unwrap_or_default().to_vec();
-            Some(
-                serde_json::json!({
-                    "t_s": last(&h.t_s),
-                    "stroke_deg": last(&h.stroke_deg),
-                    "thrust_gf": last(&h.thrust_gf),
-                    "roll_nmm": last(&h.roll_nmm),
-                    "pitch_nmm": last(&h.pitch_nmm),
-                    "yaw_nmm": last(&h.yaw_nmm),
-                })
-                .to_string(),
-            )
-        } else {
-            None
-        };
+        let history_json = self
+            .store_histories
+            .then(|| stored_history(&r.history, design.steps_per_cycle).to_string());
         Ok(ResultRecord {
             solver_version: solver_version(),
             mean_thrust_gf: s.mean_thrust_gf,
@@ -83,6 +67,57 @@ impl Evaluator for FsiSolver {
             history_json,
         })
     }
+}
+
+/// The most samples a stored history keeps per channel, however long the run: the seed's cycle
+/// in full (400 steps), a longer cycle thinned evenly.
+pub const HISTORY_SAMPLES: usize = 400;
+
+/// The channels a stored history keeps, by name (`GET /api/points/{hash}`).
+pub const HISTORY_CHANNELS: [&str; 9] = [
+    "t_s",
+    "stroke_deg",
+    "thrust_gf",
+    "roll_nmm",
+    "pitch_nmm",
+    "yaw_nmm",
+    "tip_displacement_mm",
+    "pitch_75_deg",
+    "tip_angular_velocity_rad_s",
+];
+
+/// The last cycle of `history` (`steps_per_cycle` steps), at most [`HISTORY_SAMPLES`] samples
+/// per channel, evenly spaced and ending at the last step.
+pub fn stored_history(history: &History, steps_per_cycle: usize) -> serde_json::Value {
+    let channels: [&Vec<f64>; 9] = [
+        &history.t_s,
+        &history.stroke_deg,
+        &history.thrust_gf,
+        &history.roll_nmm,
+        &history.pitch_nmm,
+        &history.yaw_nmm,
+        &history.tip_displacement_mm,
+        &history.pitch_75_deg,
+        &history.tip_angular_velocity_rad_s,
+    ];
+    let n = history.t_s.len();
+    let from = n.saturating_sub(steps_per_cycle);
+    let stride = (n - from).div_ceil(HISTORY_SAMPLES).max(1);
+    // Counted back from the last step, so the cycle's end is always kept.
+    let mut picks: Vec<usize> = (from..n).rev().step_by(stride).collect();
+    picks.reverse();
+    let map = HISTORY_CHANNELS
+        .iter()
+        .zip(channels)
+        .map(|(name, values)| {
+            let kept: Vec<f64> = picks
+                .iter()
+                .filter_map(|&i| values.get(i).copied())
+                .collect();
+            (name.to_string(), serde_json::Value::from(kept))
+        })
+        .collect();
+    serde_json::Value::Object(map)
 }
 
 /// How the pool claims and runs points.
@@ -405,4 +440,50 @@ async fn complete_with_retries(
         }
     }
     store.complete(point, owner, record).await
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn history(steps: usize) -> History {
+        let ramp: Vec<f64> = (0..steps).map(|i| i as f64).collect();
+        History {
+            t_s: ramp.clone(),
+            stroke_deg: ramp.clone(),
+            thrust_gf: ramp.clone(),
+            roll_nmm: ramp.clone(),
+            pitch_nmm: ramp.clone(),
+            yaw_nmm: ramp.clone(),
+            tip_displacement_mm: ramp.clone(),
+            pitch_75_deg: ramp.clone(),
+            tip_angular_velocity_rad_s: ramp,
+            ..History::default()
+        }
+    }
+
+    #[test]
+    fn a_stored_history_is_the_last_cycle_within_the_sample_bound() {
+        // Three cycles of 400: the last one in full.
+        let h = stored_history(&history(1200), 400);
+        for name in HISTORY_CHANNELS {
+            let v = h[name].as_array().expect(name);
+            assert_eq!(v.len(), 400, "{name}");
+            assert_eq!(v[0], 800.0);
+            assert_eq!(v[399], 1199.0);
+        }
+        // A cycle of 100 000 steps: every 250th step, the last one kept.
+        let h = stored_history(&history(300_000), 100_000);
+        let t = h["t_s"].as_array().expect("t_s");
+        assert_eq!(t.len(), HISTORY_SAMPLES);
+        assert_eq!(t[HISTORY_SAMPLES - 1], 299_999.0);
+        assert_eq!(t[0], 200_249.0);
+        // A run shorter than a cycle keeps what there is.
+        assert_eq!(
+            stored_history(&history(7), 400)["thrust_gf"]
+                .as_array()
+                .map(Vec::len),
+            Some(7)
+        );
+    }
 }

@@ -223,15 +223,24 @@ impl Store {
     }
 
     /// Cancels a sweep: its queued and running points become cancelled (running solves notice at
-    /// their next heartbeat). Returns false if there is no such sweep.
+    /// their next heartbeat). Returns false if there is no such sweep, or it was already cancelled
+    /// or had no point left to run (it is left as it is).
     pub async fn cancel_sweep(&self, id: i64) -> Result<bool> {
         let mut tx = self.pool.begin().await?;
-        let found = sqlx::query("UPDATE sweeps SET status = 'cancelled' WHERE id = $1")
-            .bind(id)
-            .execute(&mut *tx)
-            .await?
-            .rows_affected()
+        // A finished sweep keeps its state: only one with points still to run is cancelled.
+        let found = sqlx::query(
+            "UPDATE sweeps SET status = 'cancelled' WHERE id = $1 AND status <> 'cancelled' \
+             AND EXISTS (SELECT 1 FROM points WHERE sweep_id = $1 \
+                         AND status IN ('queued', 'running'))",
+        )
+        .bind(id)
+        .execute(&mut *tx)
+        .await?
+        .rows_affected()
             > 0;
+        if !found {
+            return Ok(false);
+        }
         sqlx::query(
             "UPDATE points SET status = 'cancelled', lease_owner = NULL, finished_at = $2 \
              WHERE sweep_id = $1 AND status IN ('queued', 'running')",

@@ -4,6 +4,9 @@
 //! no clock; the service resolves the base design and picks seeds.
 
 pub mod feasibility;
+mod levels;
+
+pub use levels::Levels;
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -20,6 +23,12 @@ use crate::vehicle::VehicleError;
 /// The version results are cached under, with the point hash. Bump `SOLVER_REVISION` whenever a
 /// change alters what a design computes, so stale results are not reused.
 pub const SOLVER_REVISION: &str = "2026-12-13.newton-error-estimate";
+
+/// The largest seed: every JSON client (JavaScript's numbers are doubles) reads it exactly.
+pub const MAX_SEED: u64 = (1 << 53) - 1;
+
+/// The most tags a sweep carries.
+pub const MAX_TAGS: usize = 32;
 
 /// `CARGO_PKG_VERSION+SOLVER_REVISION`.
 pub fn solver_version() -> String {
@@ -77,34 +86,6 @@ impl Default for BaseDesign {
     }
 }
 
-/// The values one parameter takes.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
-#[serde(untagged)]
-pub enum Levels {
-    /// The values themselves: numbers, or names (`vein_layout`), or booleans (`rigid_wing`).
-    #[cfg_attr(feature = "service", schema(value_type = Vec<Object>))]
-    List(Vec<Value>),
-    /// `count` values evenly from `start` to `stop`, both included.
-    Count {
-        /// First value.
-        start: f64,
-        /// Last value.
-        stop: f64,
-        /// Number of values, at least 1 (one value is `start`).
-        count: usize,
-    },
-    /// `start`, `start + step`, … up to `stop` (included when the step divides the range).
-    Step {
-        /// First value.
-        start: f64,
-        /// Upper (or, with a negative step, lower) end of the range.
-        stop: f64,
-        /// Increment: non-zero, with the sign of `stop` − `start`.
-        step: f64,
-    },
-}
-
 /// How the levels are combined.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
@@ -125,6 +106,7 @@ pub enum Doe {
 #[serde(deny_unknown_fields)]
 pub struct SweepRequest {
     /// Sweep name; must not be blank.
+    #[cfg_attr(feature = "service", schema(min_length = 1, max_length = 200))]
     pub name: String,
     /// The base design (default: the seed).
     #[serde(default)]
@@ -140,11 +122,18 @@ pub struct SweepRequest {
     #[serde(default)]
     pub doe: Doe,
     /// Number of Latin-hypercube samples.
+    #[cfg_attr(feature = "service", schema(minimum = 1))]
     pub samples: Option<usize>,
-    /// Latin-hypercube seed; the service picks and stores one when absent.
+    /// Latin-hypercube seed, at most 2^53 − 1 so that every JSON client reads it exactly; the
+    /// service picks and stores one when absent.
+    #[cfg_attr(
+        feature = "service",
+        schema(minimum = 0, maximum = 9_007_199_254_740_991_u64)
+    )]
     pub seed: Option<u64>,
-    /// Free labels.
+    /// Free labels: at most [`MAX_TAGS`], each 1 to 64 characters of plain text.
     #[serde(default)]
+    #[cfg_attr(feature = "service", schema(max_items = 32))]
     pub tags: Vec<String>,
     /// Higher runs first.
     #[serde(default)]

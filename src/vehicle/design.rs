@@ -449,6 +449,46 @@ impl Design {
         c0 * (1.0 - u * u).max(0.0).sqrt()
     }
 
+    /// An upper bound of the solver's work for this design, in multiples of the seed design
+    /// point's: its most time steps (steps per cycle × `max_cycles`) times the cost of a step.
+    /// A step's cost is the structure's, proportional to the elements, plus the surfaces',
+    /// proportional to the stations; the two shares are the seed's measured ones
+    /// (docs/performance.md: 1.42 M instructions of a 2.70 M step are the structure's).
+    pub fn work_relative_to_seed(&self) -> f64 {
+        const STRUCTURE_SHARE: f64 = 1.422 / 2.698;
+        let seed = Design::default();
+        let steps = |d: &Design| (d.steps_per_cycle * d.max_cycles) as f64;
+        let step_cost = STRUCTURE_SHARE * self.elements as f64 / seed.elements as f64
+            + (1.0 - STRUCTURE_SHARE) * self.aero_stations as f64 / seed.aero_stations as f64;
+        steps(self) / steps(&seed) * step_cost
+    }
+
+    /// The numerical field that drives [`Self::work_relative_to_seed`] most: the one furthest
+    /// above the seed's value, relatively.
+    pub fn work_field(&self) -> &'static str {
+        let seed = Design::default();
+        [
+            (
+                "steps_per_cycle",
+                self.steps_per_cycle,
+                seed.steps_per_cycle,
+            ),
+            ("max_cycles", self.max_cycles, seed.max_cycles),
+            ("elements", self.elements, seed.elements),
+            ("aero_stations", self.aero_stations, seed.aero_stations),
+        ]
+        .into_iter()
+        .map(|(field, v, v0)| (field, v as f64 / v0 as f64))
+        .fold(("steps_per_cycle", f64::NEG_INFINITY), |best, x| {
+            if x.1 > best.1 {
+                x
+            } else {
+                best
+            }
+        })
+        .0
+    }
+
     /// Mass of the vehicle without its wings, g.
     pub fn body_mass_g(&self) -> f64 {
         self.mechanism_mass_g + self.control_mass_g + self.payload_mass_g

@@ -114,6 +114,9 @@ pub struct History {
     pub aoa_75_deg: Vec<f64>,
     /// Aerodynamic power −Σ (F·v + M·ω) over the air stations, mW.
     pub power_mw: Vec<f64>,
+    /// Right wing: distance of the leading-edge rod's tip from where the rigid wing's would be,
+    /// mm.
+    pub tip_displacement_mm: Vec<f64>,
 }
 
 /// What a vehicle run returns.
@@ -247,7 +250,6 @@ struct Run<'a> {
     integrator: Integrator,
     diag: Diagnostics,
     history: History,
-    tip_offsets: Vec<f64>,
 }
 
 impl<'a> Run<'a> {
@@ -269,7 +271,6 @@ impl<'a> Run<'a> {
             integrator,
             diag,
             history: History::default(),
-            tip_offsets: Vec::new(),
         })
     }
 
@@ -311,7 +312,7 @@ impl<'a> Run<'a> {
         history.tip_angular_velocity_rad_s.push(s.tip_omega);
         history.pitch_75_deg.push(s.pitch_75.to_degrees());
         history.aoa_75_deg.push(s.aoa_75.to_degrees());
-        self.tip_offsets.push(s.tip_offset);
+        history.tip_displacement_mm.push(1e3 * s.tip_offset);
     }
 
     /// The cycle-averaged outputs over `range` (the last cycle).
@@ -346,7 +347,7 @@ impl<'a> Run<'a> {
                 yaw: peak(&history.yaw_nmm[range.clone()]),
             },
             power_mw: mean(&history.power_mw[range.clone()]),
-            tip_displacement_mm: 1e3 * peak(&self.tip_offsets[range.clone()]),
+            tip_displacement_mm: peak(&history.tip_displacement_mm[range.clone()]),
             pitch_amplitude_deg: 0.5 * (hi - lo),
             mid_stroke_aoa_deg: if crossings.is_empty() {
                 f64::NAN
