@@ -2,8 +2,10 @@
 //! FLAPSWEEP_TEST_POSTGRES_URL is set. Points use cheap numerics (`common::cheap`) so the suite
 //! stays fast; the physics of a point is tested in tests/validation.rs.
 
+mod browser;
 mod common;
 mod durability;
+mod page;
 mod requests;
 mod store;
 
@@ -190,6 +192,24 @@ async fn cancel_then_resume() {
             .wait(again["id"].as_i64().expect("id"), 2 * MINUTE)
             .await;
         assert_eq!(again["counts"]["done"], 16);
+        // A finished sweep is left as it is: cancelling it is a conflict naming its status.
+        let again_id = again["id"].as_i64().expect("id");
+        let (status, e) = server
+            .post(&format!("/api/sweeps/{again_id}/cancel"), &json!({}))
+            .await;
+        assert_eq!(status, 409, "{e}");
+        assert_eq!(e["error"]["field"], "status");
+        assert!(e["error"]["message"]
+            .as_str()
+            .unwrap_or("")
+            .contains("already completed"));
+        let (_, still) = server.get(&format!("/api/sweeps/{again_id}")).await;
+        assert_eq!(still["status"], "completed", "{still}");
+        assert_eq!(still["counts"]["done"], 16);
+        let (status, _) = server
+            .post(&format!("/api/sweeps/{id}/cancel"), &json!({}))
+            .await;
+        assert_eq!(status, 409, "a cancelled sweep stays cancelled");
         // Deleting the first sweep keeps the results as cache.
         let r = server
             .client

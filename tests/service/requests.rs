@@ -9,6 +9,10 @@ enum Body {
     Json(Value),
     Raw(&'static str),
     Bytes(usize),
+    /// A body with this content type (or none).
+    Typed(Option<&'static str>, &'static str),
+    /// A JSON body, or none, with these extra headers.
+    Headers(Option<Value>, &'static [(&'static str, &'static str)]),
 }
 
 struct Case {
@@ -142,8 +146,8 @@ fn cases(valid_id: i64) -> Vec<Case> {
             "malformed range",
             sweep_with(|v| v["vary"] = json!({"frequency_hz": {"start": "nine"}})),
             422,
-            "vary.frequency_hz",
-            "did not match",
+            "vary.frequency_hz.start",
+            "invalid type: string \"nine\", expected f64",
         ),
         post(
             "too many points",
@@ -349,6 +353,145 @@ fn cases(valid_id: i64) -> Vec<Case> {
             "x",
             "not a numeric varied parameter",
         ),
+        post(
+            "a body declared as text",
+            Body::Typed(Some("text/plain"), "{\"name\": \"x\"}"),
+            415,
+            "content-type",
+            "application/json",
+        ),
+        post(
+            "a form post",
+            Body::Typed(Some("application/x-www-form-urlencoded"), "name=x"),
+            415,
+            "content-type",
+            "application/json",
+        ),
+        post(
+            "a body without a content type",
+            Body::Typed(None, "{\"name\": \"x\"}"),
+            415,
+            "content-type",
+            "application/json",
+        ),
+        post(
+            "a submission from another origin",
+            Body::Headers(
+                Some(json!({"name": "x", "vary": {"frequency_hz": [10.0]}})),
+                &[("origin", "http://evil.example")],
+            ),
+            403,
+            "origin",
+            "only pages of this service",
+        ),
+        Case {
+            what: "a cancel from another origin",
+            method: "POST",
+            path: format!("/api/sweeps/{valid_id}/cancel"),
+            body: Some(Body::Headers(None, &[("origin", "null")])),
+            status: 403,
+            field: "origin",
+            message: "refused",
+        },
+        Case {
+            what: "a delete from another origin",
+            method: "DELETE",
+            path: format!("/api/sweeps/{valid_id}"),
+            body: Some(Body::Headers(None, &[("origin", "http://localhost:3000")])),
+            status: 403,
+            field: "origin",
+            message: "refused",
+        },
+        Case {
+            what: "a rebound host name",
+            method: "GET",
+            path: "/api/sweeps".into(),
+            body: Some(Body::Headers(None, &[("host", "rebound.example:8080")])),
+            status: 403,
+            field: "host",
+            message: "--allowed-hosts",
+        },
+        post(
+            "a range with both count and step",
+            sweep_with(|v| {
+                v["vary"] =
+                    json!({"frequency_hz": {"start": 9, "stop": 10, "count": 3, "step": 0.5}})
+            }),
+            422,
+            "vary.frequency_hz",
+            "not both; the accepted forms are a list [v1, v2, …], a range",
+        ),
+        post(
+            "a misspelt range key",
+            sweep_with(|v| {
+                v["vary"] = json!({"frequency_hz": {"start": 9, "stop": 10, "cout": 3}})
+            }),
+            422,
+            "vary.frequency_hz",
+            "unknown key 'cout'; the accepted forms are",
+        ),
+        post(
+            "a negative count",
+            sweep_with(|v| {
+                v["vary"] = json!({"frequency_hz": {"start": 9, "stop": 10, "count": -3}})
+            }),
+            422,
+            "vary.frequency_hz.count",
+            "-3 is negative",
+        ),
+        post(
+            "too many tags",
+            sweep_with(|v| v["tags"] = json!((0..33).map(|i| format!("t{i}")).collect::<Vec<_>>())),
+            422,
+            "tags",
+            "at most 32",
+        ),
+        post(
+            "a seed JavaScript cannot read exactly",
+            sweep_with(|v| v["seed"] = json!(9_007_199_254_740_992u64)),
+            422,
+            "seed",
+            "at most 2^53 − 1",
+        ),
+        post(
+            "a point that would run for hours",
+            sweep_with(|v| {
+                v["overrides"] =
+                    json!({"steps_per_cycle": 100_000, "min_cycles": 1000, "max_cycles": 1000})
+            }),
+            422,
+            "overrides.steps_per_cycle",
+            "the server's ceiling is 20 times",
+        ),
+        post(
+            "a varied mesh beyond the work ceiling",
+            // 200 elements and 1000 steps a cycle: 23 times the seed point, mostly the mesh.
+            sweep_with(|v| v["vary"] = json!({"elements": [12, 200], "steps_per_cycle": [1000]})),
+            422,
+            "vary.elements",
+            "ceiling",
+        ),
+        get(
+            "a plot weight below zero",
+            format!("/api/sweeps/{valid_id}/plot.svg?weight_g=-1e308"),
+            400,
+            "weight_g",
+            "positive mass",
+        ),
+        get(
+            "a margin map of a one-parameter sweep",
+            format!("/api/sweeps/{valid_id}/margin.svg"),
+            400,
+            "y",
+            "two different numeric varied parameters",
+        ),
+        get(
+            "a plot series that is not varied",
+            format!("/api/sweeps/{valid_id}/plot.svg?series=rigid_wing"),
+            400,
+            "series",
+            "not a varied parameter",
+        ),
         Case {
             what: "wrong method",
             method: "DELETE",
@@ -388,6 +531,20 @@ async fn malformed_requests_get_clear_errors() {
                 Some(Body::Bytes(n)) => request
                     .header("content-type", "application/json")
                     .body(format!("{{\"name\": \"{}\"}}", "x".repeat(n))),
+                Some(Body::Typed(content_type, text)) => match content_type {
+                    Some(t) => request.header("content-type", t).body(text),
+                    None => request.body(text),
+                },
+                Some(Body::Headers(json, headers)) => {
+                    let mut r = match json {
+                        Some(v) => request.json(&v),
+                        None => request,
+                    };
+                    for (k, v) in headers {
+                        r = r.header(*k, *v);
+                    }
+                    r
+                }
                 None => request,
             };
             let r = request.send().await.expect("request");
@@ -404,9 +561,10 @@ async fn malformed_requests_get_clear_errors() {
             );
             assert_eq!(body["error"]["status"], case.status, "{what}");
         }
-        // Nothing invalid reached the store: only the valid sweep exists.
+        // Nothing invalid reached the store: only the valid sweep exists, as it was.
         let (_, list) = server.get("/api/sweeps").await;
         assert_eq!(list["sweeps"].as_array().map(Vec::len), Some(1), "{list}");
+        assert_ne!(list["sweeps"][0]["status"], "cancelled", "{list}");
         server.stop().await;
     }
 }

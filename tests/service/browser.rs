@@ -1,0 +1,75 @@
+//! The web page in a real browser: Debian's chromium, driven by playwright-core
+//! (tests/browser/check.mjs), against a server this test starts with a small sweep still running.
+//! The script checks each view (list, detail with live progress, sorting, plots, feasibility,
+//! the form's errors, cancel, keyboard reach, the first-load budget, no console errors) and saves
+//! screenshots at 1280×800 and 390×844 under target/screenshots/.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use crate::common::{databases, frequency_sweep, start};
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// Chromium's path when the browser, Node and playwright-core are all here; None (skip) when one
+/// is missing outside CI. In CI a missing piece fails the test: .ci/run installs them.
+fn browser() -> Option<PathBuf> {
+    let chromium =
+        PathBuf::from(std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into()));
+    let node = std::process::Command::new("node")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let playwright = Path::new(ROOT).join("tests/browser/node_modules/playwright-core");
+    let missing: Vec<&str> = [
+        (!chromium.exists()).then_some("chromium (apt-get install chromium chromium-driver)"),
+        (!node).then_some("node (apt-get install nodejs)"),
+        (!playwright.exists()).then_some("playwright-core (cd tests/browser && npm ci)"),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if missing.is_empty() {
+        return Some(chromium);
+    }
+    let message = format!("the browser test needs {}", missing.join(", "));
+    assert!(std::env::var("CI").is_err(), "{message}");
+    eprintln!("skipped: {message}");
+    None
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_works_in_a_real_browser() {
+    let Some(chromium) = browser() else {
+        return;
+    };
+    let db = databases("browser").await.remove(0);
+    let server = start(&db.url, |_| {}).await;
+    let id = server
+        .submit(&frequency_sweep("hover test", &[12.0, 13.0, 14.0, 15.0]))
+        .await;
+    let screenshots = Path::new(ROOT).join("target/screenshots");
+    let base = server.base.clone();
+    let run = tokio::task::spawn_blocking(move || {
+        std::process::Command::new("node")
+            .arg(Path::new(ROOT).join("tests/browser/check.mjs"))
+            .env("FLAPSWEEP_URL", base)
+            .env("FLAPSWEEP_SWEEP_ID", id.to_string())
+            .env("SCREENSHOT_DIR", screenshots)
+            .env("CHROMIUM", chromium)
+            .output()
+    });
+    let out = tokio::time::timeout(Duration::from_secs(600), run)
+        .await
+        .expect("the browser checks finish within 10 minutes")
+        .expect("join")
+        .expect("node runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    eprintln!("{stdout}");
+    assert!(
+        out.status.success(),
+        "browser checks failed:\n{stdout}\n{stderr}"
+    );
+    server.stop().await;
+}
