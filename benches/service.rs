@@ -2,7 +2,9 @@
 //! PostgreSQL when FLAPSWEEP_TEST_POSTGRES_URL is set):
 //! - overhead: points per second through submit → claim → store → done, with an evaluator that
 //!   costs nothing (used only here), so only the queue, the store and the HTTP layer are timed;
-//! - the real solver: seed-vehicle design points per minute at full numerics.
+//! - the real solver: seed-vehicle design points per minute at full numerics;
+//! - browsing a 10 000-point sweep: a page of results and each plot, as the web page asks for
+//!   them (each must answer within 1 s).
 //!
 //! A whole sweep is the unit, seconds long, so this is a plain timing harness rather than
 //! criterion's many-sample loop. `cargo bench --bench service`.
@@ -34,13 +36,31 @@ impl Evaluator for ZeroCost {
     }
 }
 
-/// Runs one sweep through a fresh server and returns its wall time from submission to completion.
-async fn sweep_time(
-    database: &str,
-    evaluator: Arc<dyn Evaluator>,
-    workers: usize,
-    body: Value,
-) -> Duration {
+/// Returns a fixed result at once whose thrust grows with frequency and aspect ratio, so that a
+/// two-parameter sweep has a feasibility boundary to draw.
+struct ZeroCostGrid;
+
+impl Evaluator for ZeroCostGrid {
+    fn evaluate(&self, design: &Design, _: &AtomicBool) -> Result<ResultRecord, VehicleError> {
+        Ok(ResultRecord {
+            solver_version: solver_version(),
+            mean_thrust_gf: design.frequency_hz * design.aspect_ratio / 4.12,
+            mean_roll_nmm: 0.1 * design.aspect_ratio,
+            vehicle_mass_g: 23.0,
+            periodic: true,
+            ..ResultRecord::default()
+        })
+    }
+}
+
+/// A running server and its base URL.
+struct Running {
+    base: String,
+    stop: tokio::sync::oneshot::Sender<()>,
+    task: tokio::task::JoinHandle<Result<(), service::ServiceError>>,
+}
+
+async fn serve(database: &str, evaluator: Arc<dyn Evaluator>, workers: usize) -> Running {
     let config = ServerConfig {
         bind: "127.0.0.1:0".into(),
         database: database.into(),
@@ -50,8 +70,8 @@ async fn sweep_time(
         ..ServerConfig::default()
     };
     let (addr_tx, addr_rx) = tokio::sync::oneshot::channel();
-    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-    let server = tokio::spawn(service::run(
+    let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let task = tokio::spawn(service::run(
         config,
         evaluator,
         move |a| {
@@ -62,11 +82,14 @@ async fn sweep_time(
         },
     ));
     let base = format!("http://{}", addr_rx.await.expect("server starts"));
-    let client = reqwest::Client::new();
-    let start = Instant::now();
+    Running { base, stop, task }
+}
+
+/// Submits `body` and waits until the sweep is completed; its id.
+async fn run_sweep(client: &reqwest::Client, base: &str, body: &Value) -> i64 {
     let created: Value = client
         .post(format!("{base}/api/sweeps"))
-        .json(&body)
+        .json(body)
         .send()
         .await
         .expect("submit")
@@ -85,13 +108,74 @@ async fn sweep_time(
             .expect("json");
         if v["status"] == "completed" {
             assert_eq!(v["counts"]["failed"], 0, "{v}");
-            break;
+            return id;
         }
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
+}
+
+/// A 100 × 100 sweep of frequency and aspect ratio (zero-cost points), then the requests the web
+/// page makes while browsing it: median of 5 of each.
+async fn browse_big_sweep(database: &str) {
+    let server = serve(database, Arc::new(ZeroCostGrid), 1).await;
+    let client = reqwest::Client::new();
+    let body = json!({"name": "big", "vary": {
+        "frequency_hz": {"start": 9, "stop": 14, "count": 100},
+        "aspect_ratio": {"start": 3.5, "stop": 5, "count": 100}}});
+    let id = run_sweep(&client, &server.base, &body).await;
+    let sweep = format!("{}/api/sweeps/{id}", server.base);
+    for (what, path) in [
+        (
+            "results page (50 rows, sorted, filtered)",
+            "results?limit=50&offset=200&sort=mean_thrust_gf&order=desc&filter=aspect_ratio:ge:4",
+        ),
+        ("CSV of all rows", "results?format=csv&limit=100000"),
+        ("feasibility", "feasibility?weight_g=12"),
+        ("plot.svg (100 lines)", "plot.svg?weight_g=12"),
+        (
+            "plot.svg, series and filter",
+            "plot.svg?series=aspect_ratio&filter=aspect_ratio:le:3.6",
+        ),
+        ("margin.svg", "margin.svg?weight_g=12"),
+        ("moments.svg", "moments.svg?x=aspect_ratio"),
+    ] {
+        let mut times = Vec::new();
+        let mut bytes = 0;
+        for _ in 0..5 {
+            let start = Instant::now();
+            let r = client
+                .get(format!("{sweep}/{path}"))
+                .send()
+                .await
+                .expect("GET");
+            assert_eq!(r.status().as_u16(), 200, "{path}");
+            bytes = r.bytes().await.expect("body").len();
+            times.push(start.elapsed().as_secs_f64());
+        }
+        println!(
+            "10 000-point sweep, {what}: median of 5: {:.0} ms ({} kB)",
+            1e3 * median(times),
+            bytes / 1000
+        );
+    }
+    let _ = server.stop.send(());
+    server.task.await.expect("task").expect("server");
+}
+
+/// Runs one sweep through a fresh server and returns its wall time from submission to completion.
+async fn sweep_time(
+    database: &str,
+    evaluator: Arc<dyn Evaluator>,
+    workers: usize,
+    body: Value,
+) -> Duration {
+    let server = serve(database, evaluator, workers).await;
+    let client = reqwest::Client::new();
+    let start = Instant::now();
+    run_sweep(&client, &server.base, &body).await;
     let elapsed = start.elapsed();
-    let _ = stop_tx.send(());
-    server.await.expect("task").expect("server");
+    let _ = server.stop.send(());
+    server.task.await.expect("task").expect("server");
     elapsed
 }
 
@@ -140,6 +224,7 @@ async fn main() {
             rates.iter().map(|r| r.round()).collect::<Vec<_>>()
         );
     }
+    browse_big_sweep(&format!("sqlite://{}", dir.path().join("big.db").display())).await;
     // The real solver: four seed-vehicle points around hover, full numerics.
     for workers in [1, 2] {
         let database = format!(
