@@ -28,8 +28,8 @@ pub enum ResultsError {
         /// The accepted operators, as the message lists them.
         choices: String,
     },
-    /// A filter whose VALUE is not a finite number.
-    #[error("'{0}' is not a finite number")]
+    /// A filter whose VALUE is not a finite number (or, with `eq` and `ne`, a name or a boolean).
+    #[error("'{0}' is not a finite number (names and true/false take eq or ne)")]
     FilterValue(String),
     /// A filter or sort names neither a varied parameter of the sweep nor an output.
     #[error("'{name}' is not {known}")]
@@ -139,6 +139,15 @@ impl FilterOp {
     }
 }
 
+/// What a filter compares with.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FilterValue {
+    /// A finite number (`true` and `false` are 1 and 0, as booleans compare).
+    Number(f64),
+    /// A name, for a parameter varied by names (`vein_layout:eq:none`); `eq` and `ne` only.
+    Text(String),
+}
+
 /// A filter `name:op:value` on a parameter or an output.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Filter {
@@ -146,8 +155,8 @@ pub struct Filter {
     pub name: String,
     /// The comparison of the point's value with `value`.
     pub op: FilterOp,
-    /// The finite number compared with.
-    pub value: f64,
+    /// What the point's value is compared with.
+    pub value: FilterValue,
 }
 
 impl Filter {
@@ -161,11 +170,23 @@ impl Filter {
             op: op.to_string(),
             choices: wire::choices(wire::names::<FilterOp>()),
         })?;
-        let value = value
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| ResultsError::FilterValue(value.to_string()))?;
+        let number = match *value {
+            "true" => Some(1.0),
+            "false" => Some(0.0),
+            v => v.parse::<f64>().ok().filter(|v| v.is_finite()),
+        };
+        let named = !value.is_empty()
+            && value.parse::<f64>().is_err()
+            && value
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        let value = match number {
+            Some(x) => FilterValue::Number(x),
+            None if named && matches!(op, FilterOp::Eq | FilterOp::Ne) => {
+                FilterValue::Text(value.to_string())
+            }
+            None => return Err(ResultsError::FilterValue(value.to_string())),
+        };
         Ok(Self {
             name: name.to_string(),
             op,
@@ -181,9 +202,17 @@ impl Filter {
             .collect()
     }
 
-    /// Points without the value (not done yet, or a text parameter) never pass.
-    fn keeps(&self, x: Option<f64>) -> bool {
-        x.is_some_and(|x| self.op.holds(x, self.value))
+    /// Points without the value (not done yet, or a value of the other kind) never pass.
+    fn keeps(&self, p: &PointRecord) -> bool {
+        match &self.value {
+            FilterValue::Number(v) => {
+                field_value(p, &self.name).is_some_and(|x| self.op.holds(x, *v))
+            }
+            FilterValue::Text(t) => {
+                let text = p.params.get(&self.name).and_then(Value::as_str);
+                text.is_some_and(|x| (x == t) == (self.op == FilterOp::Eq))
+            }
+        }
     }
 }
 
@@ -276,7 +305,7 @@ pub fn select(
         points.retain(|p| p.status == status);
     }
     for f in &selection.filters {
-        points.retain(|p| f.keeps(field_value(p, &f.name)));
+        points.retain(|p| f.keeps(p));
     }
     let descending = selection.order == Order::Desc;
     match selection.sort.as_deref() {
@@ -426,8 +455,22 @@ pub(crate) mod tests {
             Ok(Filter {
                 name: "frequency_hz".into(),
                 op: FilterOp::Ge,
-                value: 10.0
+                value: FilterValue::Number(10.0)
             })
+        );
+        assert_eq!(
+            Filter::parse("vein_layout:ne:three_region").map(|f| f.value),
+            Ok(FilterValue::Text("three_region".into()))
+        );
+        assert_eq!(
+            Filter::parse("rigid_wing:eq:true").map(|f| f.value),
+            Ok(FilterValue::Number(1.0))
+        );
+        assert_eq!(
+            Filter::parse("vein_layout:gt:none")
+                .unwrap_err()
+                .to_string(),
+            "'none' is not a finite number (names and true/false take eq or ne)"
         );
         assert_eq!(Filter::parse_list(",,").map(|f| f.len()), Ok(0));
         let e = Filter::parse("frequency_hz>10").unwrap_err();
@@ -439,7 +482,7 @@ pub(crate) mod tests {
         );
         assert_eq!(
             Filter::parse("a:eq:nan").unwrap_err().to_string(),
-            "'nan' is not a finite number"
+            "'nan' is not a finite number (names and true/false take eq or ne)"
         );
     }
 
@@ -461,8 +504,36 @@ pub(crate) mod tests {
             &selection("mean_thrust_gf:gt:9", None, Order::Asc),
         );
         assert_eq!(indices(&s.expect("select")), [1, 3]);
-        let s = select(all, &selection("mean_thrust_gf:ne:0", None, Order::Asc));
+        let s = select(
+            all.clone(),
+            &selection("mean_thrust_gf:ne:0", None, Order::Asc),
+        );
         assert_eq!(indices(&s.expect("select")), [0, 1, 3]);
+        let s = select(
+            all.clone(),
+            &selection("rigid_wing:eq:true", None, Order::Asc),
+        );
+        assert_eq!(indices(&s.expect("select")), [1, 3]);
+        // Names compare by equality; a name never equals a number.
+        let mut named = all;
+        for (p, layout) in named
+            .iter_mut()
+            .zip(["none", "three_region", "none", "radial"])
+        {
+            p.params.insert("vein_layout".into(), Value::from(layout));
+        }
+        let s = select(
+            named.clone(),
+            &selection("vein_layout:eq:none", None, Order::Asc),
+        );
+        assert_eq!(indices(&s.expect("select")), [0, 2]);
+        let s = select(
+            named.clone(),
+            &selection("vein_layout:ne:none", None, Order::Asc),
+        );
+        assert_eq!(indices(&s.expect("select")), [1, 3]);
+        let s = select(named, &selection("frequency_hz:eq:none", None, Order::Asc));
+        assert_eq!(indices(&s.expect("select")), Vec::<i64>::new());
     }
 
     #[test]

@@ -356,7 +356,10 @@ pub fn expand(
         let design = base.with_overrides(&overrides).map_err(|e| {
             let at = Value::Object(overrides.clone());
             let e = SweepError::from_design("vary", e);
-            SweepError::new(e.field, format!("{} (at {at})", e.message))
+            SweepError::new(
+                listed_at(request, &params, e.field),
+                format!("{} (at {at})", e.message),
+            )
         })?;
         let hash = point_hash(&design);
         if seen.insert(hash.clone()) {
@@ -368,6 +371,22 @@ pub fn expand(
         }
     }
     Ok(points)
+}
+
+/// `vary.NAME[i]` when the field at fault is a listed parameter (its value is the list's i-th),
+/// so that a client can point at the value; else `field` as it is.
+fn listed_at(request: &SweepRequest, params: &BTreeMap<String, Value>, field: String) -> String {
+    let Some(name) = field.strip_prefix("vary.") else {
+        return field;
+    };
+    let index = match (request.vary.get(name), params.get(name)) {
+        (Some(Levels::List(list)), Some(v)) => list.iter().position(|x| x == v),
+        _ => None,
+    };
+    match index {
+        Some(i) => format!("{field}[{i}]"),
+        None => field,
+    }
 }
 
 fn too_many(max_points: usize, what: &str) -> SweepError {
@@ -584,8 +603,20 @@ mod tests {
                 "vary.wing_colour",
             ),
             (
-                serde_json::json!({"name": "t", "vary": {"frequency_hz": [-1.0]}}),
+                serde_json::json!({"name": "t", "vary": {"frequency_hz": [10.0, -1.0]}}),
+                "vary.frequency_hz[1]",
+            ),
+            (
+                serde_json::json!({"name": "t", "vary": {"frequency_hz": [10.0, "x"]}}),
+                "vary.frequency_hz[1]",
+            ),
+            (
+                serde_json::json!({"name": "t", "vary": {"frequency_hz": {"start": -2, "stop": 1, "count": 2}}}),
                 "vary.frequency_hz",
+            ),
+            (
+                serde_json::json!({"name": "t", "overrides": {"elements": "many"}}),
+                "overrides.elements",
             ),
             (
                 serde_json::json!({"name": "t", "overrides": {"aspect_ratio": 0}}),

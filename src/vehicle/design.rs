@@ -252,14 +252,34 @@ impl Design {
             };
             *slot = v.clone();
         }
-        let design: Design = serde_json::from_value(value).map_err(|e| {
-            VehicleError::Parse(format!(
-                "overrides {}: {e}",
-                serde_json::Value::Object(overrides.clone())
-            ))
-        })?;
+        let design: Design =
+            serde_json::from_value(value).map_err(|e| self.mistyped(overrides, e))?;
         design.validate()?;
         Ok(design)
+    }
+
+    /// The override whose value is not of its field's type, found by applying each alone.
+    fn mistyped(
+        &self,
+        overrides: &serde_json::Map<String, serde_json::Value>,
+        error: serde_json::Error,
+    ) -> VehicleError {
+        let base = serde_json::to_value(self).unwrap_or_default();
+        for (name, v) in overrides {
+            let mut one = base.clone();
+            one[name.as_str()] = v.clone();
+            if let Err(e) = serde_json::from_value::<Design>(one) {
+                return VehicleError::Field {
+                    field: name.clone(),
+                    value: v.to_string(),
+                    allowed: format!("a value of the field's type ({e})"),
+                };
+            }
+        }
+        VehicleError::Parse(format!(
+            "overrides {}: {error}",
+            serde_json::Value::Object(overrides.clone())
+        ))
     }
 
     /// Parses `name=value` (value as JSON, else as a string) into an override.

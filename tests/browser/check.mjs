@@ -21,13 +21,15 @@ const SIZES = [[1280, 800], [390, 844]];
 const VIEWS = ['list', 'detail', 'point', 'form', 'form-error'];
 const CHEAP = { elements: 4, aero_stations: 10, steps_per_cycle: 300, min_cycles: 2, max_cycles: 2 };
 const FINISH_MS = 90_000;
+/** How long the page may take to show what a request answered (a loaded CI machine is slow). */
+const UI_MS = 30_000;
 const CHECK_MS = 150_000;
 const MAX_FIRST_LOAD = 200 * 1024;
 const INTERACTIVE = 'a[href], button, input, select, textarea, summary, [tabindex]:not([tabindex="-1"])';
 
 if (!BASE || !/^\d+$/.test(SWEEP_ID)) {
-  console.error('check.mjs needs FLAPSWEEP_URL (http://HOST:PORT) and FLAPSWEEP_SWEEP_ID (a sweep id)');
-  process.exit(2);
+  console.log('FAIL setup: check.mjs needs FLAPSWEEP_URL (http://HOST:PORT) and FLAPSWEEP_SWEEP_ID (a sweep id)');
+  process.exit(1);
 }
 
 let passed = 0;
@@ -54,7 +56,7 @@ async function main() {
   await check(4, 'clicking the thrust header sorts the results ascending, then descending', sortByThrust);
   await check(5, 'the plot has one circle per done point', plotCircles);
   await check(6, 'the feasibility panel shows the API thresholds at 23.2 g', thresholds);
-  const hash = await check('11a', 'detail and point screenshots; the point links back to its sweep', detailAndPointShots);
+  const hash = await check(12, 'the point view opens from the results and links back to its sweep', detailAndPointShots);
   await check(7, 'Cancel (confirmed) cancels a running sweep; Delete removes it', cancelAndDelete);
   await check(8, 'Tab reaches every control of each view, and each has an accessible name', () => tabEverywhere(hash));
   await check(10, 'no console errors, page errors or CSP violations', noProblems);
@@ -153,9 +155,13 @@ async function firstLoadSize() {
 async function listGoesLive() {
   await page.goto(`${BASE}/`);
   const row = page.locator(`#sweeps tr[data-sweep-id="${SWEEP_ID}"]`);
-  await row.waitFor({ timeout: 15_000 });
+  await row.waitFor({ timeout: UI_MS }).catch(() => {
+    throw new Error(`sweep ${SWEEP_ID} is not listed on / after ${UI_MS / 1000} s`);
+  });
   await markDocument();
   const first = await row.locator('[data-status]').getAttribute('data-status');
+  // Live means watched: a sweep that was over before the page saw it proves nothing.
+  assert(first !== 'completed', `sweep ${SWEEP_ID} was already completed when the list opened; give it longer points`);
   await page.waitForFunction((id) => document.querySelector(`#sweeps tr[data-sweep-id="${id}"] [data-status]`)
     ?.dataset.status === 'completed', SWEEP_ID, { timeout: FINISH_MS, polling: 250 });
   await assertSameDocument('waiting for the sweep to complete');
@@ -185,7 +191,7 @@ async function submitForm() {
   assert(bad.status() === 422 || bad.status() === 400, `count 0 was answered ${bad.status()}, not 422`);
   assert(error.field.startsWith('vary.frequency_hz'), `the API named field ${error.field}, not vary.frequency_hz…`);
   const control = error.field === 'vary.frequency_hz.count' ? '#vary-0-count' : '#vary-0-field';
-  await page.waitForFunction((sel) => document.querySelector(sel)?.getAttribute('aria-invalid') === 'true', control, { timeout: 5000 });
+  await page.waitForFunction((sel) => document.querySelector(sel)?.getAttribute('aria-invalid') === 'true', control, { timeout: UI_MS });
   const shown = await page.evaluate((sel) => {
     const el = document.querySelector(sel);
     const notes = (el.getAttribute('aria-describedby') ?? '').split(/\s+/).map((id) => document.getElementById(id))
@@ -215,7 +221,7 @@ async function submitForm() {
   ]);
   assert(good.status() === 201, `the fixed form was answered ${good.status()}: ${await good.text()}`);
   const { id } = await good.json();
-  await page.waitForURL(`${BASE}/sweeps/${id}`, { timeout: 10_000 });
+  await page.waitForURL(`${BASE}/sweeps/${id}`, { timeout: UI_MS });
   await assertSameDocument('submitting');
   return `sweep ${id}`;
 }
@@ -223,11 +229,13 @@ async function submitForm() {
 // 3
 async function newSweepFinishes(created) {
   await page.locator('#progress-text').waitFor();
+  const first = (await page.locator('#progress-text').textContent()).trim();
+  assert(first !== '100 %', `sweep ${created} was at 100 % when its page opened: nothing was watched live`);
   await page.waitForFunction(() => document.getElementById('progress-text')?.textContent.trim() === '100 %'
     && document.querySelector('#sweep-status [data-status]')?.dataset.status === 'completed', null,
   { timeout: FINISH_MS, polling: 250 });
   await assertSameDocument(`following ${created}`);
-  return created;
+  return `${created}, first seen at ${first}`;
 }
 
 /** Waits for the results table to be loaded (not busy) with at least minRows rows. */
@@ -235,7 +243,7 @@ async function resultsReady(minRows = 0) {
   await page.waitForFunction((n) => {
     const table = document.getElementById('results');
     return table?.getAttribute('aria-busy') === 'false' && table.tBodies[0].rows.length >= n;
-  }, minRows, { timeout: 20_000 });
+  }, minRows, { timeout: UI_MS });
 }
 
 async function thrustValues() {
@@ -251,7 +259,7 @@ async function sortByThrust() {
   for (const [order, ok] of [['ascending', (a, b) => a <= b], ['descending', (a, b) => a >= b]]) {
     await header.locator('button').click();
     await page.waitForFunction((o) => document.querySelector('#results th[data-column="mean_thrust_gf"]')
-      ?.getAttribute('aria-sort') === o, order, { timeout: 5000 });
+      ?.getAttribute('aria-sort') === o, order, { timeout: UI_MS });
     await resultsReady();
     const values = await thrustValues();
     assert(values.length >= 2, `only ${values.length} thrust values in the table`);
@@ -266,7 +274,7 @@ async function plotCircles() {
   await page.waitForFunction(() => {
     const img = document.getElementById('plot');
     return img && !img.hidden && img.complete && img.naturalWidth > 0;
-  }, null, { timeout: 20_000 });
+  }, null, { timeout: UI_MS });
   const circles = await plot.evaluate(async (img) => {
     const svg = await (await fetch(img.src)).text();
     return (svg.match(/<circle\b/g) ?? []).length;
@@ -283,7 +291,7 @@ async function thresholds() {
   const report = await api(`/api/sweeps/${SWEEP_ID}/feasibility?weight_g=23.2`);
   assert(report.thresholds.length > 0, `the API reports no threshold for sweep ${SWEEP_ID} at 23.2 g, so there is nothing to compare`);
   await page.waitForFunction((n) => document.querySelectorAll('#feasibility .threshold').length === n,
-    report.thresholds.length, { timeout: 20_000 });
+    report.thresholds.length, { timeout: UI_MS });
   const shown = await page.$$eval('#feasibility .threshold', (els) => els.map((el) => ({
     parameter: el.dataset.parameter, value: Number(el.dataset.value), text: el.textContent,
   })));
@@ -297,18 +305,18 @@ async function thresholds() {
   return shown.map((s) => s.text.split(' at ')[0]).join('; ');
 }
 
-// 11a
+// 12 (and the detail and point screenshots)
 async function detailAndPointShots() {
   await page.waitForFunction(() => [...document.querySelectorAll('img.plot')]
-    .every((img) => img.hidden || (img.complete && img.naturalWidth > 0)), null, { timeout: 20_000 });
+    .every((img) => img.hidden || (img.complete && img.naturalWidth > 0)), null, { timeout: UI_MS });
   await shots('detail');
   const link = page.locator('#results tbody a[href^="/points/"]').first();
   const href = await link.getAttribute('href');
   await link.click();
   await page.waitForURL(`${BASE}${href}`);
-  await page.locator('#design').waitFor({ timeout: 15_000 });
+  await page.locator('#design').waitFor({ timeout: UI_MS });
   await page.waitForFunction(() => [...document.querySelectorAll('img.plot')]
-    .every((img) => img.complete), null, { timeout: 20_000 });
+    .every((img) => img.complete), null, { timeout: UI_MS });
   const back = await page.locator('.crumbs a').getAttribute('href');
   assert(back === `/sweeps/${SWEEP_ID}`, `the point's back link goes to ${back}`);
   await shots('point');
@@ -334,15 +342,15 @@ async function cancelAndDelete() {
   const { id } = created.body;
   await page.goto(`${BASE}/sweeps/${id}`);
   const cancel = page.locator('#cancel');
-  await cancel.waitFor({ timeout: 10_000 });
+  await cancel.waitFor({ timeout: UI_MS });
   page.once('dialog', (d) => d.accept());
   await cancel.click();
   await page.waitForFunction(() => document.querySelector('#sweep-status [data-status]')?.dataset.status === 'cancelled',
-    null, { timeout: 20_000 });
+    null, { timeout: UI_MS });
   assert(await cancel.isHidden(), 'Cancel is still shown on a cancelled sweep');
   page.once('dialog', (d) => d.accept());
   await page.click('#delete');
-  await page.waitForURL(`${BASE}/`, { timeout: 10_000 });
+  await page.waitForURL(`${BASE}/`, { timeout: UI_MS });
   await page.locator('#sweeps tbody tr').first().waitFor();
   assert(await page.locator(`#sweeps tr[data-sweep-id="${id}"]`).count() === 0, `sweep ${id} is still listed after Delete`);
   return `sweep ${id}`;
@@ -359,7 +367,7 @@ async function tabEverywhere(hash) {
   const counts = [];
   for (const [view, path, ready] of views) {
     await page.goto(`${BASE}${path}`);
-    await page.locator(ready).first().waitFor({ timeout: 20_000 });
+    await page.locator(ready).first().waitFor({ timeout: UI_MS });
     if (view === 'detail') await resultsReady(1);
     const controls = await page.evaluate((selector) => {
       const nameOf = (el) => {

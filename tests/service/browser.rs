@@ -7,7 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use crate::common::{databases, frequency_sweep, start};
+use serde_json::json;
+
+use crate::common::{databases, start};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -45,8 +47,11 @@ async fn the_page_works_in_a_real_browser() {
     };
     let db = databases("browser").await.remove(0);
     let server = start(&db.url, |_| {}).await;
+    // The paper's numerics, so the sweep takes several seconds and is still running when the
+    // page first shows it, and the form's sweep queues behind it.
     let id = server
-        .submit(&frequency_sweep("hover test", &[12.0, 13.0, 14.0, 15.0]))
+        .submit(&json!({"name": "hover test", "base": "seed",
+                        "vary": {"frequency_hz": [12.0, 13.0, 14.0, 15.0]}}))
         .await;
     let screenshots = Path::new(ROOT).join("target/screenshots");
     let base = server.base.clone();

@@ -105,10 +105,17 @@ fn cases(valid_id: i64) -> Vec<Case> {
         ),
         post(
             "out-of-range value",
-            sweep_with(|v| v["vary"] = json!({"frequency_hz": [-5.0]})),
+            sweep_with(|v| v["vary"] = json!({"frequency_hz": [12.0, -5.0]})),
             422,
-            "vary.frequency_hz",
+            "vary.frequency_hz[1]",
             "frequency_hz = -5",
+        ),
+        post(
+            "a name in a numeric list",
+            sweep_with(|v| v["vary"] = json!({"frequency_hz": [12.0, "fast"]})),
+            422,
+            "vary.frequency_hz[1]",
+            "frequency_hz = \"fast\": must be a value of the field's type",
         ),
         post(
             "non-finite value",
