@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use serde_json::json;
 
-use crate::common::{databases, start};
+use crate::common::{cheap, databases, start};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -53,6 +53,14 @@ async fn the_page_works_in_a_real_browser() {
         .submit(&json!({"name": "hover test", "base": "seed",
                         "vary": {"frequency_hz": [12.0, 13.0, 14.0, 15.0]}}))
         .await;
+    // Two parameters for the margin map: thrust crosses 23.2 g between 13 and 14 Hz.
+    let map = server
+        .submit(
+            &json!({"name": "hover map", "base": "seed", "overrides": cheap(),
+                        "vary": {"frequency_hz": [12.0, 13.0, 14.0, 15.0],
+                                 "aspect_ratio": [3.8, 4.12, 4.4]}}),
+        )
+        .await;
     let screenshots = Path::new(ROOT).join("target/screenshots");
     let base = server.base.clone();
     let run = tokio::task::spawn_blocking(move || {
@@ -60,6 +68,7 @@ async fn the_page_works_in_a_real_browser() {
             .arg(Path::new(ROOT).join("tests/browser/check.mjs"))
             .env("FLAPSWEEP_URL", base)
             .env("FLAPSWEEP_SWEEP_ID", id.to_string())
+            .env("FLAPSWEEP_MAP_SWEEP_ID", map.to_string())
             .env("SCREENSHOT_DIR", screenshots)
             .env("CHROMIUM", chromium)
             .output()

@@ -472,8 +472,12 @@ fn cases(valid_id: i64) -> Vec<Case> {
         ),
         post(
             "a varied mesh beyond the work ceiling",
-            // 200 elements and 1000 steps a cycle: 23 times the seed point, mostly the mesh.
-            sweep_with(|v| v["vary"] = json!({"elements": [12, 200], "steps_per_cycle": [1000]})),
+            // 200 elements, 2000 steps a cycle, 10 cycles: 44 times the seed point, mostly the
+            // mesh.
+            sweep_with(|v| {
+                v["overrides"]["max_cycles"] = json!(10);
+                v["vary"] = json!({"elements": [12, 200], "steps_per_cycle": [2000]});
+            }),
             422,
             "vary.elements",
             "ceiling",
