@@ -134,6 +134,28 @@ pub fn render_section(title: &str, h: &SectionHistory) -> Result<String, String>
     Ok(svg)
 }
 
+/// The chart area of every line chart and map: a caption, margins, room for the axis labels.
+type Frame<'a, 'b> = ChartContext<
+    'a,
+    SVGBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+fn frame<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    title: &str,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<Frame<'a, 'b>, String> {
+    ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 20))
+        .margin(16)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| e.to_string())
+}
+
 /// Named (x, y) series as lines and marker series as dots, with a legend, axes fitted to the data
 /// (and to y = 0).
 fn lines(
@@ -147,13 +169,7 @@ fn lines(
     let all = || series.iter().chain(markers).flat_map(|(_, p)| p.iter());
     let (x0, x1) = bounds(all().map(|q| q.0));
     let (y0, y1) = bounds(all().map(|q| q.1).chain([0.0]));
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 20))
-        .margin(16)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| e.to_string())?;
+    let mut chart = frame(root, title, (x0, x1), (y0, y1))?;
     chart
         .configure_mesh()
         .x_desc(x_desc)
@@ -208,6 +224,12 @@ pub fn render_chart(
     Ok(svg)
 }
 
+/// A rectangle of a map, corner to corner, with its value: `((x0, y0), (x1, y1), value)`.
+pub type Cell = ((f64, f64), (f64, f64), f64);
+
+/// A straight piece of a line, end to end.
+pub type Segment = ((f64, f64), (f64, f64));
+
 /// A map of a value over two parameters: coloured cells (`((x0, y0), (x1, y1), value)`), red
 /// below zero and green above, the zero line drawn over them, the points marked, and a colour
 /// bar.
@@ -215,8 +237,8 @@ pub fn render_map(
     title: &str,
     x_desc: &str,
     y_desc: &str,
-    cells: &[((f64, f64), (f64, f64), f64)],
-    zero_line: &[((f64, f64), (f64, f64))],
+    cells: &[Cell],
+    zero_line: &[Segment],
     points: &[(f64, f64)],
 ) -> Result<String, String> {
     let mut svg = String::new();
@@ -227,13 +249,7 @@ pub fn render_map(
         let (x0, x1) = bounds(cells.iter().flat_map(|c| [c.0 .0, c.1 .0]));
         let (y0, y1) = bounds(cells.iter().flat_map(|c| [c.0 .1, c.1 .1]));
         let scale = cells.iter().fold(1e-12f64, |m, c| m.max(c.2.abs()));
-        let mut chart = ChartBuilder::on(&main)
-            .caption(title, ("sans-serif", 20))
-            .margin(16)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| e.to_string())?;
+        let mut chart = frame(&main, title, (x0, x1), (y0, y1))?;
         chart
             .configure_mesh()
             .disable_mesh()

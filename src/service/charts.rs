@@ -7,6 +7,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use serde_json::Value;
 
+use crate::plot::{Cell, Segment};
 use crate::service::results::{field_value, ResultsError};
 use crate::store::{PointRecord, OUTPUT_FIELDS};
 
@@ -127,9 +128,9 @@ pub struct MarginMap {
     pub weight_g: f64,
     /// One rectangle per finished point, reaching half way to its neighbours:
     /// `((x0, y0), (x1, y1), margin_gf)`.
-    pub cells: Vec<((f64, f64), (f64, f64), f64)>,
+    pub cells: Vec<Cell>,
     /// The zero-margin line, as segments interpolated linearly inside the grid's squares.
-    pub boundary: Vec<((f64, f64), (f64, f64))>,
+    pub boundary: Vec<Segment>,
     /// The finished points.
     pub points: Vec<(f64, f64)>,
 }
@@ -302,7 +303,7 @@ fn half_way(grid: &[f64], v: f64) -> (f64, f64) {
 /// The zero line through a grid square with corner values `[a, b, c, d]` at (x0, y0), (x1, y0),
 /// (x1, y1), (x0, y1): marching squares, linear along each edge; a saddle is resolved by the
 /// mean of the corners.
-fn zero_line([(x0, y0), (x1, y1)]: [(f64, f64); 2], v: [f64; 4]) -> Vec<((f64, f64), (f64, f64))> {
+fn zero_line([(x0, y0), (x1, y1)]: [(f64, f64); 2], v: [f64; 4]) -> Vec<Segment> {
     let corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
     let mut crossings = Vec::with_capacity(4);
     for k in 0..4 {

@@ -36,7 +36,7 @@ impl Hosts {
 
     fn allows(&self, host: &str) -> bool {
         let name = host_name(host).to_ascii_lowercase();
-        self.0.iter().any(|h| *h == name)
+        self.0.contains(&name)
     }
 }
 

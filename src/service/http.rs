@@ -502,14 +502,10 @@ pub(crate) async fn plot(
         query.series.as_deref(),
         query.weight_g,
     )?;
-    let title = format!("{}: {} against {}", sweep.name, chart.y, chart.x);
-    svg(crate::plot::render_chart(
-        &title,
-        &chart.x,
-        &chart.y,
-        &chart.series,
-        &chart.markers,
-    ))
+    chart_svg(
+        &format!("{}: {} against {}", sweep.name, chart.y, chart.x),
+        &chart,
+    )
 }
 
 /// The thrust margin (mean thrust − weight, gf) over two varied parameters as an SVG map, with
@@ -567,14 +563,10 @@ pub(crate) async fn moments_plot(
 ) -> ApiResult<Response> {
     let (sweep, points) = plotted_points(&state, &id, query.status, &query.filters).await?;
     let chart = charts::moments(sweep.id, &points, query.x.as_deref())?;
-    let title = format!("{}: control moments against {}", sweep.name, chart.x);
-    svg(crate::plot::render_chart(
-        &title,
-        &chart.x,
-        &chart.y,
-        &chart.series,
-        &chart.markers,
-    ))
+    chart_svg(
+        &format!("{}: control moments against {}", sweep.name, chart.x),
+        &chart,
+    )
 }
 
 /// The vehicle weight of the paper's hover test, g: the margin map's default.
@@ -591,6 +583,17 @@ async fn plotted_points(
     let points = state.store.points(sweep.id).await?;
     let selected = results::select(points, &plot_selection(status, filters))?;
     Ok((sweep, selected))
+}
+
+/// A chart as an SVG answer.
+fn chart_svg(title: &str, chart: &charts::Chart) -> ApiResult<Response> {
+    svg(crate::plot::render_chart(
+        title,
+        &chart.x,
+        &chart.y,
+        &chart.series,
+        &chart.markers,
+    ))
 }
 
 /// An SVG answer, or the 500 for a drawing failure.
