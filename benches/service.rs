@@ -125,6 +125,7 @@ async fn browse_big_sweep(database: &str) {
     let id = run_sweep(&client, &server.base, &body).await;
     let sweep = format!("{}/api/sweeps/{id}", server.base);
     for (what, path) in [
+        ("sweep list (the page polls it)", "/api/sweeps"),
         (
             "results page (50 rows, sorted, filtered)",
             "results?limit=50&offset=200&sort=mean_thrust_gf&order=desc&filter=aspect_ratio:ge:4",
@@ -144,7 +145,10 @@ async fn browse_big_sweep(database: &str) {
         for _ in 0..5 {
             let start = Instant::now();
             let r = client
-                .get(format!("{sweep}/{path}"))
+                .get(match path.strip_prefix('/') {
+                    Some(_) => format!("{}{path}", server.base),
+                    None => format!("{sweep}/{path}"),
+                })
                 .send()
                 .await
                 .expect("GET");

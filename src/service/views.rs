@@ -81,7 +81,9 @@ pub struct SweepView {
     pub status: SweepStatus,
     /// `full_factorial`, `one_at_a_time` or `latin_hypercube`.
     pub doe: String,
-    /// The Latin-hypercube seed (stored for every sweep, so the points can be regenerated).
+    /// The Latin-hypercube seed (stored for every sweep, so the points can be regenerated), at
+    /// most 2^53 − 1.
+    #[schema(minimum = 0, maximum = 9_007_199_254_740_991_u64)]
     pub seed: u64,
     /// The solver version the sweep's points are computed with.
     pub solver_version: String,

@@ -1,7 +1,7 @@
 //! The values one varied parameter takes (`Levels`) as a request writes them: a list, or a range
 //! by count or by step. Read by hand rather than as an untagged enum, so that a misspelt key, a
 //! negative count or a range with both `count` and `step` gets a message naming the key and the
-//! accepted forms; the OpenAPI schema spells out the same three forms.
+//! accepted forms; the OpenAPI schema (`sweep::schema`) spells out the same three forms.
 
 use std::fmt;
 
@@ -135,50 +135,6 @@ impl<'de> Deserialize<'de> for Count {
         }
         deserializer.deserialize_any(CountVisitor)
     }
-}
-
-#[cfg(feature = "service")]
-mod schema {
-    use utoipa::openapi::{RefOr, Schema};
-
-    use super::Levels;
-
-    impl utoipa::PartialSchema for Levels {
-        /// The three forms, as the deserializer accepts them.
-        fn schema() -> RefOr<Schema> {
-            let number = serde_json::json!({"type": "number"});
-            let schema = serde_json::json!({
-                "description": "The values one parameter takes: a list, or a range by count or by step.",
-                "oneOf": [
-                    {
-                        "type": "array",
-                        "description": "The values themselves: numbers, names (vein_layout) or booleans (rigid_wing).",
-                        "minItems": 1,
-                        "items": {"oneOf": [{"type": "number"}, {"type": "string"}, {"type": "boolean"}]}
-                    },
-                    {
-                        "type": "object",
-                        "description": "count values evenly from start to stop, both included.",
-                        "required": ["start", "stop", "count"],
-                        "additionalProperties": false,
-                        "properties": {"start": number, "stop": number,
-                                       "count": {"type": "integer", "minimum": 1}}
-                    },
-                    {
-                        "type": "object",
-                        "description": "start, start + step, … up to stop; step non-zero, with the sign of stop − start.",
-                        "required": ["start", "stop", "step"],
-                        "additionalProperties": false,
-                        "properties": {"start": number, "stop": number, "step": number}
-                    }
-                ]
-            });
-            // A literal schema of utoipa's own types: it deserializes by construction.
-            RefOr::T(serde_json::from_value(schema).unwrap_or_default())
-        }
-    }
-
-    impl utoipa::ToSchema for Levels {}
 }
 
 #[cfg(all(test, feature = "service"))]

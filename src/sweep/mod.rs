@@ -5,6 +5,8 @@
 
 pub mod feasibility;
 mod levels;
+#[cfg(feature = "service")]
+mod schema;
 
 pub use levels::Levels;
 
@@ -110,6 +112,7 @@ pub struct SweepRequest {
     pub name: String,
     /// The base design (default: the seed).
     #[serde(default)]
+    #[cfg_attr(feature = "service", schema(schema_with = schema::base))]
     pub base: BaseDesign,
     /// Design fields set on the base before varying.
     #[serde(default)]
@@ -133,7 +136,7 @@ pub struct SweepRequest {
     pub seed: Option<u64>,
     /// Free labels: at most [`MAX_TAGS`], each 1 to 64 characters of plain text.
     #[serde(default)]
-    #[cfg_attr(feature = "service", schema(max_items = 32))]
+    #[cfg_attr(feature = "service", schema(schema_with = schema::tags))]
     pub tags: Vec<String>,
     /// Higher runs first.
     #[serde(default)]

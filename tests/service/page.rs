@@ -334,6 +334,7 @@ async fn the_openapi_document_validates_and_declares_the_limits() {
     let doc_path = dir.path().join("openapi.json");
     std::fs::write(&doc_path, doc.to_string()).expect("write");
     let valid = [
+        json!({"name": "a", "base": {"frequency_hz": 12}, "tags": ["nightly"]}),
         json!({"name": "a", "vary": {"frequency_hz": [10, 12.5]}}),
         json!({"name": "a", "vary": {"vein_layout": ["none", "three_region"], "rigid_wing": [true]}}),
         json!({"name": "a", "vary": {"frequency_hz": {"start": 9, "stop": 14, "count": 6}}}),
@@ -346,6 +347,8 @@ async fn the_openapi_document_validates_and_declares_the_limits() {
         json!({"name": "a", "tags": (0..33).map(|i| i.to_string()).collect::<Vec<_>>()}),
         json!({"name": "a", "seed": 9_007_199_254_740_992u64}),
         json!({"name": ""}),
+        json!({"name": "a", "tags": [""]}),
+        json!({"name": "a", "base": "../seed"}),
     ];
     let bodies = dir.path().join("bodies.json");
     std::fs::write(
