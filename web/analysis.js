@@ -3,22 +3,20 @@
 // the results table's status and filters, and the feasibility panel (weight and margin inputs,
 // thresholds, points coloured by verdict), whose weight also draws the plots' weight line.
 
-import { describe, getJson, reasonOf } from '/assets/api.js';
-import { badge, fmtNum, fmtValue, h, message, replace, tableWrap } from '/assets/dom.js';
-import { OUTPUTS, outputLabel } from '/assets/results.js';
+import { describe, getJson, reasonOf, sweepUrl } from '/assets/api.js';
+import {
+  announce, assignments, badge, field, fmtNum, fmtValue, h, message, newestOnly, replace, setText, tableWrap,
+} from '/assets/dom.js';
+import { OUTPUTS, outputLabel, selectionQuery } from '/assets/results.js';
 
 const DEFAULT_WEIGHT_G = '23.2';
 
-/** The plots and feasibility sections of a sweep; reload() redraws both. `selection()` gives
- * the results table's status and filter parameters. */
-export function createAnalysis(sweep, selection) {
-  const feasibility = createFeasibility(sweep, () => plots.reload());
-  const plots = createPlots(sweep, selection, feasibility.weight);
-  const reload = () => {
-    plots.reload();
-    feasibility.reload();
-  };
-  return { plots: plots.el, feasibility: feasibility.el, reload };
+/** The plots and feasibility sections of a sweep, each {el, reload}. `selection()` gives the
+ * results table's status and filters. */
+export function createAnalysis(sweep, selection, signal) {
+  const feasibility = createFeasibility(sweep, signal, () => plots.reload());
+  const plots = createPlots(sweep, selection, feasibility.weight, signal);
+  return { plots, feasibility: { el: feasibility.el, reload: feasibility.reload } };
 }
 
 /** Varied parameters whose levels are numbers (a number list or a range). */
@@ -33,21 +31,17 @@ function select(id, options, chosen) {
     options.map(([value, text]) => h('option', { value }, text)));
 }
 
-function field(id, label, control) {
-  return h('div', { class: 'field' }, h('label', { for: id }, label), control);
-}
-
 /** An img that shows a server-drawn SVG, or the server's reason when it cannot be drawn. */
-function plotImage(id) {
+function plotImage(id, signal) {
   const img = h('img', { id, class: 'plot', alt: '', hidden: true });
   const note = h('div', { 'aria-live': 'polite' });
-  img.addEventListener('load', () => replace(note));
+  img.addEventListener('load', () => announce(note, 'muted', ''));
   img.addEventListener('error', async () => {
     const url = img.getAttribute('src');
     if (!url) return;
     img.hidden = true;
-    const reason = await reasonOf(url);
-    if (img.getAttribute('src') === url) replace(note, message('muted', reason));
+    const reason = await reasonOf(url, { signal });
+    if (img.getAttribute('src') === url && !signal.aborted) announce(note, 'muted', reason);
   });
   const show = (url, alt) => {
     img.alt = alt;
@@ -57,84 +51,80 @@ function plotImage(id) {
   const hide = (text) => {
     img.hidden = true;
     img.removeAttribute('src');
-    replace(note, message('muted', text));
+    announce(note, 'muted', text);
   };
   return { el: h('div', { class: 'plot-frame' }, img, note), show, hide };
 }
 
-function createPlots(sweep, selection, weight) {
+function createPlots(sweep, selection, weight, signal) {
   const numeric = numericParams(sweep.vary);
-  const params = Object.keys(sweep.vary ?? {});
   const el = h('section', { class: 'panel', id: 'plots', 'aria-labelledby': 'plots-title' },
     h('h2', { id: 'plots-title' }, 'Plots'));
   if (!numeric.length) {
     el.append(message('muted', 'No numeric parameter is varied, so there is nothing to plot against.'));
     return { el, reload: () => {} };
   }
-  const base = (path, q) => {
-    const query = selection();
+  const url = (path, q) => {
+    const query = selectionQuery(selection());
     for (const [k, v] of Object.entries(q)) if (v) query.set(k, v);
-    return `/api/sweeps/${sweep.id}/${path}?${query}`;
+    return sweepUrl(sweep.id, path, query);
   };
-  const charts = [outputChart(numeric, params, base, weight), momentsChart(numeric, base)];
-  if (numeric.length >= 2) charts.splice(1, 0, marginChart(numeric, params, selection, base, weight));
+  const shared = { numeric, params: Object.keys(sweep.vary ?? {}), selection, url, weight, signal };
+  const charts = [outputChart(shared), momentsChart(shared)];
+  if (numeric.length >= 2) charts.splice(1, 0, marginChart(shared));
   el.append(h('div', { class: 'charts' }, charts.map((c) => c.el)));
 
+  const begin = newestOnly(signal);
+  // Why no chart can be drawn for the current selection, or null when they can.
+  let blocked = 'Loading…';
   /** Draws only when the selection has a done point, so no request is answered 409. */
-  let latest = 0;
-  let why = 'Loading…';
   const reload = async () => {
-    const mine = ++latest;
-    const reason = await nothingToPlot(sweep, selection);
-    if (mine !== latest) return;
-    why = reason;
-    for (const chart of charts) {
-      if (why) chart.image.hide(why);
-      else chart.draw();
+    const current = begin();
+    const reason = await nothingToPlot(sweep, selection(), signal);
+    if (!current()) return;
+    blocked = reason;
+    for (const c of charts) {
+      if (blocked) c.hide(blocked);
+      else c.draw();
     }
   };
-  for (const chart of charts) {
-    chart.onChange = () => {
-      if (!why) chart.draw();
-    };
+  // A chart's own controls redraw only it (change events bubble up to the chart).
+  for (const c of charts) {
+    c.el.addEventListener('change', () => {
+      if (!blocked) c.draw();
+    });
   }
   reload();
   return { el, reload };
 }
 
-async function nothingToPlot(sweep, selection) {
-  const query = selection();
-  const status = query.get('status');
-  if (status && status !== 'done') return 'The plots show done points; this selection has none.';
-  query.set('status', 'done');
+/** Why the selection has nothing to plot, or null when it has a done point. */
+async function nothingToPlot(sweep, chosen, signal) {
+  if (chosen.status && chosen.status !== 'done') return 'The plots show done points; this selection has none.';
+  const query = selectionQuery({ ...chosen, status: 'done' });
   query.set('limit', '1');
   try {
-    const page = await getJson(`${sweep.links.results}?${query}`);
+    const page = await getJson(sweepUrl(sweep.id, 'results', query), { signal });
     return page.total ? null : 'No point of this selection is done yet; the plots appear as points finish.';
   } catch (e) {
     return describe(e);
   }
 }
 
-/** A chart section: heading, controls that redraw it, and its image. plot() gives the image's
- * {url, alt}, or {why} when the chosen controls cannot give a plot. */
-function chart(title, id, controls, plot) {
-  const image = plotImage(id);
-  const self = {
-    image,
-    onChange: () => {},
-    draw: () => {
-      const { url, alt, why } = plot();
-      if (why) image.hide(why);
-      else image.show(url, alt);
-    },
+/** A chart section: heading, controls, and its image. plot() gives the image's {url, alt}, or
+ * {reason} when the chosen controls cannot give a plot. */
+function chart(title, id, controls, plot, signal) {
+  const image = plotImage(id, signal);
+  const draw = () => {
+    const { url, alt, reason } = plot();
+    if (reason) image.hide(reason);
+    else image.show(url, alt);
   };
-  for (const control of controls) control.querySelector('select, input')?.addEventListener('change', () => self.onChange());
-  self.el = h('div', { class: 'chart' }, h('h3', {}, title), h('div', { class: 'controls' }, controls), image.el);
-  return self;
+  const el = h('div', { class: 'chart' }, h('h3', {}, title), h('div', { class: 'controls' }, controls), image.el);
+  return { el, draw, hide: image.hide };
 }
 
-function outputChart(numeric, params, base, weight) {
+function outputChart({ numeric, params, url, weight, signal }) {
   const x = select('plot-x', numeric.map((p) => [p, p]), numeric[0]);
   const y = select('plot-y', Object.keys(OUTPUTS).map((o) => [o, outputLabel(o)]), 'mean_thrust_gf');
   const series = h('select', { id: 'plot-series' });
@@ -152,47 +142,48 @@ function outputChart(numeric, params, base, weight) {
       const w = weight();
       const alt = `${outputLabel(y.value)} against ${x.value}${series.value ? `, one line per ${series.value}` : ''}`
         + `${w ? `, with the weight line at ${w} g` : ''}`;
-      return { url: base('plot.svg', { x: x.value, y: y.value, series: series.value, weight_g: w }), alt };
-    });
+      return { url: url('plot.svg', { x: x.value, y: y.value, series: series.value, weight_g: w }), alt };
+    }, signal);
 }
 
 /** The margin map needs one point per (x, y): every other varied parameter fixed by an
  * equality filter of the results table. */
-function marginChart(numeric, params, selection, base, weight) {
+function marginChart({ numeric, params, selection, url, weight, signal }) {
   const x = select('margin-x', numeric.map((p) => [p, p]), numeric[0]);
   const y = select('margin-y', numeric.map((p) => [p, p]), numeric[1]);
   return chart('Thrust margin map', 'margin-plot',
     [field('margin-x', 'x: parameter', x), field('margin-y', 'y: parameter', y)],
     () => {
-      if (x.value === y.value) return { why: 'Pick two different parameters for the map.' };
-      const fixed = selection().getAll('filter').filter((f) => f.split(':')[1] === 'eq').map((f) => f.split(':')[0]);
+      if (x.value === y.value) return { reason: 'Pick two different parameters for the map.' };
+      const fixed = selection().filters.filter((f) => f.op === 'eq').map((f) => f.name);
       const free = params.filter((p) => p !== x.value && p !== y.value && !fixed.includes(p));
       if (free.length) {
-        return { why: `${free.join(', ')} also ${free.length > 1 ? 'vary' : 'varies'}: add an “=” filter for `
+        return { reason: `${free.join(', ')} also ${free.length > 1 ? 'vary' : 'varies'}: add an “=” filter for `
           + `${free.length > 1 ? 'each' : 'it'} in the results table to draw the map.` };
       }
       const w = weight();
       const alt = `Thrust margin (thrust minus ${w ? `${w} g` : 'each design’s weight'}) over ${x.value} and ${y.value}, with the zero-margin boundary`;
-      return { url: base('margin.svg', { x: x.value, y: y.value, weight_g: w }), alt };
-    });
+      return { url: url('margin.svg', { x: x.value, y: y.value, weight_g: w }), alt };
+    }, signal);
 }
 
-function momentsChart(numeric, base) {
+function momentsChart({ numeric, url, signal }) {
   const preferred = numeric.find((p) => p.startsWith('control_')) ?? numeric[0];
   const x = select('moments-x', numeric.map((p) => [p, p]), preferred);
   return chart('Control moments', 'moments-plot', [field('moments-x', 'x: parameter', x)],
-    () => ({ url: base('moments.svg', { x: x.value }), alt: `Mean roll, pitch and yaw moments (N·mm) against ${x.value}` }));
+    () => ({ url: url('moments.svg', { x: x.value }), alt: `Mean roll, pitch and yaw moments (N·mm) against ${x.value}` }),
+    signal);
 }
 
 /** The feasibility panel; weight() is the weight in grams given (or '' for each design's own). */
-function createFeasibility(sweep, onWeightChange) {
+function createFeasibility(sweep, signal, onWeightChange) {
   const weight = h('input', { id: 'weight-g', type: 'number', step: 'any', min: '0', inputmode: 'decimal',
     value: DEFAULT_WEIGHT_G, 'aria-describedby': 'weight-hint' });
   const margin = h('input', { id: 'margin-pct', type: 'number', step: 'any', inputmode: 'decimal', value: '0' });
   const weightError = h('p', { id: 'weight-error', class: 'field-error', hidden: true });
   const summary = h('p', { id: 'feasibility-summary', 'aria-live': 'polite' });
   const body = h('div', { id: 'feasibility-body' });
-  let latest = 0;
+  const begin = newestOnly(signal);
 
   const setWeightError = (text) => {
     weightError.hidden = !text;
@@ -206,29 +197,28 @@ function createFeasibility(sweep, onWeightChange) {
     }
   };
   const reload = async () => {
-    const mine = ++latest;
+    const current = begin();
     const w = weight.value.trim();
     if (w && !(Number(w) > 0)) {
       setWeightError('The weight must be a number greater than 0.');
       return;
     }
-    const q = new URLSearchParams({ margin_pct: margin.value.trim() || '0' });
-    if (w) q.set('weight_g', w);
+    const q = { margin_pct: margin.value.trim() || '0', weight_g: w };
     try {
-      const report = await getJson(`${sweep.links.feasibility}?${q}`);
-      if (mine !== latest) return;
+      const report = await getJson(sweepUrl(sweep.id, 'feasibility', q), { signal });
+      if (!current()) return;
       setWeightError(null);
-      summary.textContent = summaryText(report);
+      setText(summary, summaryText(report));
       replace(body, feasibilityReport(sweep, report));
     } catch (e) {
-      if (mine !== latest) return;
+      if (!current()) return;
       if (e.field === 'weight_g') setWeightError(describe(e));
       else replace(body, message('error', describe(e)));
     }
   };
   const form = h('form', { class: 'filters', 'aria-label': 'Feasibility settings' },
-    h('div', { class: 'field' }, h('label', { for: 'weight-g' }, 'Vehicle weight (g)'), weight),
-    h('div', { class: 'field' }, h('label', { for: 'margin-pct' }, 'Climb margin (%)'), margin),
+    field('weight-g', 'Vehicle weight (g)', weight),
+    field('margin-pct', 'Climb margin (%)', margin),
     h('button', { type: 'submit' }, 'Update'));
   const apply = () => {
     reload();
@@ -269,7 +259,8 @@ function feasibilityReport(sweep, report) {
   return [
     h('h3', {}, 'Thresholds'),
     report.thresholds.length
-      ? h('ul', { class: 'thresholds' }, report.thresholds.map(thresholdItem))
+      ? [h('p', { class: 'hint' }, 'Where the margin crosses zero between neighbouring points (interpolated), to 3 decimals.'),
+        h('ul', { class: 'thresholds' }, report.thresholds.map(thresholdItem))]
       : message('muted', 'No threshold: the margin does not change sign between neighbouring points.'),
     h('h3', {}, 'Points by verdict'),
     report.points.length
@@ -287,8 +278,7 @@ function feasibilityReport(sweep, report) {
 }
 
 function thresholdItem(t) {
-  const at = Object.entries(t.at ?? {});
   return h('li', { class: 'threshold', 'data-value': String(t.value), 'data-parameter': t.parameter },
-    h('strong', {}, `${t.parameter} = ${fmtNum(t.value, 5)}`), ` (${t.direction})`,
-    at.length ? h('span', { class: 'muted' }, ` at ${at.map(([k, v]) => `${k} = ${fmtValue(v)}`).join(', ')}`) : null);
+    h('strong', {}, `${t.parameter} = ${t.value.toFixed(3)}`), ` (${t.direction})`,
+    Object.keys(t.at ?? {}).length ? h('span', { class: 'muted' }, ` at ${assignments(t.at)}`) : null);
 }

@@ -1,16 +1,36 @@
-// DOM building (the h() helper: data always goes in as text), in-page navigation, and the
-// formatting of numbers, times, durations and statuses shared by every view.
+// DOM building (the h() helper: data always goes in as text), in-page navigation, the pieces
+// several views draw the same way (fields, tags, progress, pairs tables, live messages), the
+// status and design-of-experiments vocabulary, and the formatting of numbers, times and durations.
+
+/** A sweep's statuses, and a point's (also the order of the per-status counts). */
+export const SWEEP_STATUSES = ['queued', 'running', 'completed', 'cancelled'];
+export const POINT_STATUSES = ['done', 'failed', 'running', 'queued', 'cancelled'];
+
+/** The designs of experiments the API knows, with their names in words. */
+export const DOE_LABELS = {
+  full_factorial: 'Full factorial',
+  one_at_a_time: 'One at a time',
+  latin_hypercube: 'Latin hypercube',
+};
+
+/** Whether a sweep in this status has nothing left to run (no more progress will come). */
+export const isFinal = (status) => status === 'completed' || status === 'cancelled';
 
 /** Creates an element: attrs are attributes (on* keys become listeners, `value`, `checked` and
  * `disabled` are set as properties); children are nodes or strings (as text), arrays are
- * flattened, null/false skipped. There is deliberately no way to set a style attribute. */
+ * flattened, null/false skipped. A style attribute or a listener given as a string would be
+ * inline code or style, which the page's CSP forbids and which could carry data as code: both
+ * throw. */
 export function h(tag, attrs, ...children) {
   const el = document.createElement(tag);
   const props = {};
   for (const [key, value] of Object.entries(attrs ?? {})) {
+    if (key.toLowerCase() === 'style') throw new TypeError(`h(${tag}): no style attribute; use a class`);
     if (value == null || value === false) continue;
-    if (key.startsWith('on')) el.addEventListener(key.slice(2), value);
-    else if (key === 'value' || key === 'checked' || key === 'disabled') props[key] = value;
+    if (key.toLowerCase().startsWith('on')) {
+      if (typeof value !== 'function') throw new TypeError(`h(${tag}): ${key} must be a function`);
+      el.addEventListener(key.slice(2), value);
+    } else if (key === 'value' || key === 'checked' || key === 'disabled') props[key] = value;
     else el.setAttribute(key, value === true ? '' : String(value));
   }
   append(el, children);
@@ -38,6 +58,73 @@ export function navigate(path) {
   history.pushState(null, '', path);
   window.dispatchEvent(new Event('flapsweep:navigate'));
 }
+
+/** The race guard of a part that reloads: each begin() starts a load and returns current(),
+ * true while that load is the newest and the view (signal) is still open, so that a slow
+ * answer never overwrites a newer one, nor a view the user has left. */
+export function newestOnly(signal) {
+  let count = 0;
+  return function begin() {
+    const mine = ++count;
+    return () => mine === count && !signal.aborted;
+  };
+}
+
+/** A label above its control, with an optional hint (id `${id}-hint`, for aria-describedby). */
+export function field(id, label, control, hint) {
+  return h('div', { class: 'field' }, h('label', { for: id }, label), control,
+    hint && h('p', { class: 'hint', id: `${id}-hint` }, hint));
+}
+
+/** A sweep's tags as small labels. */
+export function tagList(tags) {
+  return (tags ?? []).map((t) => h('span', { class: 'tag' }, t));
+}
+
+/** A progress bar with its percentage beside it; set(fraction) updates both. */
+export function progressMeter(barAttrs, textAttrs) {
+  const bar = h('progress', { max: '1', ...barAttrs });
+  const text = h('span', textAttrs);
+  const set = (fraction) => {
+    bar.value = fraction ?? 0;
+    text.textContent = fmtPercent(fraction);
+  };
+  return { bar, text, set };
+}
+
+/** [name, text] pairs as a definition list laid out in two columns. */
+export function pairList(pairs, attrs = {}) {
+  return h('dl', { ...attrs, class: `pairs ${attrs.class ?? ''}`.trim() },
+    pairs.map(([k, v]) => h('div', {}, h('dt', {}, k), h('dd', {}, v))));
+}
+
+/** [name, text] rows as a compact two-column table, the names as row headers. */
+export function pairsTable(headings, rows, attrs = {}) {
+  return tableWrap(h('table', { ...attrs, class: 'data compact' },
+    h('thead', {}, h('tr', {}, headings.map((t) => h('th', { scope: 'col' }, t)))),
+    h('tbody', {}, rows.map(([k, v]) => h('tr', {}, h('th', { scope: 'row', class: 'mono' }, k), h('td', {}, v))))));
+}
+
+/** Parameter values as "name = value, name = value". */
+export function assignments(values) {
+  return Object.entries(values ?? {}).map(([k, v]) => `${k} = ${fmtValue(v)}`).join(', ');
+}
+
+/** Sets an element's text only when it changes: a live region rewritten with the same words
+ * would be announced again on every refresh. */
+export function setText(el, text) {
+  if (el.textContent !== text) el.textContent = text;
+}
+
+/** Puts a message (kind as for message(); no text: nothing) into a live region, only when it
+ * changes, for the same reason as setText. */
+export function announce(region, kind, text) {
+  const said = text ? `${kind}\n${text}` : '';
+  if (spoken.get(region) === said) return;
+  spoken.set(region, said);
+  replace(region, text ? message(kind, text) : null);
+}
+const spoken = new WeakMap();
 
 /** A number with about four significant digits; integers as they are; null as a dash. */
 export function fmtNum(value, digits = 4) {
@@ -76,7 +163,7 @@ export function fmtDuration(seconds) {
 }
 
 /** A progress fraction as a whole percentage (rounded down, so 100 % means finished). */
-export function fmtPercent(fraction) {
+function fmtPercent(fraction) {
   return `${Math.floor((fraction ?? 0) * 100 + 1e-9)} %`;
 }
 

@@ -4,14 +4,13 @@
 // the control its field path names (longest prefix), and goes to the new sweep on 201.
 
 import { describe, getJson, write } from '/assets/api.js';
-import { h, message, navigate, replace } from '/assets/dom.js';
+import { DOE_LABELS, field, h, message, navigate, replace } from '/assets/dom.js';
 
 const MODES = [['list', 'List of values'], ['count', 'Range by count'], ['step', 'Range by step']];
-const DOES = [['full_factorial', 'Full factorial'], ['one_at_a_time', 'One at a time'], ['latin_hypercube', 'Latin hypercube']];
 const EXAMPLE = { field: 'frequency_hz', mode: 'count', start: '9', stop: '14', count: '6' };
 
-/** Renders the form into main. */
-export function renderForm(main) {
+/** Renders the form into main; nothing happens after signal aborts (the user left). */
+export async function renderForm(main, signal) {
   document.title = 'New sweep · flapsweep';
   const form = h('form', { id: 'new-sweep', class: 'sweep-form', novalidate: true, 'aria-labelledby': 'form-title' },
     message('muted', 'Loading the base designs…'));
@@ -19,13 +18,14 @@ export function renderForm(main) {
     h('div', { class: 'page-head' }, h('h1', { id: 'form-title' }, 'New sweep')),
     h('p', { class: 'muted' }, 'Vary design parameters of a base vehicle; every combination becomes a design point.'),
     form);
-  let stopped = false;
-  getJson('/api/vehicles')
-    .then(({ vehicles }) => stopped || build(form, vehicles))
-    .catch((e) => stopped || replace(form, message('error', `The base designs could not be loaded: ${describe(e)}`)));
-  return () => {
-    stopped = true;
-  };
+  let vehicles;
+  try {
+    ({ vehicles } = await getJson('/api/vehicles', { signal }));
+  } catch (e) {
+    if (!signal.aborted) replace(form, message('error', `The base designs could not be loaded: ${describe(e)}`));
+    return;
+  }
+  if (!signal.aborted) build(form, vehicles, signal);
 }
 
 /** The type of each design field of a vehicle ('number', 'boolean' or 'string'), name excluded. */
@@ -58,75 +58,76 @@ function parseValue(text, type) {
 
 const input = (id, attrs = {}) => h('input', { id, name: id, type: 'text', ...attrs });
 
-function field(id, label, control, hint) {
-  return h('div', { class: 'field' }, h('label', { for: id }, label), control,
-    hint && h('p', { class: 'hint', id: `${id}-hint` }, hint));
-}
-
 function fieldSelect(id, types, chosen) {
   return h('select', { id, name: id, value: chosen }, types.map(([k]) => h('option', { value: k }, k)));
 }
 
-function build(form, vehicles) {
+function build(form, vehicles, signal) {
   const chosen = { vehicle: vehicles.find((v) => v.name === 'seed') ?? vehicles[0] };
   const types = () => fieldTypes(chosen.vehicle);
   const typeOf = (name) => typeof chosen.vehicle.design[name];
-  const c = sweepControls(vehicles, chosen.vehicle.name);
-  const vary = rowList('add-vary', 'Add parameter', (id, initial, remove) => varyRow(id, types(), typeOf, initial, remove));
-  const overrides = rowList('add-override', 'Add override',
+  const controls = sweepControls(vehicles, chosen.vehicle.name);
+  const vary = rowList('add-vary', 'Add parameter', 'Varied parameter',
+    (id, initial, remove) => varyRow(id, types(), typeOf, initial, remove));
+  const overrides = rowList('add-override', 'Add override', 'Override',
     (id, _, remove) => overrideRow(id, types(), (k) => chosen.vehicle.design[k], remove));
   const general = h('p', { id: 'form-error', class: 'field-error general', tabindex: '-1', hidden: true });
   const submit = h('button', { id: 'submit-sweep', type: 'submit', class: 'primary' }, 'Submit sweep');
 
-  c.base.addEventListener('change', () => {
-    chosen.vehicle = vehicles.find((v) => v.name === c.base.value);
+  controls.base.addEventListener('change', () => {
+    chosen.vehicle = vehicles.find((v) => v.name === controls.base.value);
     for (const row of [...vary.rows, ...overrides.rows]) row.setTypes(types());
   });
-  c.doe.addEventListener('change', () => {
-    c.lhs.hidden = c.doe.value !== 'latin_hypercube';
+  controls.doe.addEventListener('change', () => {
+    controls.lhs.hidden = controls.doe.value !== 'latin_hypercube';
   });
-  replace(form,
-    h('fieldset', {}, h('legend', {}, 'Sweep'),
-      h('div', { class: 'row' },
-        field('sweep-name', 'Name', c.name),
-        field('sweep-tags', 'Tags', c.tags, 'Comma-separated.'),
-        field('sweep-base', 'Base design', c.base))),
-    h('fieldset', {}, h('legend', {}, 'Varied parameters'),
-      h('p', { class: 'hint' }, 'Lists take numbers separated by commas; vein_layout takes preset names, rigid_wing true or false.'),
-      vary.el),
-    h('fieldset', {}, h('legend', {}, 'Design of experiments'),
-      h('div', { class: 'row' }, field('sweep-doe', 'Design', c.doe)),
-      c.lhs),
-    h('fieldset', {}, h('legend', {}, 'Overrides'),
-      h('p', { class: 'hint' }, 'Design fields set on the base before varying, e.g. cheaper numerics.'),
-      overrides.el),
-    h('fieldset', {}, h('legend', {}, 'Queue'),
-      h('div', { class: 'row' }, field('sweep-priority', 'Priority', c.priority, 'Higher runs first.'))),
-    general,
-    h('div', { class: 'actions' }, submit));
+  replace(form, ...formLayout(controls, vary, overrides), general, h('div', { class: 'actions' }, submit));
   vary.add(EXAMPLE);
 
   const rows = () => [...vary.rows, ...overrides.rows];
   form.addEventListener('submit', async (event) => {
     event.preventDefault();
     clearErrors(form, general);
-    const found = problemsOf(c, rows());
+    const found = problemsOf(controls, rows());
     if (found.length) {
       found.forEach(([control, problem]) => markInvalid(control, problem));
       found[0][0].focus();
       return;
     }
+    const body = requestOf(controls, vary.rows, overrides.rows);
     submit.disabled = true;
     try {
-      const sweep = await write('POST', '/api/sweeps', requestOf(c, vary.rows, overrides.rows));
-      navigate(`/sweeps/${sweep.id}`);
+      const sweep = await write('POST', '/api/sweeps', body);
+      if (!signal.aborted) navigate(`/sweeps/${sweep.id}`);
     } catch (e) {
-      showError(e, targetsOf(c, rows()), general);
+      if (!signal.aborted) showError(e, targetsOf(controls, rows()), general);
     } finally {
       submit.disabled = false;
     }
   });
   form.addEventListener('input', (event) => clearError(event.target));
+}
+
+/** The form's fieldsets, in order. */
+function formLayout(controls, vary, overrides) {
+  return [
+    h('fieldset', {}, h('legend', {}, 'Sweep'),
+      h('div', { class: 'row' },
+        field('sweep-name', 'Name', controls.name),
+        field('sweep-tags', 'Tags', controls.tags, 'Comma-separated.'),
+        field('sweep-base', 'Base design', controls.base))),
+    h('fieldset', {}, h('legend', {}, 'Varied parameters'),
+      h('p', { class: 'hint' }, 'Lists take numbers separated by commas; vein_layout takes preset names, rigid_wing true or false.'),
+      vary.el),
+    h('fieldset', {}, h('legend', {}, 'Design of experiments'),
+      h('div', { class: 'row' }, field('sweep-doe', 'Design', controls.doe)),
+      controls.lhs),
+    h('fieldset', {}, h('legend', {}, 'Overrides'),
+      h('p', { class: 'hint' }, 'Design fields set on the base before varying, e.g. cheaper numerics.'),
+      overrides.el),
+    h('fieldset', {}, h('legend', {}, 'Queue'),
+      h('div', { class: 'row' }, field('sweep-priority', 'Priority', controls.priority, 'Higher runs first.'))),
+  ];
 }
 
 /** The form's single controls (name, tags, base, design of experiments, priority). */
@@ -138,7 +139,8 @@ function sweepControls(vehicles, chosen) {
     tags: input('sweep-tags', { placeholder: 'e.g. hover, nightly', 'aria-describedby': 'sweep-tags-hint' }),
     base: h('select', { id: 'sweep-base', name: 'sweep-base', value: chosen },
       vehicles.map((v) => h('option', { value: v.name }, v.source === 'embedded' ? v.name : `${v.name} (${v.source})`))),
-    doe: h('select', { id: 'sweep-doe', name: 'sweep-doe' }, DOES.map(([v, t]) => h('option', { value: v }, t))),
+    doe: h('select', { id: 'sweep-doe', name: 'sweep-doe' },
+      Object.entries(DOE_LABELS).map(([v, t]) => h('option', { value: v }, t))),
     samples,
     seed,
     lhs: h('div', { class: 'row', hidden: true },
@@ -149,19 +151,24 @@ function sweepControls(vehicles, chosen) {
 }
 
 /** A growing list of rows with its Add button: add(initial) appends one made by
- * make(id, initial, remove); removing a row puts focus back on the Add button. */
-function rowList(buttonId, buttonText, make) {
+ * make(id, initial, remove); removing a row puts focus back on the Add button. Ids come from a
+ * counter (they must stay unique), but each row's group name says its position, which is what
+ * a screen reader user hears. */
+function rowList(buttonId, buttonText, groupName, make) {
   const rows = [];
   const list = h('div', { class: 'rows' });
   let next = 0;
+  const renumber = () => rows.forEach((row, i) => row.el.setAttribute('aria-label', `${groupName} ${i + 1}`));
   const add = (initial) => {
     const row = make(next++, initial, () => {
       rows.splice(rows.indexOf(row), 1);
       row.el.remove();
+      renumber();
       button.focus();
     });
     rows.push(row);
     list.append(row.el);
+    renumber();
     return row;
   };
   const button = h('button', { id: buttonId, type: 'button', onclick: () => add().focus() }, buttonText);
@@ -169,40 +176,44 @@ function rowList(buttonId, buttonText, make) {
 }
 
 /** The POST /api/sweeps body the form describes. */
-function requestOf(c, varyRows, overrideRows) {
-  const lhs = c.doe.value === 'latin_hypercube';
+function requestOf(controls, varyRows, overrideRows) {
+  const lhs = controls.doe.value === 'latin_hypercube';
   return {
-    name: c.name.value.trim(),
-    base: c.base.value,
+    name: controls.name.value.trim(),
+    base: controls.base.value,
     overrides: Object.fromEntries(overrideRows.map((r) => r.entry())),
     vary: Object.fromEntries(varyRows.map((r) => r.entry())),
-    doe: c.doe.value,
-    samples: lhs ? parseValue(c.samples.value, 'number') : undefined,
-    seed: lhs && c.seed.value.trim() ? parseValue(c.seed.value, 'number') : undefined,
-    tags: c.tags.value.split(',').map((t) => t.trim()).filter(Boolean),
-    priority: parseValue(c.priority.value, 'number'),
+    doe: controls.doe.value,
+    samples: lhs ? parseValue(controls.samples.value, 'number') : undefined,
+    seed: lhs && controls.seed.value.trim() ? parseValue(controls.seed.value, 'number') : undefined,
+    tags: controls.tags.value.split(',').map((t) => t.trim()).filter(Boolean),
+    priority: parseValue(controls.priority.value, 'number'),
   };
 }
 
 /** [control, problem] for every value that is not of its field's type (checked before posting). */
-function problemsOf(c, rows) {
-  const lhs = c.doe.value === 'latin_hypercube';
+function problemsOf(controls, rows) {
+  const lhs = controls.doe.value === 'latin_hypercube';
   return [
-    [c.priority, typeProblem(c.priority.value, 'number')],
-    [c.samples, lhs ? typeProblem(c.samples.value, 'number') : null],
-    [c.seed, lhs && c.seed.value.trim() ? typeProblem(c.seed.value, 'number') : null],
+    [controls.priority, typeProblem(controls.priority.value, 'number')],
+    [controls.samples, lhs ? typeProblem(controls.samples.value, 'number') : null],
+    [controls.seed, lhs && controls.seed.value.trim() ? typeProblem(controls.seed.value, 'number') : null],
     ...rows.flatMap((r) => r.problems()),
   ].filter(([, problem]) => problem);
 }
 
 /** [field path, control] for every control an API error can name. */
-function targetsOf(c, rows) {
+function targetsOf(controls, rows) {
   return [
-    ['name', c.name], ['tags', c.tags], ['base', c.base], ['doe', c.doe], ['samples', c.samples],
-    ['seed', c.seed], ['priority', c.priority],
+    ['name', controls.name], ['tags', controls.tags], ['base', controls.base], ['doe', controls.doe], ['samples', controls.samples],
+    ['seed', controls.seed], ['priority', controls.priority],
     ...rows.flatMap((r) => r.targets()),
   ];
 }
+
+/** The inputs of each mode of levels. */
+const USED = { list: ['list'], count: ['start', 'stop', 'count'], step: ['start', 'stop', 'step'] };
+const LEVEL_LABELS = { list: 'Values', start: 'Start', stop: 'Stop', count: 'Count', step: 'Step' };
 
 /** One varied parameter: field, mode, and the inputs of that mode. */
 function varyRow(id, types, typeOf, initial, onRemove) {
@@ -210,61 +221,59 @@ function varyRow(id, types, typeOf, initial, onRemove) {
   const param = fieldSelect(`${p}-field`, types, initial?.field ?? types.find(([, t]) => t === 'number')?.[0]);
   const mode = h('select', { id: `${p}-mode`, name: `${p}-mode`, value: initial?.mode ?? 'list' },
     MODES.map(([v, t]) => h('option', { value: v }, t)));
-  const inputs = Object.fromEntries(['list', 'start', 'stop', 'count', 'step'].map((k) => [k,
-    input(`${p}-${k}`, { value: initial?.[k] ?? '', inputmode: k === 'list' ? null : 'decimal',
-      placeholder: k === 'list' ? 'e.g. 10, 12, 14' : null })]));
-  const boxes = {
-    list: field(`${p}-list`, 'Values', inputs.list),
-    start: field(`${p}-start`, 'Start', inputs.start),
-    stop: field(`${p}-stop`, 'Stop', inputs.stop),
-    count: field(`${p}-count`, 'Count', inputs.count),
-    step: field(`${p}-step`, 'Step', inputs.step),
-  };
-  for (const k of ['start', 'stop', 'count', 'step']) boxes[k].classList.add('short');
+  const { inputs, boxes } = levelInputs(p, initial);
   const remove = h('button', { type: 'button', class: 'remove', onclick: onRemove }, 'Remove');
-  const used = { list: ['list'], count: ['start', 'stop', 'count'], step: ['start', 'stop', 'step'] };
   const refresh = () => {
     const numeric = typeOf(param.value) === 'number';
     if (!numeric) mode.value = 'list';
     mode.disabled = !numeric;
-    for (const [k, box] of Object.entries(boxes)) box.hidden = !used[mode.value].includes(k);
+    for (const [k, box] of Object.entries(boxes)) box.hidden = !USED[mode.value].includes(k);
     remove.setAttribute('aria-label', `Remove varied parameter ${param.value}`);
   };
   param.addEventListener('change', refresh);
   mode.addEventListener('change', refresh);
-
-  const entry = () => {
-    const type = typeOf(param.value);
-    if (mode.value === 'list') {
-      return [param.value, inputs.list.value.split(',').filter((t) => t.trim()).map((t) => parseValue(t, type))];
-    }
-    const levels = {};
-    for (const k of used[mode.value]) levels[k] = parseValue(inputs[k].value, 'number');
-    return [param.value, levels];
-  };
-  const problems = () => {
-    const type = typeOf(param.value);
-    if (mode.value === 'list') return [[inputs.list, listProblem(inputs.list.value, type)]];
-    return used[mode.value].map((k) => [inputs[k], typeProblem(inputs[k].value, 'number')]);
-  };
-  const targets = () => [
-    [`vary.${param.value}`, mode.value === 'list' ? inputs.list : param],
-    ...used[mode.value].filter((k) => k !== 'list').map((k) => [`vary.${param.value}.${k}`, inputs[k]]),
-  ];
   refresh();
   return {
-    el: h('div', { class: 'param-row', role: 'group', 'aria-label': `Varied parameter ${id + 1}` },
+    el: h('div', { class: 'param-row', role: 'group' },
       field(`${p}-field`, 'Parameter', param), field(`${p}-mode`, 'Levels', mode),
       Object.values(boxes), h('div', { class: 'field remove-box' }, remove)),
-    entry,
-    problems,
-    targets,
+    entry: () => [param.value, levelsOf(mode.value, inputs, typeOf(param.value))],
+    problems: () => levelProblems(mode.value, inputs, typeOf(param.value)),
+    targets: () => [
+      [`vary.${param.value}`, mode.value === 'list' ? inputs.list : param],
+      ...USED[mode.value].filter((k) => k !== 'list').map((k) => [`vary.${param.value}.${k}`, inputs[k]]),
+    ],
     focus: () => param.focus(),
     setTypes: (next) => {
       keepOptions(param, next);
       refresh();
     },
   };
+}
+
+/** A varied-parameter row's level inputs, each in its labelled box (ids `${p}-list` etc.). */
+function levelInputs(p, initial) {
+  const inputs = {};
+  const boxes = {};
+  for (const [k, label] of Object.entries(LEVEL_LABELS)) {
+    inputs[k] = input(`${p}-${k}`, { value: initial?.[k] ?? '', inputmode: k === 'list' ? null : 'decimal',
+      placeholder: k === 'list' ? 'e.g. 10, 12, 14' : null });
+    boxes[k] = field(`${p}-${k}`, label, inputs[k]);
+    if (k !== 'list') boxes[k].classList.add('short');
+  }
+  return { inputs, boxes };
+}
+
+/** The levels the inputs of a mode give: a list of values of the field's type, or a range. */
+function levelsOf(mode, inputs, type) {
+  if (mode === 'list') return inputs.list.value.split(',').filter((t) => t.trim()).map((t) => parseValue(t, type));
+  return Object.fromEntries(USED[mode].map((k) => [k, parseValue(inputs[k].value, 'number')]));
+}
+
+/** [input, problem] for each input of a mode (problem null when its value is fine). */
+function levelProblems(mode, inputs, type) {
+  if (mode === 'list') return [[inputs.list, listProblem(inputs.list.value, type)]];
+  return USED[mode].map((k) => [inputs[k], typeProblem(inputs[k].value, 'number')]);
 }
 
 /** One override: a design field and its value, parsed by the base design's type. */
@@ -280,7 +289,7 @@ function overrideRow(id, types, baseValue, onRemove) {
   key.addEventListener('change', fill);
   fill();
   return {
-    el: h('div', { class: 'param-row', role: 'group', 'aria-label': `Override ${id + 1}` },
+    el: h('div', { class: 'param-row', role: 'group' },
       field(`${p}-field`, 'Field', key), field(`${p}-value`, 'Value', value),
       h('div', { class: 'field remove-box' }, remove)),
     entry: () => [key.value, parseValue(value.value, typeof baseValue(key.value))],

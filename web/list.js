@@ -3,41 +3,41 @@
 // otherwise, and not at all while the tab is hidden. Rows are updated in place, so focus stays.
 
 import { describe, getJson } from '/assets/api.js';
-import { badge, fmtPercent, fmtTime, h, message, replace, tableWrap } from '/assets/dom.js';
+import {
+  POINT_STATUSES, SWEEP_STATUSES, announce, badge, field, fmtTime, h, isFinal, newestOnly, progressMeter, replace,
+  tableWrap, tagList,
+} from '/assets/dom.js';
 
-const STATUSES = ['queued', 'running', 'completed', 'cancelled'];
-const COUNTS = ['queued', 'running', 'done', 'failed', 'cancelled'];
 const FAST_MS = 2000;
 const SLOW_MS = 15000;
 
-/** Renders the list into main; returns the function that stops its polling. */
-export function renderList(main) {
+/** Renders the list into main; polling stops when signal aborts. */
+export function renderList(main, signal) {
   document.title = 'Sweeps · flapsweep';
   const params = new URLSearchParams(location.search);
   const state = { status: params.get('status') ?? '', tag: params.get('tag') ?? '' };
   const rows = new Map();
   const tbody = h('tbody');
   const notice = h('div', { class: 'notice', 'aria-live': 'polite' });
+  const begin = newestOnly(signal);
   let timer = null;
-  let stopped = false;
-  let latest = 0;
 
   const schedule = (ms) => {
     clearTimeout(timer);
-    if (!stopped) timer = setTimeout(poll, ms);
+    if (!signal.aborted) timer = setTimeout(poll, ms);
   };
   const poll = async () => {
     if (document.hidden) return; // visibilitychange polls again
-    const mine = ++latest;
+    const current = begin();
     try {
-      const { sweeps } = await getJson(`/api/sweeps${query(state)}`);
-      if (stopped || mine !== latest) return;
+      const { sweeps } = await getJson(`/api/sweeps${query(state)}`, { signal });
+      if (!current()) return;
       showSweeps(tbody, rows, sweeps);
-      replace(notice, sweeps.length ? null : message('muted', emptyText(state)));
-      schedule(sweeps.some((s) => s.status === 'queued' || s.status === 'running') ? FAST_MS : SLOW_MS);
+      announce(notice, 'muted', sweeps.length ? '' : emptyText(state));
+      schedule(sweeps.some((s) => !isFinal(s.status)) ? FAST_MS : SLOW_MS);
     } catch (e) {
-      if (stopped || mine !== latest) return;
-      replace(notice, message('error', `Could not load the sweeps: ${describe(e)}`));
+      if (!current()) return;
+      announce(notice, 'error', `Could not load the sweeps: ${describe(e)}`);
       schedule(SLOW_MS);
     }
   };
@@ -60,12 +60,11 @@ export function renderList(main) {
     notice,
     tableWrap(h('table', { id: 'sweeps', class: 'data' }, h('caption', { class: 'visually-hidden' }, 'Sweeps, newest first'), sweepsHead(), tbody)));
   document.addEventListener('visibilitychange', onVisibility);
-  poll();
-  return () => {
-    stopped = true;
+  signal.addEventListener('abort', () => {
     clearTimeout(timer);
     document.removeEventListener('visibilitychange', onVisibility);
-  };
+  });
+  poll();
 }
 
 function query({ status, tag }) {
@@ -83,11 +82,11 @@ function emptyText({ status, tag }) {
 function filterForm(state, apply) {
   const status = h('select', { id: 'filter-status', value: state.status },
     h('option', { value: '' }, 'Any status'),
-    STATUSES.map((s) => h('option', { value: s }, s)));
+    SWEEP_STATUSES.map((s) => h('option', { value: s }, s)));
   const tag = h('input', { id: 'filter-tag', type: 'search', value: state.tag, placeholder: 'e.g. nightly' });
   const form = h('form', { class: 'filters', role: 'search', 'aria-label': 'Filter sweeps' },
-    h('div', { class: 'field' }, h('label', { for: 'filter-status' }, 'Status'), status),
-    h('div', { class: 'field' }, h('label', { for: 'filter-tag' }, 'Tag'), tag),
+    field('filter-status', 'Status', status),
+    field('filter-tag', 'Tag', tag),
     h('button', { type: 'submit' }, 'Apply filters'));
   form.addEventListener('submit', (event) => {
     event.preventDefault();
@@ -101,7 +100,7 @@ function sweepsHead() {
   return h('thead', {},
     h('tr', {},
       ['Name', 'Tags', 'Status', 'Progress'].map((t) => h('th', { scope: 'col' }, t)),
-      COUNTS.map((c) => h('th', { scope: 'col', class: 'num' }, c)),
+      POINT_STATUSES.map((c) => h('th', { scope: 'col', class: 'num' }, c)),
       h('th', { scope: 'col' }, 'Created'),
       h('th', { scope: 'col' }, 'Solver')));
 }
@@ -128,22 +127,20 @@ function showSweeps(tbody, rows, sweeps) {
 
 function sweepRow(sweep) {
   const status = h('td');
-  const bar = h('progress', { max: '1', 'aria-label': `Progress of ${sweep.name}` });
-  const pct = h('span', { class: 'pct' });
-  const counts = COUNTS.map(() => h('td', { class: 'num' }));
+  const progress = progressMeter({ 'aria-label': `Progress of ${sweep.name}` }, { class: 'pct' });
+  const counts = POINT_STATUSES.map(() => h('td', { class: 'num' }));
   const tr = h('tr', { 'data-sweep-id': sweep.id },
     h('td', {}, h('a', { href: `/sweeps/${sweep.id}` }, sweep.name)),
-    h('td', {}, sweep.tags.map((t) => h('span', { class: 'tag' }, t))),
+    h('td', {}, tagList(sweep.tags)),
     status,
-    h('td', { class: 'progress-cell' }, bar, pct),
+    h('td', { class: 'progress-cell' }, progress.bar, progress.text),
     counts,
     h('td', { class: 'nowrap' }, fmtTime(sweep.created_at)),
     h('td', { class: 'mono' }, sweep.solver_version));
   const update = (s) => {
     if (status.firstChild?.dataset.status !== s.status) replace(status, badge(s.status));
-    bar.value = s.progress;
-    pct.textContent = fmtPercent(s.progress);
-    COUNTS.forEach((c, i) => {
+    progress.set(s.progress);
+    POINT_STATUSES.forEach((c, i) => {
       counts[i].textContent = String(s.counts[c]);
     });
   };

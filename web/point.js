@@ -2,8 +2,8 @@
 // server-drawn SVG per channel) and the full design, with a link back to the sweep it was
 // opened from (?sweep=ID).
 
-import { describe, getJson } from '/assets/api.js';
-import { append, fmtNum, fmtValue, h, message, replace, tableWrap } from '/assets/dom.js';
+import { describe, getJson, pointUrl } from '/assets/api.js';
+import { append, fmtNum, fmtValue, h, message, pairList, pairsTable, replace } from '/assets/dom.js';
 import { OUTPUTS, outputLabel } from '/assets/results.js';
 
 const CHANNELS = {
@@ -14,8 +14,8 @@ const CHANNELS = {
   tip_angular_velocity_rad_s: 'Tip angular velocity (rad/s) over the last cycle',
 };
 
-/** Renders the point into main. */
-export function renderPoint(main, hash) {
+/** Renders the point (hash: 64 hex digits, as app.js routes it) into main. */
+export async function renderPoint(main, hash, signal) {
   document.title = `Point ${hash.slice(0, 10)} · flapsweep`;
   const sweepId = new URLSearchParams(location.search).get('sweep');
   const back = /^\d+$/.test(sweepId ?? '')
@@ -27,13 +27,14 @@ export function renderPoint(main, hash) {
     h('p', { class: 'mono hash' }, hash));
   const body = h('div', {}, message('muted', 'Loading the point…'));
   main.append(head, body);
-  let stopped = false;
-  getJson(`/api/points/${hash}`).then(
-    (point) => stopped || replace(body, summary(point), histories(point), design(point)),
-    (e) => stopped || replace(body, message('error', describe(e))));
-  return () => {
-    stopped = true;
-  };
+  let point;
+  try {
+    point = await getJson(pointUrl(hash), { signal });
+  } catch (e) {
+    if (!signal.aborted) replace(body, message('error', describe(e)));
+    return;
+  }
+  if (!signal.aborted) replace(body, summary(point), histories(hash, point), design(point));
 }
 
 function summary({ result }) {
@@ -44,18 +45,19 @@ function summary({ result }) {
   rows.push(['Periodic', fmtValue(result.periodic)], ['Solver version', result.solver_version]);
   const warnings = [result.warnings].flat().filter(Boolean);
   return append(section, [
-    h('dl', { class: 'pairs outputs', id: 'point-outputs' }, rows.map(([k, v]) => h('div', {}, h('dt', {}, k), h('dd', {}, v)))),
+    pairList(rows, { class: 'outputs', id: 'point-outputs' }),
     warnings.length > 0 && [h('h3', {}, 'Warnings'), h('ul', { class: 'warnings' }, warnings.map((w) => h('li', {}, fmtValue(w))))],
   ]);
 }
 
-function histories(point) {
+/** The history plots, addressed by the hash the page was opened with (not the answer's). */
+function histories(hash, point) {
   const section = h('section', { class: 'panel', id: 'histories', 'aria-labelledby': 'histories-title' },
     h('h2', { id: 'histories-title' }, 'Last cycle'));
   if (!point.history) return append(section, message('muted', 'No history is stored for this point.'));
   return append(section, h('div', { class: 'plot-grid' },
     Object.entries(CHANNELS).map(([channel, alt]) => {
-      const img = h('img', { class: 'plot', alt, src: `/api/points/${point.hash}/history.svg?channel=${channel}` });
+      const img = h('img', { class: 'plot', alt, src: pointUrl(hash, 'history.svg', { channel }) });
       const figure = h('figure', {}, img);
       img.addEventListener('error', () => replace(figure, message('muted', `${alt}: not available.`)));
       return figure;
@@ -66,9 +68,7 @@ function histories(point) {
 function design({ design: fields }) {
   const entries = Object.entries(fields);
   const half = Math.ceil(entries.length / 2);
-  const table = (rows, id) => tableWrap(h('table', { class: 'data compact', id },
-    h('thead', {}, h('tr', {}, h('th', { scope: 'col' }, 'Field'), h('th', { scope: 'col' }, 'Value'))),
-    h('tbody', {}, rows.map(([k, v]) => h('tr', {}, h('th', { scope: 'row', class: 'mono' }, k), h('td', {}, fmtValue(v)))))));
+  const table = (rows, id) => pairsTable(['Field', 'Value'], rows.map(([k, v]) => [k, fmtValue(v)]), { id });
   return h('section', { class: 'panel', 'aria-labelledby': 'design-title' },
     h('h2', { id: 'design-title' }, 'Design'),
     h('div', { class: 'design-columns' }, table(entries.slice(0, half), 'design'), table(entries.slice(half), 'design-more')));

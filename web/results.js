@@ -1,9 +1,13 @@
 // The sweep's points: the results table (server-side sort by any column header, filter chips,
 // status select, 50-row pages, CSV/JSON downloads of the current selection), the list of failed
-// points with their errors, and the output names and labels the other views share.
+// points with their errors, and what the other views share: the output names and labels, and
+// the selection (status and filters) as query parameters.
 
-import { describe, getJson } from '/assets/api.js';
-import { badge, fmtNum, fmtValue, h, message, replace, tableWrap } from '/assets/dom.js';
+import { describe, getJson, isPointHash, sweepUrl } from '/assets/api.js';
+import {
+  POINT_STATUSES, announce, assignments, badge, field, fmtNum, fmtValue, h, message, newestOnly, replace, setText,
+  tableWrap,
+} from '/assets/dom.js';
 
 /** Every numeric output of a result, with its label and unit. */
 export const OUTPUTS = {
@@ -41,86 +45,111 @@ const SHORT = {
   solve_s: 'Solve (s)',
 };
 const OPS = { eq: '=', ne: '≠', lt: '<', le: '≤', gt: '>', ge: '≥' };
-const POINT_STATUSES = ['done', 'failed', 'running', 'queued', 'cancelled'];
 const PAGE = 50;
+/** The API's largest page: a download asks for it, so that it holds the whole selection. */
+const DOWNLOAD_ROWS = 100_000;
 
-/** The results table of a sweep. `selection()` gives the status and filter query parameters
- * that the plots share; onSelectionChange runs when they change. */
-export function createResults(sweep, onSelectionChange) {
+/** The status and filter query parameters of a selection ({status, filters: [{name, op,
+ * value}]}), as the results and every plot take them. */
+export function selectionQuery({ status, filters }) {
+  const q = new URLSearchParams();
+  if (status) q.set('status', status);
+  for (const f of filters) q.append('filter', `${f.name}:${f.op}:${f.value}`);
+  return q;
+}
+
+/** The results table of a sweep. `selection()` gives the status and filters ({status,
+ * filters}) that the plots share; onSelectionChange runs when they change. */
+export function createResults(sweep, signal, onSelectionChange) {
   const params = Object.keys(sweep.vary ?? {});
   const state = { status: '', filters: [], sort: 'index', order: 'asc', offset: 0 };
-  const table = resultsTable(sweep, params, state, () => load());
-  const chips = h('ul', { class: 'chips', 'aria-label': 'Active filters' });
-  const pager = createPager((offset) => {
-    state.offset = offset;
-    load();
-  });
-  const notice = h('div', { 'aria-live': 'polite' });
-  const downloads = h('p', { class: 'downloads' });
-  let latest = 0;
-
-  const selection = () => {
-    const q = new URLSearchParams();
-    if (state.status) q.set('status', state.status);
-    for (const f of state.filters) q.append('filter', `${f.name}:${f.op}:${f.value}`);
-    return q;
+  const parts = {
+    table: resultsTable(sweep, params, state, () => load()),
+    pager: createPager((offset) => {
+      state.offset = offset;
+      load();
+    }),
+    notice: h('div', { 'aria-live': 'polite' }),
+    downloads: h('p', { class: 'downloads' }),
   };
-  const pageQuery = (extra) => {
-    const q = selection();
-    q.set('sort', state.sort);
-    q.set('order', state.order);
-    for (const [k, v] of Object.entries(extra)) q.set(k, v);
-    return `${sweep.links.results}?${q}`;
-  };
+  const load = pageLoader(sweep, state, parts, signal);
   const changeSelection = (change) => {
     change();
     state.offset = 0;
-    showChips();
+    chips.show();
     load();
     onSelectionChange();
   };
-  const showChips = () => replace(chips, state.filters.map((f, i) => {
-    const text = `${f.name} ${OPS[f.op]} ${f.value}`;
-    return h('li', { class: 'chip' }, text,
-      h('button', { type: 'button', 'aria-label': `Remove filter ${text}`,
-        onclick: () => {
-          changeSelection(() => state.filters.splice(i, 1));
-          document.getElementById('filter-value').focus();
-        } }, '×'));
-  }));
-  const load = async () => {
-    const mine = ++latest;
-    table.busy(true);
-    try {
-      const page = await getJson(pageQuery({ limit: PAGE, offset: state.offset }));
-      if (mine !== latest) return;
-      table.show(page.rows);
-      replace(notice, page.total ? null : message('muted', 'No point matches this selection.'));
-      pager.update(page);
-      showDownloads(downloads, pageQuery);
-    } catch (e) {
-      if (mine !== latest) return;
-      table.show([]);
-      replace(notice, message('error', describe(e)));
-      pager.update(null);
-    } finally {
-      if (mine === latest) table.busy(false);
-    }
-  };
+  const builder = filterBuilder(params, state, changeSelection);
+  const chips = filterChips(state.filters, (i) => {
+    changeSelection(() => state.filters.splice(i, 1));
+    builder.value.focus();
+  });
 
   const el = h('section', { class: 'panel', id: 'results-panel', 'aria-labelledby': 'results-title' },
     h('h2', { id: 'results-title' }, 'Results'),
-    filterBuilder(params, state, changeSelection),
-    chips,
-    notice,
-    tableWrap(table.el),
-    pager.el,
-    downloads);
+    builder.el,
+    chips.el,
+    parts.notice,
+    tableWrap(parts.table.el),
+    parts.pager.el,
+    parts.downloads);
   load();
+  const selection = () => ({ status: state.status, filters: state.filters.map((f) => ({ ...f })) });
   return { el, reload: load, selection };
 }
 
-/** Status select and the column/op/value filter builder. */
+/** The function that loads the page of rows state names and shows it in the table, pager,
+ * notice and download links. */
+function pageLoader(sweep, state, { table, pager, notice, downloads }, signal) {
+  const begin = newestOnly(signal);
+  const pageUrl = (extra) => {
+    const q = selectionQuery(state);
+    q.set('sort', state.sort);
+    q.set('order', state.order);
+    for (const [k, v] of Object.entries(extra)) q.set(k, v);
+    return sweepUrl(sweep.id, 'results', q);
+  };
+  const load = async () => {
+    const current = begin();
+    table.busy(true);
+    try {
+      const page = await getJson(pageUrl({ limit: PAGE, offset: state.offset }), { signal });
+      if (!current()) return;
+      if (state.offset > 0 && state.offset >= page.total) {
+        // The selection shrank since the last page (e.g. its queued points were cancelled).
+        state.offset = Math.max(0, Math.ceil(page.total / PAGE) - 1) * PAGE;
+        load();
+        return;
+      }
+      table.show(page.rows);
+      announce(notice, 'muted', page.total ? '' : 'No point matches this selection.');
+      pager.update(page);
+      showDownloads(downloads, pageUrl);
+    } catch (e) {
+      if (!current()) return;
+      table.show([]);
+      announce(notice, 'error', describe(e));
+      pager.update(null);
+    } finally {
+      if (current()) table.busy(false);
+    }
+  };
+  return load;
+}
+
+/** The active filters, each with its remove button (remove(i) takes filter i out). */
+function filterChips(filters, remove) {
+  const el = h('ul', { class: 'chips', 'aria-label': 'Active filters' });
+  const show = () => replace(el, filters.map((f, i) => {
+    const text = `${f.name} ${OPS[f.op]} ${f.value}`;
+    return h('li', { class: 'chip' }, text,
+      h('button', { type: 'button', 'aria-label': `Remove filter ${text}`, onclick: () => remove(i) }, '×'));
+  }));
+  return { el, show };
+}
+
+/** Status select and the column/op/value filter builder; value is the value input. */
 function filterBuilder(params, state, changeSelection) {
   const status = h('select', { id: 'results-status' },
     h('option', { value: '' }, 'Any status'),
@@ -132,13 +161,13 @@ function filterBuilder(params, state, changeSelection) {
   const op = h('select', { id: 'filter-op' },
     Object.entries(OPS).map(([value, text]) => h('option', { value }, text)));
   const value = h('input', { id: 'filter-value', type: 'text', inputmode: 'decimal', placeholder: 'e.g. 12' });
-  const form = h('form', { class: 'filters', 'aria-label': 'Filter results' },
-    h('div', { class: 'field' }, h('label', { for: 'results-status' }, 'Point status'), status),
-    h('div', { class: 'field' }, h('label', { for: 'filter-column' }, 'Column'), column),
-    h('div', { class: 'field narrow' }, h('label', { for: 'filter-op' }, 'Operator'), op),
-    h('div', { class: 'field' }, h('label', { for: 'filter-value' }, 'Value'), value),
+  const el = h('form', { class: 'filters', 'aria-label': 'Filter results' },
+    field('results-status', 'Point status', status),
+    field('filter-column', 'Column', column),
+    field('filter-op', 'Operator', op),
+    field('filter-value', 'Value', value),
     h('button', { type: 'submit' }, 'Add filter'));
-  form.addEventListener('submit', (event) => {
+  el.addEventListener('submit', (event) => {
     event.preventDefault();
     const text = value.value.trim();
     if (!text) {
@@ -148,20 +177,22 @@ function filterBuilder(params, state, changeSelection) {
     changeSelection(() => state.filters.push({ name: column.value, op: op.value, value: text }));
     value.value = '';
   });
-  return form;
+  return { el, value };
 }
 
 /** The table: sortable headers (a button in each th, aria-sort on the sorted one) and rows. */
 function resultsTable(sweep, params, state, reload) {
   const columns = [
-    { key: 'index', label: '#', sortable: true },
+    // Visually "#", but a button named "#" says nothing to a screen reader.
+    { key: 'index', label: '#', name: 'Index', sortable: true },
     { key: 'status', label: 'Status' },
     ...params.map((p) => ({ key: p, label: p, sortable: true, param: true })),
     ...TABLE_OUTPUTS.map((o) => ({ key: o, label: SHORT[o], sortable: true })),
     { key: 'point', label: 'Point' },
   ];
   const heads = columns.map((c) => h('th', { scope: 'col', 'data-column': c.key, class: c.sortable ? 'sortable' : null },
-    c.sortable ? h('button', { type: 'button', onclick: () => sortBy(c.key) }, c.label, h('span', { class: 'sort-mark', 'aria-hidden': 'true' })) : c.label));
+    c.sortable ? h('button', { type: 'button', 'aria-label': c.name, onclick: () => sortBy(c.key) },
+      c.label, h('span', { class: 'sort-mark', 'aria-hidden': 'true' })) : c.label));
   const tbody = h('tbody');
   const el = h('table', { id: 'results', class: 'data' },
     h('caption', { class: 'visually-hidden' }, 'Points of the sweep; the column headers sort'),
@@ -193,13 +224,20 @@ function resultRow(sweep, columns, row) {
       if (c.key === 'index') return h('td', { class: 'num', 'data-column': 'index' }, String(row.index));
       if (c.key === 'status') return h('td', {}, badge(row.status));
       if (c.key === 'point') {
-        return h('td', {}, h('a', { class: 'mono', href: `/points/${row.hash}?sweep=${sweep.id}`,
-          'aria-label': `Point ${row.index} details` }, row.hash.slice(0, 10)));
+        return h('td', {}, pointLink(sweep, row, String(row.hash).slice(0, 10),
+          { class: 'mono', 'aria-label': `Point ${row.index} details` }));
       }
       const value = c.param ? row.params[c.key] : row.outputs?.[c.key];
       return h('td', { class: typeof value === 'number' ? 'num' : null, 'data-column': c.key,
         'data-value': value ?? null }, c.param ? fmtValue(value) : fmtNum(value));
     }));
+}
+
+/** A link to a point's page, with the sweep to go back to; text only when the server's hash
+ * is not a hash, so that nothing else can end up in the address. */
+function pointLink(sweep, row, text, attrs = {}) {
+  if (!isPointHash(row.hash)) return h('span', {}, text);
+  return h('a', { ...attrs, href: `/points/${encodeURIComponent(row.hash)}?sweep=${sweep.id}` }, text);
 }
 
 /** Runs a re-render of container and puts focus back on the same link if it was inside. */
@@ -226,33 +264,37 @@ function createPager(go) {
     next.disabled = last >= page.total;
     if (focused === next && next.disabled && !previous.disabled) previous.focus();
     if (focused === previous && previous.disabled && !next.disabled) next.focus();
-    range.textContent = `rows ${page.total ? page.offset + 1 : 0}–${last} of ${page.total}`;
+    setText(range, `rows ${page.total ? page.offset + 1 : 0}–${last} of ${page.total}`);
   };
   update(null);
   return { el, update };
 }
 
-function showDownloads(el, pageQuery) {
+function showDownloads(el, pageUrl) {
   replace(el, 'Download this selection: ',
-    h('a', { href: pageQuery({ limit: 100000, offset: 0, format: 'csv' }), download: '' }, 'CSV'), ' · ',
-    h('a', { href: pageQuery({ limit: 100000, offset: 0, format: 'json' }), download: '' }, 'JSON'));
+    h('a', { href: pageUrl({ limit: DOWNLOAD_ROWS, offset: 0, format: 'csv' }), download: '' }, 'CSV'), ' · ',
+    h('a', { href: pageUrl({ limit: DOWNLOAD_ROWS, offset: 0, format: 'json' }), download: '' }, 'JSON'));
 }
 
 /** The failed points of a sweep with their errors (hidden while there are none). */
-export function createFailures(sweep) {
+export function createFailures(sweep, signal) {
   const list = h('ul', { class: 'failures' });
   const el = h('section', { class: 'panel', id: 'failures', 'aria-labelledby': 'failures-title', hidden: true },
     h('h2', { id: 'failures-title' }, 'Failed points'), list);
+  const begin = newestOnly(signal);
   const reload = async () => {
+    const current = begin();
     try {
-      const page = await getJson(`${sweep.links.results}?status=failed&limit=100`);
+      const page = await getJson(sweepUrl(sweep.id, 'results', { status: 'failed', limit: 100 }), { signal });
+      if (!current()) return;
       el.hidden = page.total === 0;
       replace(list, page.rows.map((row) => h('li', {},
-        h('a', { href: `/points/${row.hash}?sweep=${sweep.id}` }, `Point ${row.index}`),
-        ` (${Object.entries(row.params).map(([k, v]) => `${k} = ${fmtValue(v)}`).join(', ')}): `,
+        pointLink(sweep, row, `Point ${row.index}`),
+        ` (${assignments(row.params)}): `,
         h('span', { class: 'error-text' }, row.error ?? 'no error recorded'))),
       page.total > page.rows.length && h('li', { class: 'muted' }, `and ${page.total - page.rows.length} more`));
     } catch (e) {
+      if (!current()) return;
       el.hidden = false;
       replace(list, h('li', {}, message('error', describe(e))));
     }

@@ -7,11 +7,14 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use serde_json::json;
+use serde_json::{json, Value};
 
-use crate::common::{cheap, databases, start};
+use crate::common::{cheap, databases, start, Server};
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// The server's API token: the page must ask for it once and send it as a bearer header.
+const TOKEN: &str = "browser-check-token";
 
 /// Chromium's path when the browser, Node and playwright-core are all here; None (skip) when one
 /// is missing outside CI. In CI a missing piece fails the test: .ci/run installs them.
@@ -40,27 +43,44 @@ fn browser() -> Option<PathBuf> {
     None
 }
 
+/// Submits a sweep with the token; its id.
+async fn submit(server: &Server, body: Value) -> i64 {
+    let r = server
+        .client
+        .post(server.url("/api/sweeps"))
+        .bearer_auth(TOKEN)
+        .json(&body)
+        .send()
+        .await
+        .expect("POST");
+    assert_eq!(r.status().as_u16(), 201);
+    let created: Value = r.json().await.expect("json");
+    created["id"].as_i64().expect("id")
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_page_works_in_a_real_browser() {
     let Some(chromium) = browser() else {
         return;
     };
     let db = databases("browser").await.remove(0);
-    let server = start(&db.url, |_| {}).await;
+    let server = start(&db.url, |c| c.api_token = Some(TOKEN.into())).await;
     // The paper's numerics, so the sweep takes several seconds and is still running when the
     // page first shows it, and the form's sweep queues behind it.
-    let id = server
-        .submit(&json!({"name": "hover test", "base": "seed",
-                        "vary": {"frequency_hz": [12.0, 13.0, 14.0, 15.0]}}))
-        .await;
+    let id = submit(
+        &server,
+        json!({"name": "hover test", "base": "seed",
+               "vary": {"frequency_hz": [12.0, 13.0, 14.0, 15.0]}}),
+    )
+    .await;
     // Two parameters for the margin map: thrust crosses 23.2 g between 13 and 14 Hz.
-    let map = server
-        .submit(
-            &json!({"name": "hover map", "base": "seed", "overrides": cheap(),
-                        "vary": {"frequency_hz": [12.0, 13.0, 14.0, 15.0],
-                                 "aspect_ratio": [3.8, 4.12, 4.4]}}),
-        )
-        .await;
+    let map = submit(
+        &server,
+        json!({"name": "hover map", "base": "seed", "overrides": cheap(),
+               "vary": {"frequency_hz": [12.0, 13.0, 14.0, 15.0],
+                        "aspect_ratio": [3.8, 4.12, 4.4]}}),
+    )
+    .await;
     let screenshots = Path::new(ROOT).join("target/screenshots");
     let base = server.base.clone();
     let run = tokio::task::spawn_blocking(move || {
@@ -71,6 +91,7 @@ async fn the_page_works_in_a_real_browser() {
             .env("FLAPSWEEP_MAP_SWEEP_ID", map.to_string())
             .env("SCREENSHOT_DIR", screenshots)
             .env("CHROMIUM", chromium)
+            .env("FLAPSWEEP_API_TOKEN", TOKEN)
             .output()
     });
     let out = tokio::time::timeout(Duration::from_secs(600), run)
