@@ -236,13 +236,14 @@ pub fn history(history: &Value, channel: &str) -> Result<(String, Series), Resul
             .map(Value::as_f64)
             .collect()
     };
+    let missing = |name: &str| ResultsError::NoHistory(name.to_string());
     let t = numbers("t_s")
         .filter(|t| !t.is_empty())
-        .ok_or(ResultsError::NoHistory)?;
+        .ok_or_else(|| missing("t_s"))?;
     let t0 = t[0];
     let mut series = Series::new();
     for (line, name) in names {
-        let values = numbers(name).ok_or(ResultsError::NoHistory)?;
+        let values = numbers(name).ok_or_else(|| missing(name))?;
         let pts = t
             .iter()
             .zip(values)
@@ -630,10 +631,13 @@ mod tests {
         let t: Vec<f64> = series[0].1.iter().map(|p| p.0).collect();
         assert!((t[2] - 2.0).abs() < 1e-9, "{t:?}");
         assert_eq!(history(&h, "moments").expect("moments").1.len(), 3);
-        assert_eq!(history(&h, "pitch_75_deg"), Err(ResultsError::NoHistory));
+        assert_eq!(
+            history(&h, "pitch_75_deg"),
+            Err(ResultsError::NoHistory("pitch_75_deg".into()))
+        );
         assert_eq!(
             history(&Value::Null, "thrust_gf"),
-            Err(ResultsError::NoHistory)
+            Err(ResultsError::NoHistory("t_s".into()))
         );
         assert_eq!(
             history(&h, "lift").expect_err("no channel").key(),

@@ -70,7 +70,7 @@ impl From<ResultsError> for ApiError {
     fn from(e: ResultsError) -> Self {
         let status = match e {
             // The request is fine; the sweep has nothing to draw yet.
-            ResultsError::NothingFinished(_) | ResultsError::NoHistory => StatusCode::CONFLICT,
+            ResultsError::NothingFinished(_) | ResultsError::NoHistory(_) => StatusCode::CONFLICT,
             _ => StatusCode::BAD_REQUEST,
         };
         Self::new(status, Some(e.key()), e.to_string())

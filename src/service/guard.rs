@@ -52,7 +52,9 @@ fn host_name(host: &str) -> &str {
 /// (403, field `origin`), a write whose body is not declared JSON (415, field `content-type`);
 /// then adds the security headers to whatever the route answers.
 pub async fn browser_safety(State(hosts): State<Hosts>, request: Request, next: Next) -> Response {
-    let mut response = match refusal(&hosts, request.method(), request.headers()) {
+    // HTTP/2 carries the host in the URI's authority rather than a Host header.
+    let authority = request.uri().authority().map(|a| a.as_str().to_string());
+    let mut response = match refusal(&hosts, request.method(), request.headers(), authority) {
         Some(error) => error.into_response(),
         None => next.run(request).await,
     };
@@ -73,8 +75,18 @@ pub async fn browser_safety(State(hosts): State<Hosts>, request: Request, next: 
     response
 }
 
-fn refusal(hosts: &Hosts, method: &Method, headers: &HeaderMap) -> Option<ApiError> {
-    let host = headers.get(header::HOST).and_then(|v| v.to_str().ok());
+fn refusal(
+    hosts: &Hosts,
+    method: &Method,
+    headers: &HeaderMap,
+    authority: Option<String>,
+) -> Option<ApiError> {
+    let host = headers
+        .get(header::HOST)
+        .and_then(|v| v.to_str().ok())
+        .map(str::to_string)
+        .or(authority);
+    let host = host.as_deref();
     let Some(host) = host.filter(|h| hosts.allows(h)) else {
         return Some(ApiError::new(
             StatusCode::FORBIDDEN,
@@ -147,7 +159,7 @@ mod tests {
     }
 
     fn field(hosts: &Hosts, method: Method, pairs: &[(&'static str, &'static str)]) -> String {
-        refusal(hosts, &method, &headers(pairs))
+        refusal(hosts, &method, &headers(pairs), None)
             .and_then(|e| e.field)
             .unwrap_or_else(|| "accepted".into())
     }
@@ -184,6 +196,14 @@ mod tests {
             "host"
         );
         assert_eq!(field(&hosts, Method::GET, &[]), "host");
+        // HTTP/2: the URI's authority stands for the Host header.
+        let h2 = refusal(
+            &hosts,
+            &Method::GET,
+            &HeaderMap::new(),
+            Some("127.0.0.1:8080".into()),
+        );
+        assert!(h2.is_none());
         assert_eq!(field(&hosts, Method::POST, &[host, json, body]), "accepted");
         assert_eq!(
             field(

@@ -83,9 +83,9 @@ pub enum ResultsError {
     /// A history channel that is not stored.
     #[error("'{0}' is not a history channel (thrust_gf, moments, tip_displacement_mm, pitch_75_deg, tip_angular_velocity_rad_s)")]
     NotAChannel(String),
-    /// A point without a stored history; answered 409.
-    #[error("this point has no stored history (not solved yet, or the server keeps none)")]
-    NoHistory,
+    /// A point without the stored history channel (by name); answered 409.
+    #[error("this point has no stored '{0}' history (not solved yet, stored by an older server, or the server keeps none)")]
+    NoHistory(String),
     /// A plot of a sweep (by id) with no finished point yet; answered 409.
     #[error("sweep {0} has no finished point to plot yet")]
     NothingFinished(i64),
@@ -103,7 +103,7 @@ impl ResultsError {
             Self::Ambiguous { .. } => "filter",
             Self::NotAChannel(_) => "channel",
             Self::NothingFinished(_) => "id",
-            Self::NoHistory => "hash",
+            Self::NoHistory(_) => "hash",
         }
     }
 }
