@@ -76,6 +76,7 @@ async function main() {
   const running = await check(14, 'leaving a running sweep closes its event stream; leaving the list stops its polling', leavingStops);
   await check(7, 'Cancel (confirmed) cancels a running sweep; Delete removes it', () => cancelAndDelete(running.id));
   await check(17, 'a write answered 401 asks for the token once, keeps it for the tab, never puts it in a URL', tokenDialog);
+  await check(18, 'markup in a sweep\'s name and tags shows as text in the list and on its page', markupAsText);
   await check(8, 'Tab reaches every control of each view, and Chromium gives each an accessible name', () => tabEverywhere(hash));
   await check(15, 'the API token goes in the Authorization header of every write, never in a URL', tokenOnlyInHeader);
   await check(10, 'no console errors, page errors or CSP violations', noProblems);
@@ -571,6 +572,36 @@ async function tokenDialog() {
   } finally {
     await fresh.close();
   }
+}
+
+// 18
+async function markupAsText() {
+  const name = 'markup <img src=x onerror="window.__injected=true"><script>window.__injected=true</script>';
+  const created = await page.evaluate(async ({ body, token, ms }) => {
+    const headers = { 'Content-Type': 'application/json', Authorization: `Bearer ${token}` };
+    const r = await fetch('/api/sweeps', { method: 'POST', headers, body: JSON.stringify(body), signal: AbortSignal.timeout(ms) });
+    return { status: r.status, body: await r.json() };
+  }, { body: { name, tags: ['<b>bold</b>'], overrides: CHEAP, vary: { frequency_hz: [12] } }, token: TOKEN, ms: UI_MS });
+  assert(created.status === 201, `submitting the sweep with markup answered ${created.status}`);
+  const { id } = created.body;
+  const shown = async (selector) => page.evaluate((sel) => ({
+    text: document.querySelector(sel)?.textContent ?? '',
+    elements: document.querySelectorAll('main script, main .tag b, main img:not(.plot)').length,
+    ran: window.__injected === true,
+  }), selector);
+  await page.goto(`${BASE}/`, { timeout: UI_MS });
+  const row = `#sweeps tr[data-sweep-id="${id}"]`;
+  await page.locator(row).waitFor({ timeout: UI_MS });
+  const listed = await shown(row);
+  await page.goto(`${BASE}/sweeps/${id}`, { timeout: UI_MS });
+  await page.locator('h1').filter({ hasText: 'markup' }).waitFor({ timeout: UI_MS });
+  const detail = await shown('main h1');
+  for (const [where, seen] of [['the list', listed], ['the sweep page', detail]]) {
+    assert(seen.text.includes('<img src=x onerror=') && seen.text.includes('<script>'), `${where} does not show the name as text: "${seen.text}"`);
+    assert(seen.elements === 0 && !seen.ran, `markup of the name or tag became elements or ran on ${where}`);
+  }
+  assert(listed.text.includes('<b>bold</b>'), `the list does not show the tag as text: "${listed.text}"`);
+  return `sweep ${id}`;
 }
 
 // 8
