@@ -176,13 +176,19 @@ fn lines(
         .y_desc(y_desc)
         .draw()
         .map_err(|e| e.to_string())?;
+    // Past a dozen lines a legend covers the chart without telling them apart (a Latin hypercube
+    // has a line per point).
+    let legend = series.len() <= 12;
     for (i, (name, points)) in series.iter().enumerate() {
         let c = COLOURS[i % COLOURS.len()];
-        chart
+        let drawn = chart
             .draw_series(LineSeries::new(points.iter().copied(), c.stroke_width(2)))
-            .map_err(|e| e.to_string())?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+            .map_err(|e| e.to_string())?;
+        if legend {
+            drawn.label(name).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+            });
+        }
     }
     const MARKERS: [RGBColor; 3] = [
         RGBColor(0, 0, 0),

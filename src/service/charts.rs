@@ -43,8 +43,23 @@ pub fn chart(
     let y = output(y.unwrap_or("mean_thrust_gf"))?;
     if let Some(s) = series {
         varied(points, s, "series")?;
+        if s == x {
+            return Err(ResultsError::SeriesIsX(x));
+        }
     }
-    let mut lines: Series = lines(points, &x, |p| p.result.as_ref()?.output(y), series)
+    let grouped = lines(points, &x, |p| p.result.as_ref()?.output(y), series);
+    // A line per series value zig-zags when a third parameter varies along it.
+    let zigzag = series.is_some()
+        && grouped
+            .values()
+            .any(|pts| pts.windows(2).any(|w| w[0].0 == w[1].0));
+    if zigzag {
+        return Err(ResultsError::Ambiguous {
+            x,
+            y: series.unwrap_or_default().to_string(),
+        });
+    }
+    let mut lines: Series = grouped
         .into_iter()
         .map(|(label, pts)| {
             (
@@ -83,9 +98,11 @@ pub fn moments(
     points: &[PointRecord],
     x: Option<&str>,
 ) -> Result<Chart, ResultsError> {
-    let control = numeric_parameters(points)
-        .into_iter()
-        .find(|p| p.starts_with("control_"));
+    let numeric = numeric_parameters(points);
+    let control = CONTROL_INPUTS
+        .iter()
+        .find(|c| numeric.contains(**c))
+        .map(|c| c.to_string());
     let x = plot_parameter(points, x.or(control.as_deref()), "x")?;
     let mut series = Series::new();
     for (moment, field) in [
@@ -116,6 +133,14 @@ pub fn moments(
         markers,
     })
 }
+
+/// The design fields that steer the vehicle, in the order the moments chart prefers them.
+const CONTROL_INPUTS: [&str; 4] = [
+    "control_roll_deg",
+    "control_pitch_deg",
+    "control_yaw_deg",
+    "control_rod_radius_mm",
+];
 
 /// The thrust margin over two varied parameters on their grid, for drawing as a map.
 #[derive(Debug, Clone, PartialEq)]
@@ -173,7 +198,6 @@ pub fn margin_map(
     }
     let xs: Vec<f64> = sorted_unique(grid.keys().map(|k| k.0 .0));
     let ys: Vec<f64> = sorted_unique(grid.keys().map(|k| k.1 .0));
-    let at = |i: usize, j: usize| grid.get(&(Key(xs[i]), Key(ys[j]))).copied();
     let cells = grid
         .iter()
         .map(|(&(Key(xv), Key(yv)), &m)| {
@@ -182,15 +206,22 @@ pub fn margin_map(
             ((x0, y0), (x1, y1), m)
         })
         .collect();
+    // Each point is the lower-left corner of at most one grid square: a walk over the points,
+    // not over every pair of values (a Latin hypercube has as many values as points).
+    let corner = |i: usize, j: usize| {
+        let key = (Key(*xs.get(i)?), Key(*ys.get(j)?));
+        grid.get(&key).copied()
+    };
     let mut boundary = Vec::new();
-    for i in 0..xs.len().saturating_sub(1) {
-        for j in 0..ys.len().saturating_sub(1) {
-            if let (Some(a), Some(b), Some(c), Some(d)) =
-                (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1))
-            {
-                let square = [(xs[i], ys[j]), (xs[i + 1], ys[j + 1])];
-                boundary.extend(zero_line(square, [a, b, c, d]));
-            }
+    for (&(Key(xv), Key(yv)), &a) in &grid {
+        let (Some(i), Some(j)) = (position(&xs, xv), position(&ys, yv)) else {
+            continue;
+        };
+        if let (Some(b), Some(c), Some(d)) =
+            (corner(i + 1, j), corner(i + 1, j + 1), corner(i, j + 1))
+        {
+            let square = [(xs[i], ys[j]), (xs[i + 1], ys[j + 1])];
+            boundary.extend(zero_line(square, [a, b, c, d]));
         }
     }
     Ok(MarginMap {
@@ -277,9 +308,14 @@ fn sorted_unique(values: impl Iterator<Item = f64>) -> Vec<f64> {
     set.into_iter().map(|k| k.0).collect()
 }
 
+/// Where `v` is in the sorted, distinct `axis`.
+fn position(axis: &[f64], v: f64) -> Option<usize> {
+    axis.binary_search_by(|g| g.total_cmp(&v)).ok()
+}
+
 /// The span around `v` in the sorted `grid`, half way to each neighbour (a lone value gets ±½).
 fn half_way(grid: &[f64], v: f64) -> (f64, f64) {
-    let i = grid.iter().position(|&g| g == v).unwrap_or(0);
+    let i = position(grid, v).unwrap_or(0);
     let below = if i > 0 { grid[i - 1] } else { f64::NAN };
     let above = grid.get(i + 1).copied().unwrap_or(f64::NAN);
     let half = match (below.is_nan(), above.is_nan()) {
@@ -497,6 +533,24 @@ mod tests {
         assert_eq!(labels, ["rigid_wing = false", "rigid_wing = true"]);
         let e = chart(7, &points(), None, None, Some("colour"), None).expect_err("not varied");
         assert_eq!(e.key(), "series");
+        let e = chart(7, &points(), None, None, Some("frequency_hz"), None).expect_err("x");
+        assert_eq!(e.key(), "series");
+        // A third parameter along the series' lines: refused, filter it.
+        let mut three = points();
+        for (p, a) in three.iter_mut().zip([4.0, 4.4, 4.0, 4.4]) {
+            p.params.insert("aspect_ratio".into(), Value::from(a));
+            p.params.insert("frequency_hz".into(), Value::from(10.0));
+        }
+        let e = chart(
+            7,
+            &three,
+            Some("frequency_hz"),
+            None,
+            Some("rigid_wing"),
+            None,
+        )
+        .expect_err("zig-zag");
+        assert_eq!(e.key(), "filter");
     }
 
     #[test]

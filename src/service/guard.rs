@@ -40,10 +40,16 @@ impl Hosts {
     }
 }
 
-/// `host[:port]` without the port (an IPv6 literal keeps its brackets).
+/// `host[:port]` without the port (an IPv6 literal keeps its brackets); anything after an IPv6
+/// literal's `]` but a port leaves the whole text, which matches no allowed name.
 fn host_name(host: &str) -> &str {
     if host.starts_with('[') {
-        return host.find(']').map_or(host, |end| &host[..=end]);
+        return match host.find(']') {
+            Some(end) if host[end + 1..].is_empty() || host[end + 1..].starts_with(':') => {
+                &host[..=end]
+            }
+            _ => host,
+        };
     }
     host.rsplit_once(':').map_or(host, |(name, _)| name)
 }
@@ -52,7 +58,7 @@ fn host_name(host: &str) -> &str {
 /// (403, field `origin`), a write whose body is not declared JSON (415, field `content-type`);
 /// then adds the security headers to whatever the route answers.
 pub async fn browser_safety(State(hosts): State<Hosts>, request: Request, next: Next) -> Response {
-    // HTTP/2 carries the host in the URI's authority rather than a Host header.
+    // A request in absolute form (or over HTTP/2) carries the host in the URI's authority.
     let authority = request.uri().authority().map(|a| a.as_str().to_string());
     let mut response = match refusal(&hosts, request.method(), request.headers(), authority) {
         Some(error) => error.into_response(),
@@ -75,6 +81,7 @@ pub async fn browser_safety(State(hosts): State<Hosts>, request: Request, next: 
     response
 }
 
+/// The first rule the request breaks: host, then (for writes) origin, then body type.
 fn refusal(
     hosts: &Hosts,
     method: &Method,
@@ -86,48 +93,58 @@ fn refusal(
         .and_then(|v| v.to_str().ok())
         .map(str::to_string)
         .or(authority);
-    let host = host.as_deref();
-    let Some(host) = host.filter(|h| hosts.allows(h)) else {
-        return Some(ApiError::new(
-            StatusCode::FORBIDDEN,
-            Some("host"),
-            format!(
-                "host '{}' is not one this service answers to (add it with --allowed-hosts or \
-                 FLAPSWEEP_ALLOWED_HOSTS)",
-                host.unwrap_or("")
-            ),
-        ));
+    let host = match host.as_deref().filter(|h| hosts.allows(h)) {
+        Some(h) => h,
+        None => return Some(foreign_host(host.as_deref().unwrap_or(""))),
     };
     if method == Method::GET || method == Method::HEAD || method == Method::OPTIONS {
         return None;
     }
-    if let Some(origin) = headers.get(header::ORIGIN) {
-        let own = origin
-            .to_str()
-            .ok()
-            .and_then(|o| o.split_once("://"))
-            .is_some_and(|(scheme, rest)| {
-                (scheme == "http" || scheme == "https") && rest.eq_ignore_ascii_case(host)
-            });
-        if !own {
-            return Some(ApiError::new(
-                StatusCode::FORBIDDEN,
-                Some("origin"),
-                format!(
-                    "a write from origin '{}' is refused: only pages of this service may write",
-                    origin.to_str().unwrap_or("?")
-                ),
-            ));
-        }
-    }
-    if carries_body(headers) && !declares_json(headers) {
-        return Some(ApiError::new(
+    foreign_origin(headers, host).or_else(|| undeclared_body(headers))
+}
+
+fn foreign_host(host: &str) -> ApiError {
+    ApiError::new(
+        StatusCode::FORBIDDEN,
+        Some("host"),
+        format!(
+            "host '{host}' is not one this service answers to (add it with --allowed-hosts or \
+             FLAPSWEEP_ALLOWED_HOSTS)"
+        ),
+    )
+}
+
+/// A write's `Origin`, when sent, must be this service's own: `http(s)://` and the request's host.
+fn foreign_origin(headers: &HeaderMap, host: &str) -> Option<ApiError> {
+    let origin = headers.get(header::ORIGIN)?;
+    let own = origin
+        .to_str()
+        .ok()
+        .and_then(|o| o.split_once("://"))
+        .is_some_and(|(scheme, rest)| {
+            (scheme == "http" || scheme == "https") && rest.eq_ignore_ascii_case(host)
+        });
+    (!own).then(|| {
+        ApiError::new(
+            StatusCode::FORBIDDEN,
+            Some("origin"),
+            format!(
+                "a write from origin '{}' is refused: only pages of this service may write",
+                origin.to_str().unwrap_or("?")
+            ),
+        )
+    })
+}
+
+/// A write's body must be declared JSON, which a cross-site form cannot do.
+fn undeclared_body(headers: &HeaderMap) -> Option<ApiError> {
+    (carries_body(headers) && !declares_json(headers)).then(|| {
+        ApiError::new(
             StatusCode::UNSUPPORTED_MEDIA_TYPE,
             Some("content-type"),
             "a request body must be sent as 'Content-Type: application/json'",
-        ));
-    }
-    None
+        )
+    })
 }
 
 fn carries_body(headers: &HeaderMap) -> bool {
@@ -196,7 +213,7 @@ mod tests {
             "host"
         );
         assert_eq!(field(&hosts, Method::GET, &[]), "host");
-        // HTTP/2: the URI's authority stands for the Host header.
+        // Absolute form: the URI's authority stands for the Host header.
         let h2 = refusal(
             &hosts,
             &Method::GET,

@@ -494,18 +494,21 @@ pub(crate) async fn plot(
     Query(query): Query<PlotQuery>,
 ) -> ApiResult<Response> {
     let (sweep, points) = plotted_points(&state, &id, query.status, &query.filters).await?;
-    let chart = charts::chart(
-        sweep.id,
-        &points,
-        query.x.as_deref(),
-        query.y.as_deref(),
-        query.series.as_deref(),
-        query.weight_g,
-    )?;
-    chart_svg(
-        &format!("{}: {} against {}", sweep.name, chart.y, chart.x),
-        &chart,
-    )
+    off_the_async_threads(move || {
+        let chart = charts::chart(
+            sweep.id,
+            &points,
+            query.x.as_deref(),
+            query.y.as_deref(),
+            query.series.as_deref(),
+            query.weight_g,
+        )?;
+        chart_svg(
+            &format!("{}: {} against {}", sweep.name, chart.y, chart.x),
+            &chart,
+        )
+    })
+    .await
 }
 
 /// The thrust margin (mean thrust − weight, gf) over two varied parameters as an SVG map, with
@@ -526,25 +529,28 @@ pub(crate) async fn margin_plot(
 ) -> ApiResult<Response> {
     let (sweep, points) = plotted_points(&state, &id, query.status, &query.filters).await?;
     let weight_g = query.weight_g.unwrap_or(DEFAULT_WEIGHT_G);
-    let map = charts::margin_map(
-        sweep.id,
-        &points,
-        query.x.as_deref(),
-        query.y.as_deref(),
-        weight_g,
-    )?;
-    let title = format!(
-        "{}: thrust margin (gf) for {} g, boundary at zero",
-        sweep.name, map.weight_g
-    );
-    svg(crate::plot::render_map(
-        &title,
-        &map.x,
-        &map.y,
-        &map.cells,
-        &map.boundary,
-        &map.points,
-    ))
+    off_the_async_threads(move || {
+        let map = charts::margin_map(
+            sweep.id,
+            &points,
+            query.x.as_deref(),
+            query.y.as_deref(),
+            weight_g,
+        )?;
+        let title = format!(
+            "{}: thrust margin (gf) for {} g, boundary at zero",
+            sweep.name, map.weight_g
+        );
+        svg(crate::plot::render_map(
+            &title,
+            &map.x,
+            &map.y,
+            &map.cells,
+            &map.boundary,
+            &map.points,
+        ))
+    })
+    .await
 }
 
 /// The three mean control moments (roll, pitch, yaw) against a varied parameter, as an SVG
@@ -562,11 +568,14 @@ pub(crate) async fn moments_plot(
     Query(query): Query<MomentsQuery>,
 ) -> ApiResult<Response> {
     let (sweep, points) = plotted_points(&state, &id, query.status, &query.filters).await?;
-    let chart = charts::moments(sweep.id, &points, query.x.as_deref())?;
-    chart_svg(
-        &format!("{}: control moments against {}", sweep.name, chart.x),
-        &chart,
-    )
+    off_the_async_threads(move || {
+        let chart = charts::moments(sweep.id, &points, query.x.as_deref())?;
+        chart_svg(
+            &format!("{}: control moments against {}", sweep.name, chart.x),
+            &chart,
+        )
+    })
+    .await
 }
 
 /// The vehicle weight of the paper's hover test, g: the margin map's default.
@@ -583,6 +592,16 @@ async fn plotted_points(
     let points = state.store.points(sweep.id).await?;
     let selected = results::select(points, &plot_selection(status, filters))?;
     Ok((sweep, selected))
+}
+
+/// Computes and draws a plot on the blocking pool: thousands of points take tenths of a second,
+/// which must not hold up the two async threads.
+async fn off_the_async_threads(
+    draw: impl FnOnce() -> ApiResult<Response> + Send + 'static,
+) -> ApiResult<Response> {
+    tokio::task::spawn_blocking(draw)
+        .await
+        .map_err(|e| ApiError::internal("drawing a plot", &e, "internal error while drawing"))?
 }
 
 /// A chart as an SVG answer.

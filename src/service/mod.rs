@@ -209,14 +209,24 @@ impl ServerConfig {
         at_least_one("workers", self.workers.unwrap_or(1))?;
         at_least_one("max_points_per_sweep", self.max_points_per_sweep)?;
         for (i, host) in self.allowed_hosts.iter().enumerate() {
-            let plain = !host.is_empty()
+            // A name, or an IPv6 address in brackets; no port (requests are matched without it).
+            let name = !host.is_empty()
                 && host
                     .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || ".-:[]".contains(c));
-            if !plain {
+                    .all(|c| c.is_ascii_alphanumeric() || c == '.' || c == '-');
+            let ipv6 = host.len() > 2
+                && host.starts_with('[')
+                && host.ends_with(']')
+                && host[1..host.len() - 1]
+                    .chars()
+                    .all(|c| c.is_ascii_hexdigit() || c == ':' || c == '.');
+            if !(name || ipv6) {
                 return bad(
                     &format!("allowed_hosts[{i}]"),
-                    format!("'{host}' is not a host name (letters, digits, '.', '-'; IPv6 in [])"),
+                    format!(
+                        "'{host}' is not a host name without a port (letters, digits, '.', '-'; \
+                         IPv6 in brackets)"
+                    ),
                 );
             }
         }

@@ -172,13 +172,14 @@ fn filters<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Filter>, D::Error> {
 }
 
 /// Text stored as is (names, tags): no control characters (PostgreSQL refuses NUL, and none of
-/// them belongs in a label) and at most `max` bytes.
+/// them belongs in a label) and at most `max` characters (as the OpenAPI document counts them).
 pub fn plain_text(text: &str, max: usize) -> Result<(), String> {
     if text.chars().any(char::is_control) {
         return Err("must not contain control characters".into());
     }
-    if text.len() > max {
-        return Err(format!("is {} bytes long; at most {max}", text.len()));
+    let length = text.chars().count();
+    if length > max {
+        return Err(format!("is {length} characters long; at most {max}"));
     }
     Ok(())
 }
@@ -196,7 +197,7 @@ pub struct SweepsQuery {
     /// `status`: only sweeps with this status.
     #[serde(default, deserialize_with = "variant")]
     pub status: Option<SweepStatus>,
-    /// `tag`: only sweeps carrying this tag (plain text, at most 64 bytes).
+    /// `tag`: only sweeps carrying this tag (plain text, at most 64 characters).
     #[serde(default, deserialize_with = "tag")]
     pub tag: Option<String>,
 }

@@ -67,10 +67,14 @@ pub enum ResultsError {
         /// The sweep's varied parameters, comma-separated.
         varied: String,
     },
+    /// A chart whose `series` is its `x`.
+    #[error("the series parameter '{0}' is the x axis; choose another varied parameter")]
+    SeriesIsX(String),
     /// A margin map of a sweep that varies fewer than two numeric parameters, or with `x` = `y`.
     #[error("a margin map needs two different numeric varied parameters as x and y")]
     NeedsTwoParameters,
-    /// A margin map where two finished points share (x, y): another parameter varies.
+    /// A margin map where two finished points share (x, y), or a chart where two share (x,
+    /// series value): another parameter varies.
     #[error(
         "several points share each ({x}, {y}): another parameter varies; filter it to one value"
     )]
@@ -98,12 +102,13 @@ impl ResultsError {
             Self::FilterSyntax(_) | Self::FilterOp { .. } | Self::FilterValue(_) => "filter",
             Self::UnknownName { key, .. } => key,
             Self::NotNumeric { key, .. } | Self::NotVaried { key, .. } => key,
+            Self::SeriesIsX(_) => "series",
             Self::NothingToPlotAgainst => "x",
             Self::NotAnOutput(_) | Self::NeedsTwoParameters => "y",
             Self::Ambiguous { .. } => "filter",
             Self::NotAChannel(_) => "channel",
             Self::NothingFinished(_) => "id",
-            Self::NoHistory(_) => "hash",
+            Self::NoHistory(_) => "channel",
         }
     }
 }

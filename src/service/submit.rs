@@ -80,7 +80,7 @@ pub fn check_labels(request: &SweepRequest) -> ApiResult<()> {
     }
     for (i, tag) in request.tags.iter().enumerate() {
         let field = format!("tags[{i}]");
-        if tag.trim().is_empty() || tag.len() > 64 {
+        if tag.trim().is_empty() || tag.chars().count() > 64 {
             return Err(ApiError::unprocessable(
                 &field,
                 "a tag is 1 to 64 characters",

@@ -4,10 +4,12 @@
 //! fetched from another host, and running the service needs no build step.
 
 use axum::extract::Path;
-use axum::http::{header, HeaderValue, StatusCode};
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use axum::Router;
+
+use sha2::{Digest, Sha256};
 
 use crate::service::error::ApiError;
 
@@ -43,19 +45,32 @@ pub fn routes<S: Clone + Send + Sync + 'static>() -> Router<S> {
         .route("/assets/{name}", get(asset))
 }
 
-async fn index() -> Response {
-    file("index.html").unwrap_or_else(|e| e.into_response())
+async fn index(headers: HeaderMap) -> Response {
+    file("index.html", &headers).unwrap_or_else(|e| e.into_response())
 }
 
-async fn asset(Path(name): Path<String>) -> Response {
-    file(&name).unwrap_or_else(|e| e.into_response())
+async fn asset(Path(name): Path<String>, headers: HeaderMap) -> Response {
+    file(&name, &headers).unwrap_or_else(|e| e.into_response())
 }
 
-fn file(name: &str) -> Result<Response, ApiError> {
+/// The file, or 304 when the browser's copy (`If-None-Match`) is this one.
+fn file(name: &str, request: &HeaderMap) -> Result<Response, ApiError> {
     let (_, bytes) = ASSETS
         .iter()
         .find(|(n, _)| *n == name)
         .ok_or_else(|| ApiError::new(StatusCode::NOT_FOUND, Some("path"), "no such file"))?;
+    let digest = Sha256::digest(bytes);
+    let etag = format!(
+        "\"{}\"",
+        digest[..8]
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect::<String>()
+    );
+    let fresh = request
+        .get(header::IF_NONE_MATCH)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|tags| tags.split(',').any(|t| t.trim() == etag));
     let mime = match name.rsplit_once('.').map(|(_, ext)| ext) {
         Some("html") => "text/html; charset=utf-8",
         Some("css") => "text/css; charset=utf-8",
@@ -63,15 +78,20 @@ fn file(name: &str) -> Result<Response, ApiError> {
         Some("svg") => "image/svg+xml",
         _ => "application/octet-stream",
     };
-    Ok((
-        [
-            (header::CONTENT_TYPE, HeaderValue::from_static(mime)),
-            // The files change with the binary only; revalidating costs one small request each.
-            (header::CACHE_CONTROL, HeaderValue::from_static("no-cache")),
-        ],
-        *bytes,
-    )
-        .into_response())
+    let headers = [
+        (header::CONTENT_TYPE, HeaderValue::from_static(mime)),
+        // The files change with the binary only: the browser revalidates, and an unchanged
+        // file costs a 304 without a body.
+        (header::CACHE_CONTROL, HeaderValue::from_static("no-cache")),
+        (
+            header::ETAG,
+            HeaderValue::from_str(&etag).unwrap_or(HeaderValue::from_static("\"\"")),
+        ),
+    ];
+    if fresh {
+        return Ok((StatusCode::NOT_MODIFIED, headers).into_response());
+    }
+    Ok((headers, *bytes).into_response())
 }
 
 #[cfg(test)]

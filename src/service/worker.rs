@@ -74,41 +74,34 @@ impl Evaluator for FsiSolver {
 pub const HISTORY_SAMPLES: usize = 400;
 
 /// The channels a stored history keeps, by name (`GET /api/points/{hash}`).
-pub const HISTORY_CHANNELS: [&str; 9] = [
-    "t_s",
-    "stroke_deg",
-    "thrust_gf",
-    "roll_nmm",
-    "pitch_nmm",
-    "yaw_nmm",
-    "tip_displacement_mm",
-    "pitch_75_deg",
-    "tip_angular_velocity_rad_s",
-];
+pub fn history_channels(history: &History) -> [(&'static str, &[f64]); 9] {
+    [
+        ("t_s", &history.t_s),
+        ("stroke_deg", &history.stroke_deg),
+        ("thrust_gf", &history.thrust_gf),
+        ("roll_nmm", &history.roll_nmm),
+        ("pitch_nmm", &history.pitch_nmm),
+        ("yaw_nmm", &history.yaw_nmm),
+        ("tip_displacement_mm", &history.tip_displacement_mm),
+        ("pitch_75_deg", &history.pitch_75_deg),
+        (
+            "tip_angular_velocity_rad_s",
+            &history.tip_angular_velocity_rad_s,
+        ),
+    ]
+}
 
 /// The last cycle of `history` (`steps_per_cycle` steps), at most [`HISTORY_SAMPLES`] samples
 /// per channel, evenly spaced and ending at the last step.
 pub fn stored_history(history: &History, steps_per_cycle: usize) -> serde_json::Value {
-    let channels: [&Vec<f64>; 9] = [
-        &history.t_s,
-        &history.stroke_deg,
-        &history.thrust_gf,
-        &history.roll_nmm,
-        &history.pitch_nmm,
-        &history.yaw_nmm,
-        &history.tip_displacement_mm,
-        &history.pitch_75_deg,
-        &history.tip_angular_velocity_rad_s,
-    ];
     let n = history.t_s.len();
     let from = n.saturating_sub(steps_per_cycle);
     let stride = (n - from).div_ceil(HISTORY_SAMPLES).max(1);
     // Counted back from the last step, so the cycle's end is always kept.
     let mut picks: Vec<usize> = (from..n).rev().step_by(stride).collect();
     picks.reverse();
-    let map = HISTORY_CHANNELS
-        .iter()
-        .zip(channels)
+    let map = history_channels(history)
+        .into_iter()
         .map(|(name, values)| {
             let kept: Vec<f64> = picks
                 .iter()
@@ -466,7 +459,7 @@ mod tests {
     fn a_stored_history_is_the_last_cycle_within_the_sample_bound() {
         // Three cycles of 400: the last one in full.
         let h = stored_history(&history(1200), 400);
-        for name in HISTORY_CHANNELS {
+        for (name, _) in history_channels(&History::default()) {
             let v = h[name].as_array().expect(name);
             assert_eq!(v.len(), 400, "{name}");
             assert_eq!(v[0], 800.0);

@@ -227,30 +227,27 @@ impl Store {
     /// or had no point left to run (it is left as it is).
     pub async fn cancel_sweep(&self, id: i64) -> Result<bool> {
         let mut tx = self.pool.begin().await?;
-        // A finished sweep keeps its state: only one with points still to run is cancelled.
-        let found = sqlx::query(
-            "UPDATE sweeps SET status = 'cancelled' WHERE id = $1 AND status <> 'cancelled' \
-             AND EXISTS (SELECT 1 FROM points WHERE sweep_id = $1 \
-                         AND status IN ('queued', 'running'))",
-        )
-        .bind(id)
-        .execute(&mut *tx)
-        .await?
-        .rows_affected()
-            > 0;
-        if !found {
-            return Ok(false);
-        }
-        sqlx::query(
+        // The points first: a worker completing the last one at the same moment either commits
+        // before (nothing left to cancel, the sweep keeps its state) or waits for this
+        // transaction; the sweep is never labelled cancelled with every point done.
+        let stopped = sqlx::query(
             "UPDATE points SET status = 'cancelled', lease_owner = NULL, finished_at = $2 \
              WHERE sweep_id = $1 AND status IN ('queued', 'running')",
         )
         .bind(id)
         .bind(now_s())
         .execute(&mut *tx)
-        .await?;
+        .await?
+        .rows_affected();
+        if stopped == 0 {
+            return Ok(false);
+        }
+        sqlx::query("UPDATE sweeps SET status = 'cancelled' WHERE id = $1")
+            .bind(id)
+            .execute(&mut *tx)
+            .await?;
         tx.commit().await?;
-        Ok(found)
+        Ok(true)
     }
 
     /// Deletes a sweep and its points; results stay, as the cache. False if there is none.

@@ -99,7 +99,7 @@ impl<'de> Visitor<'de> for LevelsVisitor {
     }
 }
 
-/// A range's number of values: a whole number, at least 0 here (`levels_of` asks for 1).
+/// A range's number of values: any whole number here; `levels_of` refuses 0 with its own message.
 struct Count(usize);
 
 impl<'de> Deserialize<'de> for Count {
@@ -108,7 +108,7 @@ impl<'de> Deserialize<'de> for Count {
         impl Visitor<'_> for CountVisitor {
             type Value = Count;
             fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("a whole number of values, at least 1")
+                f.write_str("a whole number of values")
             }
             fn visit_u64<E: de::Error>(self, v: u64) -> Result<Count, E> {
                 usize::try_from(v)
@@ -119,16 +119,19 @@ impl<'de> Deserialize<'de> for Count {
                 match u64::try_from(v) {
                     Ok(v) => self.visit_u64(v),
                     Err(_) => Err(E::custom(format!(
-                        "{v} is negative; a count is a whole number of values, at least 1"
+                        "{v} is negative; a count is a whole number of values, at least 1 (the \
+                         accepted forms are {FORMS})"
                     ))),
                 }
             }
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<Count, E> {
+                // Below 2^53 every whole double is exact, so the cast loses nothing.
                 if v.fract() == 0.0 && (0.0..9.0e15).contains(&v) {
                     self.visit_u64(v as u64)
                 } else {
                     Err(E::custom(format!(
-                        "{v} is not a count; a count is a whole number of values, at least 1"
+                        "{v} is not a count; a count is a whole number of values, at least 1 (the \
+                         accepted forms are {FORMS})"
                     )))
                 }
             }
@@ -214,7 +217,13 @@ mod tests {
             assert_eq!(at, path, "{json}: {err}");
             assert!(message.contains(words), "{json}: {err}");
         }
-        let err = parse(r#"{"start": 9, "stop": 14, "cout": 6}"#).expect_err("misspelt");
-        assert!(err.contains(FORMS), "{err}");
+        for wrong in [
+            r#"{"start": 9, "stop": 14, "cout": 6}"#,
+            r#"{"start": 9, "stop": 14, "count": -3}"#,
+            r#"{"start": 9, "stop": 14, "count": 2.5}"#,
+        ] {
+            let err = parse(wrong).expect_err(wrong);
+            assert!(err.contains(FORMS), "{err}");
+        }
     }
 }

@@ -68,3 +68,23 @@ impl utoipa::PartialSchema for Levels {
 }
 
 impl utoipa::ToSchema for Levels {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use utoipa::PartialSchema;
+
+    /// A literal that utoipa's types could not read would become an empty schema that accepts
+    /// anything: each must come back with its rules.
+    #[test]
+    fn the_literal_schemas_keep_their_rules() {
+        let text = |v: Result<String, serde_json::Error>| v.unwrap_or_default();
+        assert!(text(serde_json::to_string(&tags())).contains("\"maxItems\":32"));
+        assert!(text(serde_json::to_string(&base())).contains("^[A-Za-z0-9_-]+$"));
+        let levels = text(serde_json::to_string(&Levels::schema()));
+        assert!(
+            levels.contains("\"additionalProperties\":false"),
+            "{levels}"
+        );
+    }
+}

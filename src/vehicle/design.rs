@@ -499,14 +499,8 @@ impl Design {
         ]
         .into_iter()
         .map(|(field, v, v0)| (field, v as f64 / v0 as f64))
-        .fold(("steps_per_cycle", f64::NEG_INFINITY), |best, x| {
-            if x.1 > best.1 {
-                x
-            } else {
-                best
-            }
-        })
-        .0
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map_or("steps_per_cycle", |(field, _)| field)
     }
 
     /// Mass of the vehicle without its wings, g.

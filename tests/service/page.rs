@@ -79,18 +79,40 @@ async fn the_page_is_served_with_its_files_and_a_strict_policy() {
         );
         total += r.bytes().await.expect("bytes").len();
     }
-    // Modules import one another: the budget counts every file of web/, a bound on what loads.
+    // Modules import one another, so what loads first is more than what the HTML names; the
+    // whole of web/ bounds it (the browser check measures the real first load).
+    assert!(
+        total <= 200_000,
+        "the HTML and its assets are {total} bytes"
+    );
     let web = concat!(env!("CARGO_MANIFEST_DIR"), "/web");
     let all: u64 = std::fs::read_dir(web)
         .expect("web/")
         .filter_map(|e| e.ok()?.metadata().ok())
         .map(|m| m.len())
         .sum();
-    assert!(total as u64 <= all + html.len() as u64);
     assert!(
         all <= 200_000,
         "web/ holds {all} bytes; the first load may transfer 200 KB"
     );
+    // A browser's copy that is still current costs a 304 without a body.
+    let r = server
+        .client
+        .get(server.url("/assets/app.js"))
+        .send()
+        .await
+        .expect("app.js");
+    let etag = header(&r, "etag");
+    assert!(etag.starts_with('"') && etag.len() > 2, "{etag}");
+    let again = server
+        .client
+        .get(server.url("/assets/app.js"))
+        .header("if-none-match", &etag)
+        .send()
+        .await
+        .expect("revalidate");
+    assert_eq!(again.status().as_u16(), 304);
+    assert!(again.bytes().await.expect("body").is_empty());
     let (status, missing) = server.get("/assets/nothing.js").await;
     assert_eq!((status, &missing["error"]["field"]), (404, &json!("path")));
     server.stop().await;
@@ -179,6 +201,65 @@ async fn named_designs_are_embedded_or_come_from_a_directory() {
     server.stop().await;
 }
 
+/// The binary itself, started in an empty directory with its default configuration lookup (no
+/// configs/server.toml there, no configs/vehicles): it offers the embedded seed and a sweep on
+/// `"base": "seed"` is accepted.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_binary_started_elsewhere_offers_the_seed() {
+    use std::io::{BufRead, BufReader};
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_flapsweep"))
+        .args([
+            "serve",
+            "--bind",
+            "127.0.0.1:0",
+            "--workers",
+            "1",
+            "--database",
+        ])
+        .arg(format!("sqlite://{}", dir.path().join("f.db").display()))
+        .current_dir(dir.path())
+        .env_remove("FLAPSWEEP_CONFIG")
+        .env_remove("FLAPSWEEP_VEHICLES")
+        .env_remove("FLAPSWEEP_API_TOKEN")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("flapsweep serve starts");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().expect("stdout"))
+        .read_line(&mut line)
+        .expect("the server prints its address");
+    let base = line
+        .trim()
+        .strip_prefix("listening on ")
+        .unwrap_or_default()
+        .to_string();
+    let client = reqwest::Client::new();
+    let vehicles: Value = client
+        .get(format!("{base}/api/vehicles"))
+        .send()
+        .await
+        .expect("GET")
+        .json()
+        .await
+        .expect("json");
+    let r = client
+        .post(format!("{base}/api/sweeps"))
+        .json(
+            &json!({"name": "elsewhere", "base": "seed", "overrides": cheap(),
+                      "vary": {"frequency_hz": [12.0]}}),
+        )
+        .send()
+        .await
+        .expect("POST");
+    let status = r.status().as_u16();
+    let _ = child.kill();
+    let _ = child.wait();
+    assert_eq!(vehicles["vehicles"][0]["source"], "embedded", "{vehicles}");
+    assert_eq!(status, 201);
+}
+
 /// Points and ids of a finished two-parameter sweep, for the plot checks.
 async fn two_parameter_sweep(server: &crate::common::Server, name: &str) -> (i64, Vec<Value>) {
     let id = server
@@ -211,7 +292,7 @@ async fn plots_follow_the_filters_and_histories_are_stored() {
     assert!(!plot.contains("<script"), "no script element in the SVG");
     let filtered = server
         .text(&format!(
-            "/api/sweeps/{id}/plot.svg?filter=frequency_hz:eq:12&series=aspect_ratio"
+            "/api/sweeps/{id}/plot.svg?x=frequency_hz&filter=frequency_hz:eq:12&series=aspect_ratio"
         ))
         .await;
     assert_eq!(circles(&filtered), 2);
@@ -333,12 +414,13 @@ async fn the_openapi_document_validates_and_declares_the_limits() {
     let dir = tempfile::tempdir().expect("temporary directory");
     let doc_path = dir.path().join("openapi.json");
     std::fs::write(&doc_path, doc.to_string()).expect("write");
+    let cheap = cheap();
     let valid = [
-        json!({"name": "a", "base": {"frequency_hz": 12}, "tags": ["nightly"]}),
-        json!({"name": "a", "vary": {"frequency_hz": [10, 12.5]}}),
-        json!({"name": "a", "vary": {"vein_layout": ["none", "three_region"], "rigid_wing": [true]}}),
-        json!({"name": "a", "vary": {"frequency_hz": {"start": 9, "stop": 14, "count": 6}}}),
-        json!({"name": "a", "vary": {"frequency_hz": {"start": 9, "stop": 14, "step": 0.5}}, "seed": 9_007_199_254_740_991u64}),
+        json!({"name": "a", "base": {"frequency_hz": 12}, "tags": ["nightly", "ä".repeat(64)], "overrides": cheap}),
+        json!({"name": "ä".repeat(200), "vary": {"frequency_hz": [10, 12.5]}, "overrides": cheap}),
+        json!({"name": "a", "vary": {"vein_layout": ["none", "three_region"], "rigid_wing": [true]}, "overrides": cheap}),
+        json!({"name": "a", "vary": {"frequency_hz": {"start": 9, "stop": 14, "count": 3}}, "overrides": cheap}),
+        json!({"name": "a", "vary": {"frequency_hz": {"start": 9, "stop": 14, "step": 2.5}}, "seed": 9_007_199_254_740_991u64, "overrides": cheap}),
     ];
     let invalid = [
         json!({"name": "a", "vary": {"frequency_hz": {"start": 9, "stop": 14, "count": 6, "step": 1}}}),
@@ -386,6 +468,10 @@ print("ok")
         String::from_utf8_lossy(&out.stderr)
     );
     // The server agrees on the same bodies.
+    for body in &valid {
+        let (status, e) = server.post("/api/sweeps", body).await;
+        assert_eq!(status, 201, "{body}: {e}");
+    }
     for body in &invalid {
         let (status, e) = server.post("/api/sweeps", body).await;
         assert!((400..500).contains(&status), "{body}: {e}");

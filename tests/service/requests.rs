@@ -444,7 +444,8 @@ fn cases(valid_id: i64) -> Vec<Case> {
             }),
             422,
             "vary.frequency_hz.count",
-            "-3 is negative",
+            "-3 is negative; a count is a whole number of values, at least 1 (the accepted forms \
+             are a list [v1, v2, …], a range",
         ),
         post(
             "too many tags",
