@@ -114,17 +114,16 @@ async fn run_sweep(client: &reqwest::Client, base: &str, body: &Value) -> i64 {
     }
 }
 
-/// A 100 × 100 sweep of frequency and aspect ratio (zero-cost points), then the requests the web
-/// page makes while browsing it: median of 5 of each.
+/// A 100 × 100 sweep of frequency and aspect ratio and a Latin hypercube of as many points
+/// (zero-cost points), then the requests the web page makes while browsing them.
 async fn browse_big_sweep(database: &str) {
     let server = serve(database, Arc::new(ZeroCostGrid), 1).await;
     let client = reqwest::Client::new();
-    let body = json!({"name": "big", "vary": {
+    let grid = json!({"name": "big", "vary": {
         "frequency_hz": {"start": 9, "stop": 14, "count": 100},
         "aspect_ratio": {"start": 3.5, "stop": 5, "count": 100}}});
-    let id = run_sweep(&client, &server.base, &body).await;
-    let sweep = format!("{}/api/sweeps/{id}", server.base);
-    for (what, path) in [
+    let id = run_sweep(&client, &server.base, &grid).await;
+    let requests = [
         ("sweep list (the page polls it)", "/api/sweeps"),
         (
             "results page (50 rows, sorted, filtered)",
@@ -135,35 +134,62 @@ async fn browse_big_sweep(database: &str) {
         ("plot.svg (100 lines)", "plot.svg?weight_g=12"),
         (
             "plot.svg, series and filter",
-            "plot.svg?series=aspect_ratio&filter=aspect_ratio:le:3.6",
+            "plot.svg?x=frequency_hz&series=aspect_ratio&filter=aspect_ratio:le:3.6",
         ),
         ("margin.svg", "margin.svg?weight_g=12"),
         ("moments.svg", "moments.svg?x=aspect_ratio"),
-    ] {
+    ];
+    time_requests(&client, &server.base, id, "10 000-point sweep", &requests).await;
+    // Every value distinct: no grid to walk, a line per point.
+    let lhs = json!({"name": "big-lhs", "doe": "latin_hypercube", "samples": 10_000, "seed": 7,
+        "vary": {"frequency_hz": {"start": 9, "stop": 14, "count": 2},
+                 "aspect_ratio": {"start": 3.5, "stop": 5, "count": 2}}});
+    let id = run_sweep(&client, &server.base, &lhs).await;
+    let requests = [
+        ("plot.svg (a line per point)", "plot.svg?weight_g=12"),
+        ("margin.svg", "margin.svg?weight_g=12"),
+    ];
+    time_requests(
+        &client,
+        &server.base,
+        id,
+        "10 000-point Latin hypercube",
+        &requests,
+    )
+    .await;
+    let _ = server.stop.send(());
+    server.task.await.expect("task").expect("server");
+}
+
+/// Each request five times (paths relative to the sweep, or absolute): the median and the
+/// answer's size.
+async fn time_requests(
+    client: &reqwest::Client,
+    base: &str,
+    id: i64,
+    label: &str,
+    requests: &[(&str, &str)],
+) {
+    for (what, path) in requests {
+        let url = match path.strip_prefix('/') {
+            Some(_) => format!("{base}{path}"),
+            None => format!("{base}/api/sweeps/{id}/{path}"),
+        };
         let mut times = Vec::new();
         let mut bytes = 0;
         for _ in 0..5 {
             let start = Instant::now();
-            let r = client
-                .get(match path.strip_prefix('/') {
-                    Some(_) => format!("{}{path}", server.base),
-                    None => format!("{sweep}/{path}"),
-                })
-                .send()
-                .await
-                .expect("GET");
+            let r = client.get(&url).send().await.expect("GET");
             assert_eq!(r.status().as_u16(), 200, "{path}");
             bytes = r.bytes().await.expect("body").len();
             times.push(start.elapsed().as_secs_f64());
         }
         println!(
-            "10 000-point sweep, {what}: median of 5: {:.0} ms ({} kB)",
+            "{label}, {what}: median of 5: {:.0} ms ({} kB)",
             1e3 * median(times),
             bytes / 1000
         );
     }
-    let _ = server.stop.send(());
-    server.task.await.expect("task").expect("server");
 }
 
 /// Runs one sweep through a fresh server and returns its wall time from submission to completion.
