@@ -1,4 +1,4 @@
-# PostgreSQL for running the sweep service's store on more than one machine (issue 5). The default,
+# PostgreSQL for running the sweep service's store on more than one machine. The default,
 # single-machine store is embedded SQLite and needs none of this.
 services:
   postgres:
