@@ -207,7 +207,7 @@ pub(crate) async fn create_sweep(
 ) -> ApiResult<Response> {
     let request: SweepRequest = submit::parse_json(body)?;
     submit::check_labels(&request)?;
-    let base = submit::resolve_base(&state, &request.base).await?;
+    let base = submit::resolve_base(&state.vehicles, &request.base)?;
     // 53 random bits: within MAX_SEED.
     let seed = request.seed.unwrap_or_else(|| rand::random::<u64>() >> 11);
     let max = state.config.max_points_per_sweep;

@@ -9,9 +9,8 @@ use axum::http::StatusCode;
 use serde::de::DeserializeOwned;
 
 use crate::service::error::{ApiError, ApiResult};
-use crate::service::http::AppState;
 use crate::service::query::plain_text;
-use crate::service::vehicles;
+use crate::service::vehicles::{self, Catalogue};
 use crate::store::{NewPoint, NewSweep};
 use crate::sweep::{
     expand, solver_version, BaseDesign, Doe, Point, SweepRequest, MAX_SEED, MAX_TAGS,
@@ -91,10 +90,10 @@ pub fn check_labels(request: &SweepRequest) -> ApiResult<()> {
     Ok(())
 }
 
-/// The base design a request names or carries.
-pub async fn resolve_base(state: &AppState, base: &BaseDesign) -> ApiResult<Design> {
+/// The base design a request names (among `vehicles`) or carries.
+pub fn resolve_base(vehicles: &Catalogue, base: &BaseDesign) -> ApiResult<Design> {
     match base {
-        BaseDesign::Named(name) => named_base(state, name).await,
+        BaseDesign::Named(name) => named_base(vehicles, name),
         BaseDesign::Inline(fields) => {
             Design::default()
                 .with_overrides(fields)
@@ -113,20 +112,20 @@ pub async fn resolve_base(state: &AppState, base: &BaseDesign) -> ApiResult<Desi
 }
 
 /// A design the server offers by name (`GET /api/vehicles`).
-async fn named_base(state: &AppState, name: &str) -> ApiResult<Design> {
+fn named_base(vehicles: &Catalogue, name: &str) -> ApiResult<Design> {
     if !vehicles::is_name(name) {
         return Err(ApiError::unprocessable(
             "base",
             format!("'{name}' is not a vehicle config name (letters, digits, _ and -)"),
         ));
     }
-    match state.vehicles.get(name) {
+    match vehicles.get(name) {
         Some(v) => Ok(v.design.clone()),
         None => Err(ApiError::unprocessable(
             "base",
             format!(
                 "no vehicle '{name}' (available: {}; GET /api/vehicles lists them)",
-                state.vehicles.names().join(", ")
+                vehicles.names().join(", ")
             ),
         )),
     }

@@ -16,6 +16,15 @@ const CSP: &str = "default-src 'none'; script-src 'self'; style-src 'self'; img-
                    connect-src 'self'; font-src 'self'; form-action 'self'; base-uri 'none'; \
                    frame-ancestors 'none'";
 
+/// A response header as text ("" when absent).
+fn header(r: &reqwest::Response, name: &str) -> String {
+    r.headers()
+        .get(name)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("")
+        .to_string()
+}
+
 /// The page is one HTML document at `/` and at every deep link, with external scripts and styles
 /// only (the CSP forbids inline ones), every file it references served, and a first load far under
 /// 200 KB.
@@ -30,13 +39,6 @@ async fn the_page_is_served_with_its_files_and_a_strict_policy() {
         .await
         .expect("GET /");
     assert_eq!(r.status().as_u16(), 200);
-    let header = |r: &reqwest::Response, name: &str| {
-        r.headers()
-            .get(name)
-            .and_then(|v| v.to_str().ok())
-            .unwrap_or("")
-            .to_string()
-    };
     assert!(header(&r, "content-type").starts_with("text/html"));
     assert_eq!(header(&r, "content-security-policy"), CSP);
     assert_eq!(header(&r, "x-content-type-options"), "nosniff");
@@ -56,8 +58,7 @@ async fn the_page_is_served_with_its_files_and_a_strict_policy() {
         let handler = word.starts_with("on") && word.contains('=');
         assert!(!handler, "an inline event handler: {word}");
     }
-    // Every file the page references is served, with its type; the whole first load is small.
-    let mut total = html.len();
+    // Every file the page references is served, with its type.
     let referenced: BTreeSet<&str> = html
         .split(['"', '\''])
         .filter(|s| s.starts_with("/assets/"))
@@ -77,7 +78,25 @@ async fn the_page_is_served_with_its_files_and_a_strict_policy() {
             kind.starts_with("text/css") || kind.starts_with("text/javascript"),
             "{path}: {kind}"
         );
-        total += r.bytes().await.expect("bytes").len();
+    }
+    let (status, missing) = server.get("/assets/nothing.js").await;
+    assert_eq!((status, &missing["error"]["field"]), (404, &json!("path")));
+    server.stop().await;
+}
+
+/// The page's files fit the first-load budget, and a browser's current copy is revalidated
+/// without a body.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_page_s_files_are_small_and_revalidated() {
+    let db = databases("assets").await.remove(0);
+    let server = start(&db.url, |_| {}).await;
+    let html = server.text("/").await;
+    let mut total = html.len();
+    for path in html
+        .split(['"', '\''])
+        .filter(|s| s.starts_with("/assets/"))
+    {
+        total += server.text(path).await.len();
     }
     // Modules import one another, so what loads first is more than what the HTML names; the
     // whole of web/ bounds it (the browser check measures the real first load).
@@ -113,8 +132,6 @@ async fn the_page_is_served_with_its_files_and_a_strict_policy() {
         .expect("revalidate");
     assert_eq!(again.status().as_u16(), 304);
     assert!(again.bytes().await.expect("body").is_empty());
-    let (status, missing) = server.get("/assets/nothing.js").await;
-    assert_eq!((status, &missing["error"]["field"]), (404, &json!("path")));
     server.stop().await;
 }
 
@@ -274,14 +291,13 @@ async fn two_parameter_sweep(server: &crate::common::Server, name: &str) -> (i64
     (id, page["rows"].as_array().expect("rows").clone())
 }
 
-/// The plots show one circle per selected point, follow the table's filters, escape the names
-/// users give, and the stored histories are the last cycle in full (300 samples of a 300-step
-/// cycle) for every channel the page draws.
+/// The plots show one circle per selected point, follow the table's filters and escape the
+/// names users give; the sweep carries its request and a seed every JSON client reads exactly.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn plots_follow_the_filters_and_histories_are_stored() {
+async fn plots_follow_the_filters_and_escape_names() {
     let db = databases("plots").await.remove(0);
     let server = start(&db.url, |_| {}).await;
-    let (id, rows) = two_parameter_sweep(&server, "<script>alert(1)</script>").await;
+    let (id, _) = two_parameter_sweep(&server, "<script>alert(1)</script>").await;
     let circles = |svg: &str| svg.matches("<circle").count();
     let plot = server.text(&format!("/api/sweeps/{id}/plot.svg")).await;
     assert_eq!(circles(&plot), 4, "one circle per point");
@@ -322,6 +338,16 @@ async fn plots_follow_the_filters_and_histories_are_stored() {
     assert_eq!(sweep["seed"].as_u64(), Some(seed));
     assert!(seed < 1 << 53, "seed {seed} beyond 2^53 − 1");
 
+    server.stop().await;
+}
+
+/// The stored histories are the last cycle in full (300 samples of a 300-step cycle) for every
+/// channel the page draws, and each history plot is drawn.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn histories_are_stored_for_every_channel() {
+    let db = databases("histories").await.remove(0);
+    let server = start(&db.url, |_| {}).await;
+    let (_, rows) = two_parameter_sweep(&server, "histories").await;
     let hash = rows[0]["hash"].as_str().expect("hash");
     let (_, point) = server.get(&format!("/api/points/{hash}")).await;
     let history = point["history"].as_object().expect("history");
