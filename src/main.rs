@@ -6,11 +6,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
+use serde_json::Value;
 
 use flapsweep::deck::Deck;
 use flapsweep::run::run_deck;
 use flapsweep::vehicle::design::Design;
-use flapsweep::vehicle::simulate::{low_pass, History, VehicleResult};
+use flapsweep::vehicle::simulate::{low_pass, History, Summary, VehicleResult};
 use flapsweep::vehicle::validation::{self, Outcomes};
 
 #[derive(Parser)]
@@ -108,6 +109,19 @@ struct ValidateArgs {
     /// Worker threads for the independent runs.
     #[arg(long, default_value_t = 2)]
     threads: usize,
+    /// Set a design field for every case, e.g. `--set trapeze_effect=membrane_and_veins`
+    /// (repeatable).
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    overrides: Vec<String>,
+    /// Set a design field for the rigid wing's cases only, after its other fields (repeatable).
+    #[arg(long = "rigid-set", value_name = "FIELD=VALUE")]
+    rigid_overrides: Vec<String>,
+    /// Calibrate the stroke amplitude on the 10.6 Hz point (12.5 gf) before the cases run.
+    #[arg(long)]
+    calibrate: bool,
+    /// Run only the cases the bands need, print the bands and one study row, draw no figures.
+    #[arg(long)]
+    bands_only: bool,
 }
 
 #[derive(Args)]
@@ -201,32 +215,134 @@ fn serve(args: ServeArgs) -> Result<()> {
     Ok(())
 }
 
+/// `--set` assignments as design overrides.
+fn overrides_of(assignments: &[String], flag: &str) -> Result<serde_json::Map<String, Value>> {
+    let mut overrides = serde_json::Map::new();
+    for a in assignments {
+        let (name, value) = Design::parse_assignment(a).with_context(|| format!("in {flag}"))?;
+        overrides.insert(name, value);
+    }
+    Ok(overrides)
+}
+
 /// The paper's validation cases for a vehicle config (docs/validation.md): the cases run on a
-/// rayon pool of `threads`, the table goes to standard output and the figures to `out_dir`.
+/// rayon pool of `threads`; the bands, the table and the thrust decomposition go to standard
+/// output and the figures to `out_dir`. With `--bands-only`, only the bands' cases, and one
+/// model-form study row.
 fn validate(args: &ValidateArgs) -> Result<()> {
-    let base = read_design(&args.config)?;
+    let config = read_design(&args.config)?;
+    let mut base = config
+        .with_overrides(&overrides_of(&args.overrides, "--set")?)
+        .context("in --set")?;
+    let rigid_overrides = overrides_of(&args.rigid_overrides, "--rigid-set")?;
+    base.with_overrides(&rigid_overrides)
+        .context("in --rigid-set")?;
+    if args.calibrate {
+        let (calibrated, tried) =
+            validation::calibrate_stroke(&base).context("calibrating the stroke amplitude")?;
+        for (amplitude, thrust) in &tried {
+            eprintln!("calibration: stroke amplitude {amplitude:.3}° gives {thrust:.3} gf");
+        }
+        base = calibrated;
+        println!(
+            "stroke_amplitude_deg = {:.3} (calibrated on 12.5 gf at 10.6 Hz)\n",
+            base.stroke_amplitude_deg
+        );
+    }
+    let setup = validation::Setup {
+        base: base.clone(),
+        rigid_overrides,
+    };
+    let cases = if args.bands_only {
+        validation::band_cases()
+    } else {
+        let mut all = validation::cases();
+        all.extend(validation::decomposition_cases());
+        all.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+        all.dedup();
+        all
+    };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.max(1))
         .build()
         .context("starting the validation threads")?;
-    let outcomes = validation::run(&base, &validation::cases(), &pool, &|case, outcome| {
+    let outcomes = validation::run(&setup, &cases, &pool, &|case, outcome| {
         eprintln!(
-            "{:>5.2} Hz {:<8} {}",
+            "{:>5.2} Hz {:<12} {}",
             case.frequency_hz,
-            if case.rigid { "rigid" } else { "flexible" },
+            case.wing.label(),
             match outcome {
                 Ok(r) => format!("{:.3} gf", r.summary.mean_thrust_gf),
                 Err(e) => format!("failed: {e}"),
             }
         );
     });
-    write_validation_table(&outcomes)?;
-    std::fs::create_dir_all(&args.out_dir)
-        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
-    draw_validation_figures(&base, &outcomes, &args.out_dir)?;
+    write_bands(&outcomes)?;
+    if !args.bands_only {
+        write_validation_table(&outcomes)?;
+        write_decomposition(&outcomes)?;
+        std::fs::create_dir_all(&args.out_dir)
+            .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+        draw_validation_figures(&base, &outcomes, &args.out_dir)?;
+    }
     let failed = outcomes.failures();
     if failed > 0 {
         anyhow::bail!("{failed} validation runs failed");
+    }
+    Ok(())
+}
+
+/// The bands, one per line, then the model-form study's row: the bands' values and the
+/// 10.6 Hz flexible wing's mid-stroke angles, pitch amplitude and power.
+fn write_bands(outcomes: &Outcomes) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    let bands = validation::bands(outcomes);
+    writeln!(out, "| band | model | holds |")?;
+    writeln!(out, "|---|---|---|")?;
+    for b in &bands {
+        let holds = if b.holds { "yes" } else { "**no**" };
+        writeln!(out, "| {} | {} | {holds} |", b.name, b.value)?;
+    }
+    let hover = outcomes.find(validation::CALIBRATION_HZ, false);
+    let hover_cell = |f: &dyn Fn(&Summary) -> String| hover.map_or("–".into(), |r| f(&r.summary));
+    let mut row = String::from("\nstudy row: |");
+    for b in &bands {
+        let mark = if b.holds { "" } else { " ✗" };
+        row.push_str(&format!(" {}{mark} |", b.value));
+    }
+    row.push_str(&format!(
+        " {} | {} | {} |",
+        hover_cell(&|s| format!(
+            "{:.0}° / {:.0}°",
+            s.mid_stroke_aoa_deg, s.mid_stroke_geometric_aoa_deg
+        )),
+        hover_cell(&|s| format!("±{:.1}°", s.pitch_amplitude_deg)),
+        hover_cell(&|s| format!("{:.2} W", 1e-3 * s.power_mw)),
+    ));
+    writeln!(out, "{row}\n")?;
+    Ok(())
+}
+
+/// The thrust decomposition of the flexible wing against the stiffened one, per frequency.
+fn write_decomposition(outcomes: &Outcomes) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "\n| f (Hz) | rigid bodies (gf) | stiffened beams (gf) | + bending alone | + twist alone | interaction | flexible (gf) |"
+    )?;
+    writeln!(out, "|---|---|---|---|---|---|---|")?;
+    for d in validation::decompositions(outcomes) {
+        writeln!(
+            out,
+            "| {:.2} | {:.2} | {:.2} | {:+.2} | {:+.2} | {:+.2} | {:.2} |",
+            d.frequency_hz,
+            d.rigid_gf,
+            d.stiffened_gf,
+            d.bending_gain_gf(),
+            d.twist_gain_gf(),
+            d.interaction_gf(),
+            d.flexible_gf
+        )?;
     }
     Ok(())
 }
@@ -442,6 +558,12 @@ fn history_csv(h: &History, dt_s: f64, filter_hz: Option<f64>) -> String {
         ),
         ("pitch_75_deg", h.pitch_75_deg.clone()),
         ("aoa_75_deg", h.aoa_75_deg.clone()),
+        ("geometric_aoa_75_deg", h.geometric_aoa_75_deg.clone()),
+        ("tip_displacement_mm", h.tip_displacement_mm.clone()),
+        (
+            "tip_bending_velocity_m_s",
+            h.tip_bending_velocity_m_s.clone(),
+        ),
     ];
     let mut csv = String::from("t_s");
     for (name, _) in &columns {
@@ -495,7 +617,14 @@ fn write_summary_table(design: &Design, result: &VehicleResult, wall_s: f64) -> 
         ),
         (
             "mid-stroke angle of attack at 75 %",
-            format!("{:.1}°", s.mid_stroke_aoa_deg),
+            format!(
+                "{:.1}° effective, {:.1}° geometric",
+                s.mid_stroke_aoa_deg, s.mid_stroke_geometric_aoa_deg
+            ),
+        ),
+        (
+            "tip bending velocity",
+            format!("{:.2} m/s", s.tip_bending_velocity_m_s),
         ),
         (
             "vehicle mass (wings)",

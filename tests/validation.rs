@@ -5,14 +5,12 @@
 
 use flapsweep::vehicle::design::Design;
 use flapsweep::vehicle::simulate::{simulate, VehicleResult};
-use flapsweep::vehicle::validation::{self, Case};
+use flapsweep::vehicle::validation::{self, maxima_per_half_stroke, Case, Setup};
 
 fn seed_at(frequency_hz: f64, rigid: bool) -> VehicleResult {
-    let case = Case {
-        frequency_hz,
-        rigid,
-    };
-    let design = case.design(&Design::default()).expect("valid design");
+    let design = Setup::of(&Design::default())
+        .design(&Case::new(frequency_hz, rigid))
+        .expect("valid design");
     simulate(&design, &mut |_| true, &|| false).expect("simulation")
 }
 
@@ -23,56 +21,19 @@ fn two_threads() -> rayon::ThreadPool {
         .expect("thread pool")
 }
 
-/// Maxima of |ω_tip| above 20 % of the cycle's peak in each half stroke of the last cycle (half
-/// strokes split where the stroke angle turns).
-fn maxima_per_half_stroke(r: &VehicleResult) -> Vec<usize> {
-    let n = r.design.steps_per_cycle;
-    let h = &r.history;
-    let len = h.t_s.len();
-    let stroke = &h.stroke_deg[len - n..];
-    let w: Vec<f64> = h.tip_angular_velocity_rad_s[len - n..]
-        .iter()
-        .map(|v| v.abs())
-        .collect();
-    let peak = w.iter().fold(0.0f64, |m, v| m.max(*v));
-    let mut counts = Vec::new();
-    let mut current = 0;
-    for i in 1..n - 1 {
-        let turning = (stroke[i] - stroke[i - 1]) * (stroke[i + 1] - stroke[i]) < 0.0;
-        if turning {
-            counts.push(current);
-            current = 0;
-        }
-        if w[i] > w[i - 1] && w[i] >= w[i + 1] && w[i] > 0.2 * peak {
-            current += 1;
-        }
-    }
-    counts
-}
-
-/// 14 Hz: the flexible wing out-lifts the rigid one by the paper's 23.05/18.69 = 1.23 ± 0.08; the
-/// flexible tip deflects by millimetres while the rigid one stays within 1e-2 mm of rigid flapping;
-/// the flexible tip's angular velocity has at least two maxima per half stroke, the rigid wing's
-/// one (docs/physics.md §12, items 2 and 5). The rigid wing's rod is part of its hub, so its tip
-/// displacement is zero and its angular velocity the prescribed flapping rate by construction:
-/// those two checks guard the reading of the rigid model, the contrast is the flexible wing's.
+/// 14 Hz, the paper's flexibility signature (docs/physics.md §12, item 5): the flexible tip
+/// deflects by millimetres and its angular velocity has at least two maxima per half stroke, the
+/// rigid wing's one. The rigid wing's rod is part of its hub, so its tip displacement is zero and
+/// its angular velocity the prescribed flapping rate by construction: those two checks guard the
+/// reading of the rigid model, the contrast is the flexible wing's.
 #[test]
-fn flexible_and_rigid_wings_at_14_hz() {
+fn flexible_tip_has_two_angular_velocity_maxima_per_half_stroke_at_14_hz() {
     let flexible = seed_at(14.0, false);
     let rigid = seed_at(14.0, true);
-    let (tf, tr) = (
-        flexible.summary.mean_thrust_gf,
-        rigid.summary.mean_thrust_gf,
-    );
-    assert!(tr < tf, "rigid {tr} gf must be below flexible {tf} gf");
-    let ratio = tf / tr;
-    assert!(
-        validation::FLEXIBLE_TO_RIGID_14_HZ.holds_absolute(ratio),
-        "flexible/rigid = {ratio:.3} ({tf:.2} / {tr:.2} gf), paper {:?}",
-        validation::FLEXIBLE_TO_RIGID_14_HZ
-    );
     assert!(flexible.summary.tip_displacement_mm > 1.0);
+    assert!(flexible.summary.tip_bending_velocity_m_s > 0.1);
     assert!(rigid.summary.tip_displacement_mm < 1e-2);
+    assert!(rigid.summary.tip_bending_velocity_m_s < 1e-6);
     let flexible_maxima = maxima_per_half_stroke(&flexible);
     let rigid_maxima = maxima_per_half_stroke(&rigid);
     assert!(
@@ -82,6 +43,21 @@ fn flexible_and_rigid_wings_at_14_hz() {
     assert!(
         rigid_maxima.iter().all(|&c| c <= 1),
         "rigid: {rigid_maxima:?}"
+    );
+}
+
+/// 14 Hz: the flexible wing out-lifts the rigid one by the paper's 23.05/18.69 = 1.23 ± 0.08.
+#[test]
+fn flexible_to_rigid_ratio_at_14_hz() {
+    let (tf, tr) = (
+        seed_at(14.0, false).summary.mean_thrust_gf,
+        seed_at(14.0, true).summary.mean_thrust_gf,
+    );
+    let ratio = tf / tr;
+    assert!(
+        validation::FLEXIBLE_TO_RIGID_14_HZ.holds_absolute(ratio),
+        "flexible/rigid = {ratio:.3} ({tf:.2} / {tr:.2} gf), paper {:?}",
+        validation::FLEXIBLE_TO_RIGID_14_HZ
     );
 }
 
@@ -103,7 +79,6 @@ fn flexible_thrust_at_14_hz() {
 
 /// 14 Hz rigid: 18.69 gf ± 10 % (the paper's computation).
 #[test]
-#[ignore = "the model gives 20.62 gf, 10.3 % above 18.69 (20.64 gf when run to six cycles; converged in steps, stations and inflow states): docs/validation.md"]
 fn rigid_thrust_at_14_hz() {
     let tr = seed_at(14.0, true).summary.mean_thrust_gf;
     let target = validation::RIGID_THRUST_14_HZ_GF;
@@ -112,26 +87,25 @@ fn rigid_thrust_at_14_hz() {
 
 /// Runs the seed at each case on two threads, results in the order of the cases.
 fn seed_runs(cases: &[Case]) -> Vec<VehicleResult> {
-    validation::run(&Design::default(), cases, &two_threads(), &|_, _| {})
-        .runs
-        .into_iter()
-        .map(|(_, r)| r.expect("simulation"))
-        .collect()
+    validation::run(
+        &Setup::of(&Design::default()),
+        cases,
+        &two_threads(),
+        &|_, _| {},
+    )
+    .runs
+    .into_iter()
+    .map(|(_, r)| r.expect("simulation"))
+    .collect()
 }
 
-/// The 9–13.5 Hz sweep, 12 points (docs/physics.md Gaps 13): flexible thrust rises monotonically, the
-/// rigid wing is below the flexible one at every frequency, and the gap grows with frequency (the
-/// last point's gap larger than the first's; docs/physics.md §12 item 3).
+/// The 9–13.5 Hz sweep, 12 points (docs/physics.md Gaps 13): flexible thrust rises monotonically,
+/// and the rigid wing is below the flexible one at every frequency (docs/physics.md §12 item 3).
 #[test]
 fn frequency_sweep_flexible_above_rigid() {
     let cases: Vec<Case> = validation::sweep_frequencies_hz()
         .into_iter()
-        .flat_map(|frequency_hz| {
-            [false, true].map(|rigid| Case {
-                frequency_hz,
-                rigid,
-            })
-        })
+        .flat_map(|f| [Case::new(f, false), Case::new(f, true)])
         .collect();
     let runs = seed_runs(&cases);
     let thrust: Vec<(f64, f64)> = runs
@@ -145,8 +119,26 @@ fn frequency_sweep_flexible_above_rigid() {
         thrust.iter().all(|(f, r)| r < f),
         "rigid below flexible: {thrust:?}"
     );
-    let gap = |i: usize| thrust[i].0 - thrust[i].1;
-    assert!(gap(11) > gap(0), "the gap grows: {thrust:?}");
+}
+
+/// "The effect of flexibility increases as the frequency increases": the flexible/rigid thrust
+/// ratio at 13.5 Hz, the sweep's last point, is at least 0.02 above the ratio at 9 Hz, its
+/// first. A ratio, not a gap in gf, which any constant ratio with rising thrust would widen.
+#[test]
+fn flexibility_gain_grows_with_frequency() {
+    let runs = seed_runs(&[
+        Case::new(9.0, false),
+        Case::new(9.0, true),
+        Case::new(13.5, false),
+        Case::new(13.5, true),
+    ]);
+    let ratio =
+        |k: usize| runs[2 * k].summary.mean_thrust_gf / runs[2 * k + 1].summary.mean_thrust_gf;
+    let (low, high) = (ratio(0), ratio(1));
+    assert!(
+        high - low >= validation::RATIO_GROWTH,
+        "flexible/rigid {low:.3} at 9 Hz, {high:.3} at 13.5 Hz"
+    );
 }
 
 /// Climb: over 12.5–15.5 Hz in 0.5 Hz steps thrust crosses the vehicle's 23.2 g between 13.5 and
@@ -154,13 +146,7 @@ fn frequency_sweep_flexible_above_rigid() {
 #[test]
 fn climb_crosses_the_weight_near_14_hz() {
     let freqs = validation::climb_frequencies_hz();
-    let cases: Vec<Case> = freqs
-        .iter()
-        .map(|&frequency_hz| Case {
-            frequency_hz,
-            rigid: false,
-        })
-        .collect();
+    let cases: Vec<Case> = freqs.iter().map(|&f| Case::new(f, false)).collect();
     let runs = seed_runs(&cases);
     let weight = validation::VEHICLE_MASS_G;
     let crossing = runs
@@ -195,11 +181,21 @@ fn control_moments(cases: &[(&str, f64)]) -> Vec<[f64; 3]> {
     })
 }
 
-/// Trailing-edge control (docs/physics.md Gaps 11–12): inputs of 3° and 15° move the axis's mean moment
-/// the same way and −9° the other way (consistent sign); roll and yaw respond nearly linearly, the
-/// 15° change within 20 % of five times the 3° one.
+/// The root twist a control rod turned by `rod_deg` gives the seed, rad: β = atan(r_op sin δ /
+/// c_root) (docs/physics.md Gaps 11), with r_op = 3 mm and c_root = 32.9 mm worked by hand from
+/// R = 120 mm, AR = 4.12, a 9 mm root offset and the elliptic tip from 80 % span.
+fn root_twist_rad(rod_deg: f64) -> f64 {
+    let c_root = 0.12f64.powi(2) / 4.12 / (0.111 * (0.8 + 0.2 * std::f64::consts::FRAC_PI_4));
+    (3e-3 * rod_deg.to_radians().sin() / c_root).atan()
+}
+
+/// Trailing-edge control (docs/physics.md Gaps 11–12): inputs of 3° and 15° move each axis's mean
+/// moment the same way and −9° the other way (consistent sign); and each axis responds linearly
+/// to the root twist: the moment per radian of twist at 15° is within 5 % of that at 3°. The
+/// input map alone (sin 15°/sin 3° = 4.94) says nothing about this: the ratio is of the
+/// aerodynamic response to the twist, which a saturating or stalling section would bend.
 #[test]
-fn control_inputs_give_moments_of_consistent_sign() {
+fn control_moments_have_consistent_sign_and_are_linear_in_the_twist() {
     let axes = ["control_roll_deg", "control_pitch_deg", "control_yaw_deg"];
     let mut cases = vec![("control_roll_deg", 0.0)];
     for a in axes {
@@ -214,21 +210,11 @@ fn control_inputs_give_moments_of_consistent_sign() {
             small * large > 0.0 && small * negative < 0.0,
             "{axis}: changes {small:.4}, {large:.4}, {negative:.4} N·mm"
         );
-        if *axis != "control_pitch_deg" {
-            let ratio = large / small;
-            assert!((4.0..=6.0).contains(&ratio), "{axis}: 15°/3° = {ratio:.2}");
-        }
+        let per_twist = |moment: f64, deg: f64| moment / root_twist_rad(deg);
+        let linearity = per_twist(large, 15.0) / per_twist(small, 3.0);
+        assert!(
+            (linearity - 1.0).abs() <= 0.05,
+            "{axis}: moment per radian of twist at 15° is {linearity:.3} of that at 3°"
+        );
     }
-}
-
-/// The pitch moment's response to the symmetric twist is nearly linear too (issue 4).
-#[test]
-fn pitch_control_is_nearly_linear() {
-    let m = control_moments(&[
-        ("control_pitch_deg", 0.0),
-        ("control_pitch_deg", 3.0),
-        ("control_pitch_deg", 15.0),
-    ]);
-    let ratio = (m[2][1] - m[0][1]) / (m[1][1] - m[0][1]);
-    assert!((4.0..=6.0).contains(&ratio), "15°/3° = {ratio:.2}");
 }

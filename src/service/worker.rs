@@ -56,6 +56,8 @@ impl Evaluator for FsiSolver {
             tip_displacement_mm: s.tip_displacement_mm,
             pitch_amplitude_deg: s.pitch_amplitude_deg,
             mid_stroke_aoa_deg: s.mid_stroke_aoa_deg,
+            mid_stroke_geometric_aoa_deg: Some(s.mid_stroke_geometric_aoa_deg),
+            tip_bending_velocity_m_s: Some(s.tip_bending_velocity_m_s),
             wing_mass_g: s.wing_mass_g,
             vehicle_mass_g: s.vehicle_mass_g,
             cycles: r.diagnostics.cycles as i64,

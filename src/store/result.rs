@@ -54,6 +54,21 @@ impl Column for bool {
     }
 }
 
+/// A float in a nullable column: rows from before the column existed read as None. The bind is
+/// always a float (a bound NULL would change the statement's parameter type on PostgreSQL; see
+/// the module doc of `store`), NaN for None, which SQLite stores as NULL.
+impl Column for Option<f64> {
+    fn bind<'q>(
+        &'q self,
+        query: Query<'q, Any, AnyArguments<'q>>,
+    ) -> Query<'q, Any, AnyArguments<'q>> {
+        query.bind(self.unwrap_or(f64::NAN))
+    }
+    fn read(row: &AnyRow, name: &str) -> Result<Self> {
+        Ok(row.try_get::<Option<f64>, _>(name)?.filter(|v| !v.is_nan()))
+    }
+}
+
 impl Column for String {
     fn bind<'q>(
         &'q self,
@@ -75,6 +90,12 @@ pub trait OutputValue: Copy {
 impl OutputValue for f64 {
     fn to_f64(self) -> f64 {
         self
+    }
+}
+
+impl OutputValue for Option<f64> {
+    fn to_f64(self) -> f64 {
+        self.unwrap_or(f64::NAN)
     }
 }
 
@@ -181,6 +202,13 @@ result_columns! {
     /// Mean effective angle of attack (magnitude) of the right wing at 75 % span where the
     /// stroke angle changes sign, deg.
     mid_stroke_aoa_deg: f64 => output 10,
+    /// Mean geometric angle of attack of the right wing at 75 % span where the stroke angle
+    /// changes sign: between the chord and the velocity the stroke alone gives that point, deg
+    /// (null for results of solver versions that did not compute it).
+    mid_stroke_geometric_aoa_deg: Option<f64> => output 15,
+    /// Largest speed of the right rod tip relative to the hub over the last cycle (its elastic
+    /// velocity), m/s (null for results of solver versions that did not compute it).
+    tip_bending_velocity_m_s: Option<f64> => output 16,
     /// Mass of both wings (rods and main wings), g.
     wing_mass_g: f64 => output 11,
     /// Mass of the whole vehicle: mechanism, control and payload plus both wings, g.
@@ -310,9 +338,9 @@ mod tests {
     #[test]
     fn the_insert_numbers_every_column_once() {
         let n = VALUE_COLUMNS.len();
-        assert_eq!(n, 19);
+        assert_eq!(n, 21);
         assert!(
-            INSERT.contains("$21, CASE WHEN $24 = 1 THEN $22 END, $23)"),
+            INSERT.contains("$23, CASE WHEN $26 = 1 THEN $24 END, $25)"),
             "{}",
             *INSERT
         );

@@ -24,7 +24,7 @@ use crate::vehicle::VehicleError;
 
 /// The version results are cached under, with the point hash. Bump `SOLVER_REVISION` whenever a
 /// change alters what a design computes, so stale results are not reused.
-pub const SOLVER_REVISION: &str = "2026-12-13.newton-error-estimate";
+pub const SOLVER_REVISION: &str = "2026-12-17.trapeze-of-the-veins";
 
 /// The largest seed: every JSON client (JavaScript's numbers are doubles) reads it exactly.
 pub const MAX_SEED: u64 = (1 << 53) - 1;

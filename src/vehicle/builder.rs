@@ -43,7 +43,7 @@ use crate::solver::model::{
     frame_with_axis, BeamSpec, Endpoint, HingeStop, Joint, JointKind, Model, NodeInertia,
     ReferenceLine, Section, WagnerTerms,
 };
-use crate::vehicle::design::Design;
+use crate::vehicle::design::{Design, TrapezeEffect};
 use crate::vehicle::thin_section::{Material, SectionProperties, Sleeve, Strip};
 use crate::vehicle::VehicleError;
 
@@ -92,9 +92,12 @@ fn material(modulus_gpa: f64, shear_gpa: f64, density: f64) -> Material {
     }
 }
 
-/// The leading-edge rod's section (solid circle), axis 2 along the chord.
+/// The leading-edge rod's section (solid circle), axis 2 along the chord, its stiffness scaled
+/// by `bending_stiffness_scale`.
 pub fn rod_section(d: &Design) -> Section {
-    rod_properties(d).to_section(d.structural_damping_s)
+    let mut props = rod_properties(d);
+    scale_bending(&mut props, d.bending_stiffness_scale);
+    props.to_section(d.structural_damping_s)
 }
 
 fn rod_properties(d: &Design) -> SectionProperties {
@@ -120,9 +123,59 @@ fn rod_properties(d: &Design) -> SectionProperties {
     }
 }
 
+/// Every stiffness but the twist (axial, shear, bending and their couplings) times `scale`.
+fn scale_bending(p: &mut SectionProperties, scale: f64) {
+    for k in [
+        &mut p.ea,
+        &mut p.es_y,
+        &mut p.es_z,
+        &mut p.ga_chord,
+        &mut p.ga_normal,
+        &mut p.ei_flap,
+        &mut p.ei_lag,
+        &mut p.ei_coupling,
+    ] {
+        *k *= scale;
+    }
+}
+
+/// The veins crossing the section at span fraction x, as strips glued on the membrane's side
+/// `normal_side`.
+fn vein_strips(d: &Design, x: f64, normal_side: f64) -> Vec<Strip> {
+    let chord = d.chord_m(x);
+    let t_m = 1e-6 * d.membrane_thickness_um;
+    let span = d.span_m();
+    let c_root = d.root_chord_m();
+    d.vein_properties()
+        .into_iter()
+        .filter_map(|v| {
+            let angle = v.angle_deg.to_radians();
+            let y = v.root_chord_fraction * c_root + x * span * angle.tan();
+            if y <= 0.0 || y >= chord {
+                return None;
+            }
+            let t_v = 1e-3 * v.thickness_mm;
+            // A vein crossing the section obliquely is cut over w/cos θ and, stiff along its
+            // fibre only, carries E cos⁴θ in the spanwise direction.
+            let cos = angle.cos();
+            Some(Strip {
+                y_m: y,
+                z_m: normal_side * 0.5 * (t_m + t_v),
+                width_m: 1e-3 * v.width_mm / cos,
+                thickness_m: t_v,
+                material: Material {
+                    modulus_pa: v.modulus_gpa * 1e9 * cos.powi(4),
+                    ..material(v.modulus_gpa, v.shear_modulus_gpa, v.density_kg_m3)
+                },
+            })
+        })
+        .collect()
+}
+
 /// The main wing's section properties at span fraction x (0 root, 1 tip): membrane from the rod
 /// to the trailing edge, the sleeve around the rod, and the veins that cross this section, glued
-/// on the membrane's side `normal_side` (+1: section axis 3, −1: its opposite).
+/// on the membrane's side `normal_side` (+1: section axis 3, −1: its opposite). The trapeze
+/// effect comes from the parts `trapeze_effect` names; the stiffness scales apply.
 pub fn wing_section_properties(d: &Design, x: f64, normal_side: f64) -> SectionProperties {
     let chord = d.chord_m(x);
     let rod_r = 0.5e-3 * d.rod_diameter_mm;
@@ -131,11 +184,6 @@ pub fn wing_section_properties(d: &Design, x: f64, normal_side: f64) -> SectionP
         d.membrane_modulus_gpa,
         d.membrane_modulus_gpa / (2.0 * (1.0 + d.membrane_poisson)),
         d.membrane_density_kg_m3,
-    );
-    let vein = material(
-        d.vein_modulus_gpa,
-        d.vein_shear_modulus_gpa,
-        d.vein_density_kg_m3,
     );
     let mut parts = Vec::new();
     let start = rod_r.min(chord);
@@ -148,29 +196,8 @@ pub fn wing_section_properties(d: &Design, x: f64, normal_side: f64) -> SectionP
             material: membrane,
         });
     }
-    let (w_v, t_v) = (1e-3 * d.vein_width_mm, 1e-3 * d.vein_thickness_mm);
-    let span = d.span_m();
-    let c_root = d.root_chord_m();
-    for v in d.veins() {
-        let angle = v.angle_deg.to_radians();
-        let y = v.root_chord_fraction * c_root + x * span * angle.tan();
-        if y <= 0.0 || y >= chord {
-            continue;
-        }
-        // A vein crossing the section obliquely is cut over w/cos θ and, stiff along its fibre
-        // only, carries E cos⁴θ in the spanwise direction.
-        let cos = angle.cos();
-        parts.push(Strip {
-            y_m: y,
-            z_m: normal_side * 0.5 * (t_m + t_v),
-            width_m: w_v / cos,
-            thickness_m: t_v,
-            material: Material {
-                modulus_pa: vein.modulus_pa * cos.powi(4),
-                ..vein
-            },
-        });
-    }
+    let veins = vein_strips(d, x, normal_side);
+    parts.extend_from_slice(&veins);
     let sleeve = Sleeve {
         radius_m: rod_r + 0.5 * t_m,
         thickness_m: t_m,
@@ -181,10 +208,17 @@ pub fn wing_section_properties(d: &Design, x: f64, normal_side: f64) -> SectionP
     // rod, which resists twist whatever the load. The couplings to axial strain and bending would
     // make the twist stiffness fall, and turn negative, wherever in-plane bending compresses the
     // trailing edge; a membrane wrinkles instead of carrying that compression, so they are dropped.
+    let quartic = match d.trapeze_effect {
+        TrapezeEffect::MembraneAndVeins => props.wagner.d,
+        TrapezeEffect::Veins => SectionProperties::of(&veins, None).wagner.d,
+        TrapezeEffect::None => 0.0,
+    };
     props.wagner = WagnerTerms {
-        d: props.wagner.d,
+        d: quartic * d.twist_stiffness_scale,
         ..WagnerTerms::default()
     };
+    props.gj *= d.twist_stiffness_scale;
+    scale_bending(&mut props, d.bending_stiffness_scale);
     props
 }
 
@@ -320,7 +354,7 @@ struct WingFrame {
 impl WingFrame {
     fn new(d: &Design, side: f64) -> Self {
         let (s, h) = (1e-3 * d.hinge_half_spacing_mm, 1e-3 * d.wing_height_mm);
-        let (r0, r_tip) = (1e-3 * d.root_offset_mm, 1e-3 * d.wing_length_mm);
+        let (r0, r_tip) = (1e-3 * d.root_offset_mm, 1e-3 * d.wing_length());
         let span_axis = Vector3::new(0.0, side, 0.0);
         let hinge = Vector3::new(0.0, side * s, h);
         let chord_down = Vector3::new(0.0, 0.0, -1.0);
@@ -590,7 +624,7 @@ fn lifting_surface(
     f: &WingFrame,
     stations: Vec<Station>,
 ) -> Result<LiftingSurface, VehicleError> {
-    let r_tip = 1e-3 * d.wing_length_mm;
+    let r_tip = 1e-3 * d.wing_length();
     let tip_speed =
         2.0 * std::f64::consts::PI * d.frequency_hz * d.stroke_amplitude_deg.to_radians() * r_tip;
     let air = Air {

@@ -11,8 +11,9 @@ use crate::aero::section::WakeForcing;
 use crate::deck::checks::{self, Violation};
 use crate::vehicle::VehicleError;
 
-/// A vein: where it leaves the root (fraction of the root chord behind the leading edge) and its
-/// angle from the span axis towards the trailing edge.
+/// A vein: where it leaves the root (fraction of the root chord behind the leading edge), its
+/// angle from the span axis towards the trailing edge, and optionally its own rectangle and
+/// material; each unset one takes the design's global `vein_*` field.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
@@ -21,6 +22,83 @@ pub struct Vein {
     pub root_chord_fraction: f64,
     /// Angle from the span axis towards the trailing edge.
     pub angle_deg: f64,
+    /// Width in the wing plane; `vein_width_mm` when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width_mm: Option<f64>,
+    /// Thickness across the wing plane; `vein_thickness_mm` when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thickness_mm: Option<f64>,
+    /// Young's modulus along the fibre; `vein_modulus_gpa` when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modulus_gpa: Option<f64>,
+    /// Shear modulus; `vein_shear_modulus_gpa` when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shear_modulus_gpa: Option<f64>,
+    /// Density; `vein_density_kg_m3` when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density_kg_m3: Option<f64>,
+}
+
+impl Vein {
+    /// A vein with the design's global rectangle and material.
+    pub fn at(root_chord_fraction: f64, angle_deg: f64) -> Self {
+        Self {
+            root_chord_fraction,
+            angle_deg,
+            width_mm: None,
+            thickness_mm: None,
+            modulus_gpa: None,
+            shear_modulus_gpa: None,
+            density_kg_m3: None,
+        }
+    }
+}
+
+/// One vein's rectangle and material, its own fields or the design's global ones.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VeinProperties {
+    /// Where the vein leaves the root, as a fraction of the root chord.
+    pub root_chord_fraction: f64,
+    /// Angle from the span axis towards the trailing edge, deg.
+    pub angle_deg: f64,
+    /// Width in the wing plane, mm.
+    pub width_mm: f64,
+    /// Thickness across the wing plane, mm.
+    pub thickness_mm: f64,
+    /// Young's modulus along the fibre, GPa.
+    pub modulus_gpa: f64,
+    /// Shear modulus, GPa.
+    pub shear_modulus_gpa: f64,
+    /// Density, kg/m³.
+    pub density_kg_m3: f64,
+}
+
+/// What an `aspect_ratio` change keeps (R²/S = AR for one wing).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum PlanformHold {
+    /// The wing length `wing_length_mm` is kept; the area follows, S = R²/AR.
+    #[default]
+    Length,
+    /// The wing area `wing_area_mm2` is kept; the length follows, R = √(AR·S).
+    Area,
+}
+
+/// Which parts of the main wing's sections carry the trapeze effect, the stretching of fibres
+/// off the rod axis when the wing twists about it (docs/validation.md, "The model-form study").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum TrapezeEffect {
+    /// Membrane and veins, with rigid chord lines: the thin-section upper bound.
+    MembraneAndVeins,
+    /// The veins only: the film, free to wrinkle chordwise, lets its fibres move in towards the
+    /// rod instead of stretching.
+    #[default]
+    Veins,
+    /// None: the sections resist twist by St-Venant torsion alone (the lower bound).
+    None,
 }
 
 /// The vein layout: a named preset or the veins themselves.
@@ -54,17 +132,24 @@ pub struct Design {
     /// Half the peak-to-peak stroke angle.
     pub stroke_amplitude_deg: f64,
     // Planform.
-    /// Flapping axis to wing tip.
+    /// Flapping axis to wing tip; with `planform_hold = "area"` it follows from the area instead.
     pub wing_length_mm: f64,
+    /// What an aspect-ratio change keeps: the wing length (default) or the wing area.
+    pub planform_hold: PlanformHold,
+    /// One wing's area, used with `planform_hold = "area"` (and then required).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wing_area_mm2: Option<f64>,
     /// Flapping axis to the wing root.
     pub root_offset_mm: f64,
-    /// R²/S with R = wing_length_mm and S one wing's area.
+    /// R²/S with R the wing length and S one wing's area.
     pub aspect_ratio: f64,
     /// Span fraction (root to tip) where the elliptic tip taper begins.
     pub tip_taper_start: f64,
     // Structure.
     /// The carbon-sheet veins of the main wing.
     pub vein_layout: VeinLayout,
+    /// Which section parts carry the trapeze effect (docs/validation.md says why the veins).
+    pub trapeze_effect: TrapezeEffect,
     /// A vein's rectangle: width in the wing plane and thickness across it.
     pub vein_width_mm: f64,
     /// A vein's thickness across the wing plane.
@@ -103,6 +188,12 @@ pub struct Design {
     pub pitch_damping_nmms_per_rad: f64,
     /// Stiffness-proportional damping of the beams.
     pub structural_damping_s: f64,
+    /// Multiplies every stiffness of the rod and the main wing but the main wing's twist (axial,
+    /// shear and bending): 1 for the wing as built, large for a wing stiff in bending.
+    pub bending_stiffness_scale: f64,
+    /// Multiplies the main wing's twist stiffness (St-Venant and trapeze): 1 for the wing as
+    /// built, large for a wing that pitches as one piece on its root attachment.
+    pub twist_stiffness_scale: f64,
     // Control.
     /// Operating radius of the connecting rods: a rod turned by δ moves the root trailing edge by
     /// r sin δ.
@@ -157,10 +248,13 @@ impl Default for Design {
             frequency_hz: 10.6,
             stroke_amplitude_deg: 77.9,
             wing_length_mm: 120.0,
+            planform_hold: PlanformHold::Length,
+            wing_area_mm2: None,
             root_offset_mm: 9.0,
             aspect_ratio: 4.12,
             tip_taper_start: 0.8,
             vein_layout: VeinLayout::Preset("three_region".into()),
+            trapeze_effect: TrapezeEffect::Veins,
             vein_width_mm: 1.0,
             vein_thickness_mm: 0.2,
             vein_modulus_gpa: 70.0,
@@ -179,6 +273,8 @@ impl Default for Design {
             root_stop_stiffness_nmm_per_rad: 50.0,
             pitch_damping_nmms_per_rad: 1e-4,
             structural_damping_s: 1e-4,
+            bending_stiffness_scale: 1.0,
+            twist_stiffness_scale: 1.0,
             control_rod_radius_mm: 3.0,
             control_roll_deg: 0.0,
             control_pitch_deg: 0.0,
@@ -200,6 +296,30 @@ impl Default for Design {
             periodic_tolerance: 0.005,
         }
     }
+}
+
+/// The range checks of vein `i`'s own fields, named by their place in the layout.
+fn validate_vein(i: usize, v: &Vein) -> Result<(), VehicleError> {
+    let name = |field: &str| format!("vein_layout.veins[{i}].{field}");
+    range(
+        &name("root_chord_fraction"),
+        v.root_chord_fraction,
+        0.0,
+        1.0,
+    )?;
+    range(&name("angle_deg"), v.angle_deg, -60.0, 60.0)?;
+    for (field, value, hi) in [
+        ("width_mm", v.width_mm, 20.0),
+        ("thickness_mm", v.thickness_mm, 5.0),
+        ("modulus_gpa", v.modulus_gpa, 1000.0),
+        ("shear_modulus_gpa", v.shear_modulus_gpa, 500.0),
+        ("density_kg_m3", v.density_kg_m3, 20000.0),
+    ] {
+        if let Some(value) = value {
+            positive(&name(field), value, hi)?;
+        }
+    }
+    Ok(())
 }
 
 /// A failed check as the error for `field`.
@@ -299,13 +419,14 @@ impl Design {
         positive("frequency_hz", self.frequency_hz, 200.0)?;
         positive("stroke_amplitude_deg", self.stroke_amplitude_deg, 90.0)?;
         positive("wing_length_mm", self.wing_length_mm, 1000.0)?;
+        range("aspect_ratio", self.aspect_ratio, 1.0, 20.0)?;
+        self.validate_planform()?;
         range(
             "root_offset_mm",
             self.root_offset_mm,
             0.0,
-            0.5 * self.wing_length_mm,
+            0.5 * self.wing_length(),
         )?;
-        range("aspect_ratio", self.aspect_ratio, 1.0, 20.0)?;
         range("tip_taper_start", self.tip_taper_start, 0.0, 1.0)?;
         match &self.vein_layout {
             VeinLayout::Preset(name) if VEIN_PRESETS.contains(&name.as_str()) => {}
@@ -318,18 +439,7 @@ impl Design {
             }
             VeinLayout::Veins { veins } => {
                 for (i, v) in veins.iter().enumerate() {
-                    range(
-                        &format!("vein_layout.veins[{i}].root_chord_fraction"),
-                        v.root_chord_fraction,
-                        0.0,
-                        1.0,
-                    )?;
-                    range(
-                        &format!("vein_layout.veins[{i}].angle_deg"),
-                        v.angle_deg,
-                        -60.0,
-                        60.0,
-                    )?;
+                    validate_vein(i, v)?;
                 }
             }
         }
@@ -370,6 +480,18 @@ impl Design {
             1e3,
         )?;
         range("structural_damping_s", self.structural_damping_s, 0.0, 1.0)?;
+        range(
+            "bending_stiffness_scale",
+            self.bending_stiffness_scale,
+            1e-3,
+            1e6,
+        )?;
+        range(
+            "twist_stiffness_scale",
+            self.twist_stiffness_scale,
+            1e-3,
+            1e6,
+        )?;
         positive("control_rod_radius_mm", self.control_rod_radius_mm, 50.0)?;
         for (field, v) in [
             ("control_roll_deg", self.control_roll_deg),
@@ -407,6 +529,73 @@ impl Design {
         Ok(())
     }
 
+    /// The planform's length/area pair: the area is required with `planform_hold = "area"` and
+    /// refused without it, and the length it gives is checked like `wing_length_mm`.
+    fn validate_planform(&self) -> Result<(), VehicleError> {
+        match (self.planform_hold, self.wing_area_mm2) {
+            (PlanformHold::Length, None) => Ok(()),
+            (PlanformHold::Length, Some(area)) => Err(VehicleError::Field {
+                field: "wing_area_mm2".into(),
+                value: area.to_string(),
+                allowed: "unset unless planform_hold = \"area\" (with \"length\" the area \
+                          follows from wing_length_mm and aspect_ratio)"
+                    .into(),
+            }),
+            (PlanformHold::Area, None) => Err(VehicleError::Field {
+                field: "wing_area_mm2".into(),
+                value: "unset".into(),
+                allowed: "one wing's area in mm² (planform_hold = \"area\" keeps it)".into(),
+            }),
+            (PlanformHold::Area, Some(area)) => {
+                positive("wing_area_mm2", area, 1e6)?;
+                let length = self.wing_length();
+                if length > 1000.0 {
+                    return Err(VehicleError::Field {
+                        field: "wing_area_mm2".into(),
+                        value: area.to_string(),
+                        allowed: format!(
+                            "an area whose wing length √(aspect_ratio · area) is at most \
+                             1000 mm (it is {length:.0} mm)"
+                        ),
+                    });
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Flapping axis to wing tip, mm: `wing_length_mm`, or with `planform_hold = "area"` the
+    /// length that gives the held area the aspect ratio, R = √(AR·S).
+    pub fn wing_length(&self) -> f64 {
+        match (self.planform_hold, self.wing_area_mm2) {
+            (PlanformHold::Area, Some(area)) => (self.aspect_ratio * area).sqrt(),
+            _ => self.wing_length_mm,
+        }
+    }
+
+    /// One wing's area, mm²: R²/AR.
+    pub fn wing_area(&self) -> f64 {
+        let r = self.wing_length();
+        r * r / self.aspect_ratio
+    }
+
+    /// Each vein of the layout with its rectangle and material, the design's global `vein_*`
+    /// fields where the vein sets none.
+    pub fn vein_properties(&self) -> Vec<VeinProperties> {
+        self.veins()
+            .into_iter()
+            .map(|v| VeinProperties {
+                root_chord_fraction: v.root_chord_fraction,
+                angle_deg: v.angle_deg,
+                width_mm: v.width_mm.unwrap_or(self.vein_width_mm),
+                thickness_mm: v.thickness_mm.unwrap_or(self.vein_thickness_mm),
+                modulus_gpa: v.modulus_gpa.unwrap_or(self.vein_modulus_gpa),
+                shear_modulus_gpa: v.shear_modulus_gpa.unwrap_or(self.vein_shear_modulus_gpa),
+                density_kg_m3: v.density_kg_m3.unwrap_or(self.vein_density_kg_m3),
+            })
+            .collect()
+    }
+
     /// The veins of the layout.
     pub fn veins(&self) -> Vec<Vein> {
         match &self.vein_layout {
@@ -416,18 +605,9 @@ impl Design {
             // near ⅓, ⅔ and 0.9 of the span (for the seed planform), so that the root third
             // crosses three veins, the middle third two and the outer third one (docs/physics.md Gaps 7).
             VeinLayout::Preset(_) => vec![
-                Vein {
-                    root_chord_fraction: 0.25,
-                    angle_deg: 30.0,
-                },
-                Vein {
-                    root_chord_fraction: 0.5,
-                    angle_deg: 11.0,
-                },
-                Vein {
-                    root_chord_fraction: 0.75,
-                    angle_deg: 2.0,
-                },
+                Vein::at(0.25, 30.0),
+                Vein::at(0.5, 11.0),
+                Vein::at(0.75, 2.0),
             ],
         }
     }
@@ -444,14 +624,13 @@ impl Design {
 
     /// Span of one wing (root to tip), m.
     pub fn span_m(&self) -> f64 {
-        (self.wing_length_mm - self.root_offset_mm) * 1e-3
+        (self.wing_length() - self.root_offset_mm) * 1e-3
     }
 
     /// Root chord, m: the wing area S = R²/AR spread over the span with the planform's shape,
     /// S = c_root · span · (x_t + (1 − x_t) π/4) for a constant chord to x_t and an elliptic tip.
     pub fn root_chord_m(&self) -> f64 {
-        let r = self.wing_length_mm * 1e-3;
-        let area = r * r / self.aspect_ratio;
+        let area = self.wing_area() * 1e-6;
         let shape =
             self.tip_taper_start + (1.0 - self.tip_taper_start) * std::f64::consts::FRAC_PI_4;
         area / (self.span_m() * shape)

@@ -16,7 +16,11 @@
 //! - passive pitch at 75 % span: half the peak-to-peak rotation of the main-wing chord about the
 //!   span axis in the hub's frame, deg;
 //! - mid-stroke angle of attack: the 75 %-span station's |α| where the stroke angle crosses zero,
-//!   averaged over the cycle's two crossings, deg.
+//!   averaged over the cycle's two crossings, deg; the effective one (with the induced inflow and
+//!   the elastic motion) and the geometric one, between the 75 %-span chord and the velocity the
+//!   stroke alone gives that point;
+//! - tip bending velocity: the largest speed of the rod tip relative to the hub, i.e. the elastic
+//!   part of its velocity (0 for the rigid wing), m/s.
 
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -62,6 +66,12 @@ pub struct Summary {
     /// Mean |α| (effective angle of attack) of the right wing's 75 %-span station where the stroke
     /// angle changes sign, deg; NaN without a crossing.
     pub mid_stroke_aoa_deg: f64,
+    /// The same for the geometric angle: between the 75 %-span chord and the velocity the stroke
+    /// alone gives that point (no induced inflow, no elastic motion), deg; NaN without a crossing.
+    pub mid_stroke_geometric_aoa_deg: f64,
+    /// Largest speed of the right rod tip relative to the hub over the cycle (its elastic velocity,
+    /// the rigid-body motion removed), m/s; 0 for the rigid wing.
+    pub tip_bending_velocity_m_s: f64,
     /// Mass of both wings (rods and main wings), g.
     pub wing_mass_g: f64,
     /// Mass of the whole vehicle, the body's (mechanism, control, payload) and both wings, g.
@@ -117,6 +127,11 @@ pub struct History {
     /// Right wing: distance of the leading-edge rod's tip from where the rigid wing's would be,
     /// mm.
     pub tip_displacement_mm: Vec<f64>,
+    /// Right wing: angle between the 75 %-span chord and the velocity the stroke alone gives that
+    /// point, deg (0 to 90).
+    pub geometric_aoa_75_deg: Vec<f64>,
+    /// Right wing: speed of the rod tip relative to the hub, m/s.
+    pub tip_bending_velocity_m_s: Vec<f64>,
 }
 
 /// What a vehicle run returns.
@@ -154,7 +169,9 @@ struct Sample {
     tip_omega: f64,
     pitch_75: f64,
     aoa_75: f64,
+    geometric_aoa_75: f64,
     tip_offset: f64,
+    tip_bending_speed: f64,
 }
 
 /// The station outputs of the system's lifting surfaces (its providers, in order), as the last
@@ -192,12 +209,24 @@ fn sample(vm: &VehicleModel, state: &State, outputs: &[&[StationOutput]]) -> Sam
     let rigid = vm.model.nodes[right.hub].position
         + rel * (vm.model.nodes[tip].position - vm.model.nodes[right.hub].position);
     let tip_offset = (state.position[tip] - rigid).norm();
+    // The hub turns about its hinge, which stays put: a point fixed in the hub moves at ω × r.
+    let hinge = state.position[right.hub];
+    let hub_omega = hub * state.velocity[right.hub].fixed_rows::<3>(3).into_owned();
+    let carried = |at: Vector3<f64>| hub_omega.cross(&(at - hinge));
+    let tip_velocity = state.velocity[tip].fixed_rows::<3>(0).into_owned();
+    let tip_bending_speed = (tip_velocity - carried(state.position[tip])).norm();
     let k75 = ((0.75 * (right.wing_nodes.len() - 1) as f64).round() as usize)
         .min(right.wing_nodes.len() - 1);
     let node = right.wing_nodes[k75];
     // Chord direction (section axis 2) in the hub frame, angle from −z about the span axis.
     let chord = rel.inverse() * (state.rotation[node] * Vector3::y());
     let pitch_75 = (-chord.x).atan2(-chord.z);
+    let stroke_velocity = carried(state.position[node]);
+    let chord_global = state.rotation[node] * Vector3::y();
+    let geometric_aoa_75 = match stroke_velocity.try_normalize(1e-12) {
+        Some(along) => chord_global.dot(&along).abs().min(1.0).acos(),
+        None => f64::NAN,
+    };
     let station = outputs
         .first()
         .and_then(|o| o.get(o.len() * 3 / 4))
@@ -210,7 +239,9 @@ fn sample(vm: &VehicleModel, state: &State, outputs: &[&[StationOutput]]) -> Sam
         tip_omega,
         pitch_75,
         aoa_75: station,
+        geometric_aoa_75,
         tip_offset,
+        tip_bending_speed,
     }
 }
 
@@ -313,6 +344,10 @@ impl<'a> Run<'a> {
         history.pitch_75_deg.push(s.pitch_75.to_degrees());
         history.aoa_75_deg.push(s.aoa_75.to_degrees());
         history.tip_displacement_mm.push(1e3 * s.tip_offset);
+        history
+            .geometric_aoa_75_deg
+            .push(s.geometric_aoa_75.to_degrees());
+        history.tip_bending_velocity_m_s.push(s.tip_bending_speed);
     }
 
     /// The cycle-averaged outputs over `range` (the last cycle).
@@ -328,10 +363,21 @@ impl<'a> Run<'a> {
         // Mid-stroke: where the stroke angle changes sign.
         let stroke = &history.stroke_deg[range.clone()];
         let aoa = &history.aoa_75_deg[range.clone()];
-        let crossings: Vec<f64> = (1..stroke.len())
+        let crossing_steps: Vec<usize> = (1..stroke.len())
             .filter(|&i| stroke[i - 1].signum() != stroke[i].signum())
-            .map(|i| aoa[i].abs())
             .collect();
+        let at_crossings = |angle: &[f64]| {
+            if crossing_steps.is_empty() {
+                return f64::NAN;
+            }
+            mean(
+                &crossing_steps
+                    .iter()
+                    .map(|&i| angle[i].abs())
+                    .collect::<Vec<_>>(),
+            )
+        };
+        let geometric = &history.geometric_aoa_75_deg[range.clone()];
         let body_g = self.design.body_mass_g();
         let wing_mass_g = 2.0 * self.vm.wing_mass_kg * 1e3;
         Summary {
@@ -349,11 +395,9 @@ impl<'a> Run<'a> {
             power_mw: mean(&history.power_mw[range.clone()]),
             tip_displacement_mm: peak(&history.tip_displacement_mm[range.clone()]),
             pitch_amplitude_deg: 0.5 * (hi - lo),
-            mid_stroke_aoa_deg: if crossings.is_empty() {
-                f64::NAN
-            } else {
-                mean(&crossings)
-            },
+            mid_stroke_aoa_deg: at_crossings(aoa),
+            mid_stroke_geometric_aoa_deg: at_crossings(geometric),
+            tip_bending_velocity_m_s: peak(&history.tip_bending_velocity_m_s[range.clone()]),
             wing_mass_g,
             vehicle_mass_g: body_g + wing_mass_g,
         }
