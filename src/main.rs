@@ -256,11 +256,7 @@ fn validate(args: &ValidateArgs) -> Result<()> {
     let cases = if args.bands_only {
         validation::band_cases()
     } else {
-        let mut all = validation::cases();
-        all.extend(validation::decomposition_cases());
-        all.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
-        all.dedup();
-        all
+        validation::full_cases()
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.max(1))

@@ -249,3 +249,70 @@ fn steady_limit_equals_coefficient_model() {
         assert!(h.lambda0.last().unwrap().abs() < 1e-10);
     }
 }
+
+/// Wagner's function in Jones' approximation, W(s) = 1 − 0.165e^(−0.0455s) − 0.335e^(−0.3s).
+fn jones(s: f64) -> f64 {
+    1.0 - 0.165 * (-0.0455 * s).exp() - 0.335 * (-0.3 * s).exp()
+}
+
+/// The circulation forcing against Duhamel superposition on the static lift curve (the
+/// state-space model of Taha, Hajj & Beran 2014). A plunge started at a constant rate ḣ is a step
+/// in angle, α = atan(ḣ/U), with the relative speed V = √(U² + ḣ²) convecting the wake, s = Vt/b.
+/// After it, Duhamel's circulatory lift is W(s)·½ρV²c·C_L(α) and its circulation deficit
+/// (1 − W(s))·Γ_qs. Both models shed a wake for the bound circulation of the static curve, so
+/// where both apply they must agree on it:
+/// - Dickinson's curve at 45°: Peters' induced inflow, which stands for that deficit, is
+///   λ0 = (1 − W(s))·w_f with w_f = V·C_L(45°)/(2π), to 0.02 of w_f for s in [1, 30] (N = 8; the
+///   tolerance of `step_response_follows_wagner`);
+/// - the thin airfoil at 3°, where the static curve's slope is 2π and the lift follows from the
+///   circulation alone: lift = W(s)·½ρV²c·C_L(3°) to 0.02 of the static lift.
+///
+/// Beyond the inflow the two models part: Duhamel takes 2πλ0/V off C_L, the section here takes
+/// off about C_L′(α)·λ0/V by evaluating the curve at the effective angle; docs/aero.md gives the
+/// difference at flapping angles.
+#[test]
+fn circulation_forcing_follows_duhamel_superposition() {
+    let plunge_at = |deg: f64| {
+        let rate = f64::to_radians(deg).tan();
+        let c = SectionCase {
+            data: SectionData {
+                semichord: 1.0,
+                air_density: 1.0,
+                wake_forcing: WakeForcing::Circulation,
+            },
+            t_end: 30.0,
+            dt: 0.01,
+            ..case(8, 0.1, Signal::Zero, Signal::Ramp { rate, start_s: 0.0 })
+        };
+        ((1.0 + rate * rate).sqrt(), c)
+    };
+    let (speed, c) = plunge_at(45.0);
+    let h = simulate(&c, &Dickinson);
+    let w_f = speed * Dickinson.coefficients(45f64.to_radians()).lift / (2.0 * PI);
+    for (t, l0) in h.t.iter().zip(&h.lambda0) {
+        let s = speed * t;
+        if (1.0..=30.0).contains(&s) {
+            let expected = 1.0 - jones(s);
+            assert!(
+                (l0 / w_f - expected).abs() < 0.02,
+                "Dickinson 45°, s = {s}: λ0/w_f = {} vs 1 − W = {expected}",
+                l0 / w_f
+            );
+        }
+    }
+    let (speed, c) = plunge_at(3.0);
+    let h = simulate(&c, &ThinAirfoil);
+    // ½ρV²c with ρ = 1, c = 2b = 2.
+    let steady = speed * speed * ThinAirfoil.coefficients(3f64.to_radians()).lift;
+    for (t, lift) in h.t.iter().zip(&h.lift) {
+        let s = speed * t;
+        if (1.0..=30.0).contains(&s) {
+            assert!(
+                (lift / steady - jones(s)).abs() < 0.02,
+                "thin airfoil 3°, s = {s}: {} vs W = {}",
+                lift / steady,
+                jones(s)
+            );
+        }
+    }
+}

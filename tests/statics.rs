@@ -358,42 +358,22 @@ fn static_cut_back_recovers_from_one_load_step() {
     );
 }
 
-/// Large twist of a thin strip (the trapeze effect): a 30 mm × 30 µm PET strip, 50 mm long,
-/// clamped at one end with its other end free to shorten, under an end torque M about its axis.
-/// The twist rate κ is uniform and solves M = GJκ + (Etb⁵/360)κ³ (Buckley 1914; GJ = Gbt³/3),
-/// which at this torque is 20× stiffer than the linear St-Venant answer. The element strains are
-/// exact for uniform twist, so the tolerance is the Newton tolerance's: 1e-6 relative.
-#[test]
-fn thin_strip_twist_stiffens_cubically() {
+/// The uniform twist rate of a 50 mm beam of section `props`, clamped at one end with the other
+/// free to shorten, under an end torque about its axis, rad/m. The element strains are exact for
+/// uniform twist, so the answer is exact to the Newton tolerance.
+fn twist_rate_under_end_torque(
+    props: &flapsweep::vehicle::thin_section::SectionProperties,
+    torque: f64,
+) -> f64 {
     use flapsweep::solver::analysis::{solve_static, NewtonSettings, StaticSettings};
     use flapsweep::solver::functions::TimeFunction;
     use flapsweep::solver::model::{
         BeamSpec, Endpoint, Joint, JointKind, Model, PointLoad, ReferenceLine,
     };
     use flapsweep::solver::system::{State, System};
-    use flapsweep::vehicle::thin_section::{Material, SectionProperties, Strip};
     use nalgebra::{Matrix3, Vector3};
 
-    let (b, t, length) = (0.03, 30e-6, 0.05);
-    let (e, g) = (4e9, 1.45e9);
-    let props = SectionProperties::of(
-        &[Strip {
-            y_m: 0.0,
-            z_m: 0.0,
-            width_m: b,
-            thickness_m: t,
-            material: Material {
-                modulus_pa: e,
-                shear_modulus_pa: g,
-                density_kg_m3: 1400.0,
-            },
-        }],
-        None,
-    );
-    let gj = g * b * t.powi(3) / 3.0;
-    let cubic = e * t * b.powi(5) / 360.0;
-    let kappa_target: f64 = 1.0;
-    let torque = gj * kappa_target + cubic * kappa_target.powi(3);
+    let length = 0.05;
     let mut model = Model::default();
     let beam = model
         .add_beam(&BeamSpec {
@@ -436,12 +416,75 @@ fn thin_strip_twist_stiffens_cubically() {
         },
     };
     solve_static(&mut system, &mut state, &settings, |_, _, _| {}).expect("static solve");
-    let twist = state.rotation[tip].scaled_axis().x;
-    let kappa = twist / length;
+    state.rotation[tip].scaled_axis().x / length
+}
+
+/// A 30 mm × 30 µm PET strip (E = 4 GPa, G = 1.45 GPa) with its reference line at `y_m` across
+/// its width of `b`: its centre at y_m = 0, its edge (the vehicle's leading-edge hinge) at b/2.
+fn pet_strip(y_m: f64, b: f64) -> flapsweep::vehicle::thin_section::SectionProperties {
+    use flapsweep::vehicle::thin_section::{Material, SectionProperties, Strip};
+    SectionProperties::of(
+        &[Strip {
+            y_m,
+            z_m: 0.0,
+            width_m: b,
+            thickness_m: 30e-6,
+            material: Material {
+                modulus_pa: 4e9,
+                shear_modulus_pa: 1.45e9,
+                density_kg_m3: 1400.0,
+            },
+        }],
+        None,
+    )
+}
+
+/// Large twist of a free thin strip (the trapeze effect) about its centreline, under an end torque
+/// M: the twist rate κ solves M = GJκ + (Etb⁵/360)κ³ (Buckley 1914; GJ = Gbt³/3), to 1e-6. The
+/// same torque on the same strip without the trapeze terms twists it at M/GJ, 22 times faster,
+/// also to 1e-6: the solver's own linear answer, not a number the test divides out.
+#[test]
+fn thin_strip_twist_stiffens_cubically() {
+    let (b, t, e, g): (f64, f64, f64, f64) = (0.03, 30e-6, 4e9, 1.45e9);
+    let gj = g * b * t.powi(3) / 3.0;
+    let cubic = e * t * b.powi(5) / 360.0;
+    let kappa_target: f64 = 1.0;
+    let torque = gj * kappa_target + cubic * kappa_target.powi(3);
+    let kappa = twist_rate_under_end_torque(&pet_strip(0.0, b), torque);
     assert!(
         (kappa - kappa_target).abs() < 1e-6 * kappa_target,
         "κ = {kappa} rad/m, expected {kappa_target}"
     );
-    // Without the trapeze terms the same torque would twist it 20× further.
-    assert!(torque / gj > 20.0 * kappa_target);
+    let mut linear = pet_strip(0.0, b);
+    linear.wagner = Default::default();
+    let kappa_linear = twist_rate_under_end_torque(&linear, torque);
+    let expected = torque / gj;
+    assert!(
+        (kappa_linear - expected).abs() < 1e-6 * expected,
+        "without the trapeze terms κ = {kappa_linear} rad/m, expected M/GJ = {expected}"
+    );
+}
+
+/// The vehicle's own configuration: a strip hinged at its edge (the leading-edge rod) with only
+/// the quartic trapeze term kept, as `wing_section_properties` keeps it. By hand, a fibre at y
+/// from the edge stretches by ½y²κ², so the energy per length is ½Et∫₀ᶜ(½y²κ²)²dy = Etc⁵κ⁴/40
+/// and the torque M = GJκ + Etc⁵κ³/10. The solver's twist rate under that torque matches the κ
+/// it was made from to 1e-6.
+#[test]
+fn edge_hinged_strip_with_the_quartic_term_twists_as_etc5_over_10() {
+    use flapsweep::solver::model::WagnerTerms;
+    let (c, t, e, g): (f64, f64, f64, f64) = (0.03, 30e-6, 4e9, 1.45e9);
+    let mut props = pet_strip(0.5 * c, c);
+    props.wagner = WagnerTerms {
+        d: props.wagner.d,
+        ..WagnerTerms::default()
+    };
+    let gj = g * c * t.powi(3) / 3.0;
+    let kappa_target: f64 = 0.5;
+    let torque = gj * kappa_target + e * t * c.powi(5) * kappa_target.powi(3) / 10.0;
+    let kappa = twist_rate_under_end_torque(&props, torque);
+    assert!(
+        (kappa - kappa_target).abs() < 1e-6 * kappa_target,
+        "κ = {kappa} rad/m, expected {kappa_target}"
+    );
 }

@@ -1,7 +1,7 @@
 //! The seed vehicle against the paper's numbers (docs/physics.md §12; docs/validation.md). One
 //! parameter, the stroke amplitude, is calibrated on the 10.6 Hz thrust; every other band is a
-//! prediction. Bands the model does not reach are `#[ignore]`d with the reason, as the issue asks,
-//! not forced by tuning.
+//! prediction. Bands the model does not reach are `#[ignore]`d with the reason, not forced by
+//! tuning; `cargo test --release --test validation -- --include-ignored` runs them all.
 
 use flapsweep::vehicle::design::Design;
 use flapsweep::vehicle::simulate::{simulate, VehicleResult};
@@ -79,6 +79,7 @@ fn flexible_thrust_at_14_hz() {
 
 /// 14 Hz rigid: 18.69 gf ± 10 % (the paper's computation).
 #[test]
+#[ignore = "the model gives 20.560 gf, 10.01 % above 18.69 (the band ends at 20.559): the rigid wing over-travels its soft root stops; docs/validation.md, model-form study"]
 fn rigid_thrust_at_14_hz() {
     let tr = seed_at(14.0, true).summary.mean_thrust_gf;
     let target = validation::RIGID_THRUST_14_HZ_GF;
@@ -125,6 +126,7 @@ fn frequency_sweep_flexible_above_rigid() {
 /// ratio at 13.5 Hz, the sweep's last point, is at least 0.02 above the ratio at 9 Hz, its
 /// first. A ratio, not a gap in gf, which any constant ratio with rising thrust would widen.
 #[test]
+#[ignore = "the model's ratio rises by 0.013 (1.153 at 9 Hz, 1.166 at 13.5 Hz): the bending gain grows with frequency, the twist gain does not; docs/validation.md, model-form study"]
 fn flexibility_gain_grows_with_frequency() {
     let runs = seed_runs(&[
         Case::new(9.0, false),

@@ -103,21 +103,152 @@ fn assignments_parse_numbers_booleans_and_names() {
     assert_eq!(d.frequency_hz, 14.0);
 }
 
-/// The planform's area is R²/AR by definition of the aspect ratio (midpoint sum over 20 000
-/// strips, 1e-6), and the rod's mass per wing is ρπr²·span (hand computed, 1e-12).
+/// Planforms worked by hand. A rectangle (`tip_taper_start = 1`) 110 mm long with the root 10 mm
+/// off the axis and AR = 4.84 has S = 110²/4.84 = 2500 mm² over a 100 mm span: a 25 mm chord
+/// everywhere. A wholly elliptic one (`tip_taper_start = 0`) with R = 100 mm, no root offset and
+/// AR = 4 has S = 2500 mm² = c₀·100 mm·π/4: c₀ = 31.831 mm, and at 60 % span 0.8 c₀ = 25.465 mm.
 #[test]
-fn planform_area_and_rod_mass() {
+fn planform_chords_match_hand_computed_ones() {
+    let rectangle = Design::default()
+        .with_overrides(&overrides(&[
+            ("wing_length_mm", 110.0.into()),
+            ("root_offset_mm", 10.0.into()),
+            ("aspect_ratio", 4.84.into()),
+            ("tip_taper_start", 1.0.into()),
+        ]))
+        .expect("valid");
+    for x in [0.0, 0.5, 0.99] {
+        assert!((rectangle.chord_m(x) - 0.025).abs() < 1e-12, "{x}");
+    }
+    let ellipse = Design::default()
+        .with_overrides(&overrides(&[
+            ("wing_length_mm", 100.0.into()),
+            ("root_offset_mm", 0.0.into()),
+            ("aspect_ratio", 4.0.into()),
+            ("tip_taper_start", 0.0.into()),
+        ]))
+        .expect("valid");
+    assert!((ellipse.root_chord_m() - 31.830_988_618e-3).abs() < 1e-12);
+    assert!((ellipse.chord_m(0.6) - 25.464_790_895e-3).abs() < 1e-12);
+}
+
+/// The 25 mm rectangle's wing mass by hand, per wing: the rod ρπr²·L = 1550·π·0.25e-6·0.1 =
+/// 0.121737 g; the film from the rod's surface to the trailing edge, 1400·30e-6·24.5e-3·0.1 =
+/// 0.1029 g; the sleeve around the rod, 1400·2π·0.515e-3·30e-6·0.1 = 0.013591 g; in all
+/// 0.238227 g. One spanwise vein 1.0 × 0.2 mm adds 1550·2e-7·0.1 = 0.031 g, and the same vein
+/// with its own density of 3100 kg/m³ twice that.
+#[test]
+fn wing_mass_matches_hand_computed_values() {
+    let rectangle = |layout: serde_json::Value| {
+        Design::default()
+            .with_overrides(&overrides(&[
+                ("wing_length_mm", 110.0.into()),
+                ("root_offset_mm", 10.0.into()),
+                ("aspect_ratio", 4.84.into()),
+                ("tip_taper_start", 1.0.into()),
+                ("vein_layout", layout),
+            ]))
+            .expect("valid")
+    };
+    let mass_g = |d: &Design| 1e3 * build(d).expect("model").wing_mass_kg;
+    let bare = mass_g(&rectangle("none".into()));
+    assert!((bare - 0.238_227_245).abs() < 1e-8, "{bare} g");
+    let one_vein = serde_json::json!({"veins": [{"root_chord_fraction": 0.5, "angle_deg": 0.0}]});
+    let with_vein = mass_g(&rectangle(one_vein));
+    assert!((with_vein - bare - 0.031).abs() < 1e-8, "{with_vein} g");
+    let heavy_vein = serde_json::json!({"veins": [
+        {"root_chord_fraction": 0.5, "angle_deg": 0.0, "density_kg_m3": 3100.0}
+    ]});
+    let with_heavy = mass_g(&rectangle(heavy_vein));
+    assert!((with_heavy - bare - 0.062).abs() < 1e-8, "{with_heavy} g");
+}
+
+/// Each vein's own rectangle and material replace the global ones for that vein only: a vein
+/// 2 mm wide and 0.1 mm thick of 140 GPa adds E·w·t = 28 kN of axial stiffness where it crosses,
+/// the same as the global 1.0 × 0.2 mm of 70 GPa needs twice the width to reach (hand computed).
+#[test]
+fn veins_carry_their_own_rectangle_and_material() {
+    let layout = serde_json::json!({"veins": [
+        {"root_chord_fraction": 0.3, "angle_deg": 0.0},
+        {"root_chord_fraction": 0.6, "angle_deg": 0.0, "width_mm": 2.0, "thickness_mm": 0.1,
+         "modulus_gpa": 140.0}
+    ]});
+    let d = Design::default()
+        .with_overrides(&overrides(&[("vein_layout", layout)]))
+        .expect("valid");
+    let bare = Design::default()
+        .with_overrides(&overrides(&[("vein_layout", "none".into())]))
+        .expect("valid");
+    let added =
+        wing_section_properties(&d, 0.5, 1.0).ea - wing_section_properties(&bare, 0.5, 1.0).ea;
+    let expected = 70e9 * 1e-3 * 0.2e-3 + 140e9 * 2e-3 * 0.1e-3;
+    assert!((added - expected).abs() < 1e-9 * expected, "{added} N");
+    let err = Design::default()
+        .with_overrides(&overrides(&[(
+            "vein_layout",
+            serde_json::json!({"veins": [{"root_chord_fraction": 0.3, "angle_deg": 0.0, "thickness_mm": -1.0}]}),
+        )]))
+        .expect_err("negative thickness");
+    assert!(
+        err.to_string()
+            .starts_with("vein_layout.veins[0].thickness_mm = -1"),
+        "{err}"
+    );
+}
+
+/// `planform_hold = "area"` keeps the area through an aspect-ratio change: at the seed's
+/// S = 120²/4.12 = 3495.146 mm², AR = 6 gives R = √(6·3495.146) = 144.813 mm (hand computed) and
+/// the chord integrated over the span gives S back (midpoint sum, 1e-6). Without the hold, the
+/// length stays and the area falls to 2400 mm². The area is refused without the hold and
+/// required with it.
+#[test]
+fn planform_hold_keeps_the_length_or_the_area() {
+    let held = Design::default()
+        .with_overrides(&overrides(&[
+            ("planform_hold", "area".into()),
+            ("wing_area_mm2", 3_495.145_631.into()),
+            ("aspect_ratio", 6.0.into()),
+        ]))
+        .expect("valid");
+    assert!((held.wing_length() - 144.813_237_6).abs() < 1e-6);
+    let span = held.span_m();
+    let n = 20_000;
+    let area_mm2: f64 = (0..n)
+        .map(|i| held.chord_m((i as f64 + 0.5) / n as f64) * span / n as f64)
+        .sum::<f64>()
+        * 1e6;
+    assert!(
+        (area_mm2 - 3_495.145_631).abs() < 1e-6 * 3495.0,
+        "{area_mm2}"
+    );
+    let kept_length = Design::default()
+        .with_overrides(&overrides(&[("aspect_ratio", 6.0.into())]))
+        .expect("valid");
+    assert!((kept_length.wing_area() - 2400.0).abs() < 1e-9);
+    assert_eq!(kept_length.wing_length(), 120.0);
+    for (pairs, expected) in [
+        (
+            vec![("wing_area_mm2", 3000.0.into())],
+            "wing_area_mm2 = 3000: must be unset unless planform_hold = \"area\"",
+        ),
+        (
+            vec![("planform_hold", "area".into())],
+            "wing_area_mm2 = unset: must be one wing's area",
+        ),
+    ] {
+        let err = Design::default()
+            .with_overrides(&overrides(&pairs))
+            .expect_err(expected);
+        assert!(err.to_string().starts_with(expected), "{err}");
+    }
+}
+
+/// The rod's mass per wing is ρπr²·span (hand computed, 1e-12), and the seed's veins cross where
+/// its preset says.
+#[test]
+fn rod_mass_and_vein_regions() {
     let d = Design::default();
     let span = d.span_m();
-    let n = 20_000;
-    let area: f64 = (0..n)
-        .map(|i| d.chord_m((i as f64 + 0.5) / n as f64) * span / n as f64)
-        .sum();
-    let r = d.wing_length_mm * 1e-3;
-    assert!(
-        (area - r * r / d.aspect_ratio).abs() < 1e-6 * area,
-        "{area}"
-    );
     let vm = build(&d).expect("model");
     let right = &vm.wings[0];
     let rod_mass: f64 = right

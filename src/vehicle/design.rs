@@ -136,8 +136,7 @@ pub struct Design {
     pub wing_length_mm: f64,
     /// What an aspect-ratio change keeps: the wing length (default) or the wing area.
     pub planform_hold: PlanformHold,
-    /// One wing's area, used with `planform_hold = "area"` (and then required).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// One wing's area, used with `planform_hold = "area"` (and then required); null otherwise.
     pub wing_area_mm2: Option<f64>,
     /// Flapping axis to the wing root.
     pub root_offset_mm: f64,
@@ -246,7 +245,7 @@ impl Default for Design {
         Self {
             name: "seed".into(),
             frequency_hz: 10.6,
-            stroke_amplitude_deg: 77.9,
+            stroke_amplitude_deg: 77.79,
             wing_length_mm: 120.0,
             planform_hold: PlanformHold::Length,
             wing_area_mm2: None,

@@ -36,6 +36,18 @@ pub enum VehicleError {
     /// The multibody model or a lifting surface could not be built from the design.
     #[error("building the model: {0}")]
     Model(String),
+    /// No stroke amplitude gives the calibration point's thrust.
+    #[error("no stroke amplitude up to {largest_deg}° gives {target_gf} gf at 10.6 Hz: the most it gives is {best_gf:.2} gf at {best_deg:.1}°")]
+    Calibration {
+        /// The thrust sought, gf.
+        target_gf: f64,
+        /// The largest amplitude allowed, deg.
+        largest_deg: f64,
+        /// The amplitude that came closest, deg.
+        best_deg: f64,
+        /// Its thrust, gf.
+        best_gf: f64,
+    },
     /// The solver failed, e.g. Newton did not converge in a time step.
     #[error(transparent)]
     Solve(#[from] crate::solver::error::SolveError),

@@ -93,10 +93,10 @@ pub enum Wing {
     Stiffened,
 }
 
-/// The stiffness factor of the decomposition's stiffened parts. At 1e3 the stiffened beam's
+/// The stiffness factor of the decomposition's stiffened parts. At 1e4 the stiffened beam's
 /// lowest modes sit above 30 times the flapping frequency; docs/validation.md shows that 1e4 gives
 /// the same thrust.
-pub const STIFFENED: f64 = 1e3;
+pub const STIFFENED: f64 = 1e4;
 
 impl Wing {
     /// A short name for tables.
@@ -242,6 +242,13 @@ pub fn decomposition_cases() -> Vec<Case> {
     )
 }
 
+/// What `flapsweep validate` runs in full: every case and the decomposition's, once each.
+pub fn full_cases() -> Vec<Case> {
+    let mut all = cases();
+    all.extend(decomposition_cases());
+    sorted(all)
+}
+
 fn sorted(mut all: Vec<Case>) -> Vec<Case> {
     all.sort_by(|a, b| {
         a.frequency_hz
@@ -324,6 +331,10 @@ pub fn run(
     Outcomes { runs }
 }
 
+/// The largest stroke amplitude the calibration tries, deg: a 178° stroke, near the 180° at
+/// which the two wings would meet.
+pub const LARGEST_STROKE_DEG: f64 = 89.0;
+
 /// The stroke amplitude that gives the paper's 12.5 gf at 10.6 Hz with the flexible wing, found
 /// by the secant method on thrust against amplitude (thrust grows about as its square), to
 /// 0.01 gf; and every (amplitude, thrust) tried. The one calibrated parameter.
@@ -346,7 +357,7 @@ pub fn calibrate_stroke(base: &Design) -> Result<(Design, Vec<(f64, f64)>), Vehi
         thrust_at(base.stroke_amplitude_deg)?.1,
     );
     tried.push((a0, t0));
-    let mut a1 = (a0 * (target / t0.max(1e-3)).sqrt()).min(89.0);
+    let mut a1 = (a0 * (target / t0.max(1e-3)).sqrt()).min(LARGEST_STROKE_DEG);
     for _ in 0..8 {
         let (design, t1) = thrust_at(a1)?;
         tried.push((a1, t1));
@@ -356,6 +367,9 @@ pub fn calibrate_stroke(base: &Design) -> Result<(Design, Vec<(f64, f64)>), Vehi
             calibrated.rigid_wing = base.rigid_wing;
             return Ok((calibrated, tried));
         }
+        if a1 >= LARGEST_STROKE_DEG && t1 < target {
+            break;
+        }
         let slope = (t1 - t0) / (a1 - a0);
         let next = if slope.is_finite() && slope > 0.0 {
             a1 + (target - t1) / slope
@@ -363,11 +377,19 @@ pub fn calibrate_stroke(base: &Design) -> Result<(Design, Vec<(f64, f64)>), Vehi
             a1 * (target / t1.max(1e-3)).sqrt()
         };
         (a0, t0) = (a1, t1);
-        a1 = next.clamp(1.0, 89.0);
+        a1 = next.clamp(1.0, LARGEST_STROKE_DEG);
     }
-    Err(VehicleError::Model(format!(
-        "no stroke amplitude below 89° gives {target} gf at {CALIBRATION_HZ} Hz: tried {tried:?}"
-    )))
+    let (best_deg, best_gf) = tried
+        .iter()
+        .copied()
+        .min_by(|a, b| (a.1 - target).abs().total_cmp(&(b.1 - target).abs()))
+        .unwrap_or((a1, f64::NAN));
+    Err(VehicleError::Calibration {
+        target_gf: target,
+        largest_deg: LARGEST_STROKE_DEG,
+        best_deg,
+        best_gf,
+    })
 }
 
 /// Tip angular-velocity maxima above 20 % of the cycle's peak in each half stroke of the last
@@ -548,6 +570,8 @@ mod tests {
         assert_eq!(all.iter().filter(|c| c.wing == Wing::Rigid).count(), 13);
         assert_eq!(band_cases().len(), 12);
         assert_eq!(decomposition_cases().len(), 10);
+        // The decomposition shares 9 and 14 Hz flexible and rigid with the cases.
+        assert_eq!(full_cases().len(), 32 + 10 - 4);
         assert!(all
             .windows(2)
             .all(|w| w[0].frequency_hz <= w[1].frequency_hz));
