@@ -28,9 +28,14 @@ export async function renderForm(main, signal) {
   if (!signal.aborted) build(form, vehicles, signal);
 }
 
+/** A design value's type; an unset optional field (null, e.g. wing_area_mm2) holds a number when set. */
+function valueType(v) {
+  return v === null ? 'number' : typeof v;
+}
+
 /** The type of each design field of a vehicle ('number', 'boolean' or 'string'), name excluded. */
 function fieldTypes(vehicle) {
-  return Object.entries(vehicle.design).filter(([k]) => k !== 'name').map(([k, v]) => [k, typeof v]);
+  return Object.entries(vehicle.design).filter(([k]) => k !== 'name').map(([k, v]) => [k, valueType(v)]);
 }
 
 /** Why text is not a value of the type (number or boolean), or null. */
@@ -65,7 +70,7 @@ function fieldSelect(id, types, chosen) {
 function build(form, vehicles, signal) {
   const chosen = { vehicle: vehicles.find((v) => v.name === 'seed') ?? vehicles[0] };
   const types = () => fieldTypes(chosen.vehicle);
-  const typeOf = (name) => typeof chosen.vehicle.design[name];
+  const typeOf = (name) => valueType(chosen.vehicle.design[name]);
   const controls = sweepControls(vehicles, chosen.vehicle.name);
   const vary = rowList('add-vary', 'Add parameter', 'Varied parameter',
     (id, initial, remove) => varyRow(id, types(), typeOf, initial, remove));
@@ -283,7 +288,7 @@ function overrideRow(id, types, baseValue, onRemove) {
   const value = input(`${p}-value`);
   const remove = h('button', { type: 'button', class: 'remove', onclick: onRemove }, 'Remove');
   const fill = () => {
-    value.value = String(baseValue(key.value));
+    value.value = baseValue(key.value) === null ? '' : String(baseValue(key.value));
     remove.setAttribute('aria-label', `Remove override ${key.value}`);
   };
   key.addEventListener('change', fill);
@@ -292,8 +297,8 @@ function overrideRow(id, types, baseValue, onRemove) {
     el: h('div', { class: 'param-row', role: 'group' },
       field(`${p}-field`, 'Field', key), field(`${p}-value`, 'Value', value),
       h('div', { class: 'field remove-box' }, remove)),
-    entry: () => [key.value, parseValue(value.value, typeof baseValue(key.value))],
-    problems: () => [[value, typeProblem(value.value, typeof baseValue(key.value))]],
+    entry: () => [key.value, parseValue(value.value, valueType(baseValue(key.value)))],
+    problems: () => [[value, typeProblem(value.value, valueType(baseValue(key.value)))]],
     targets: () => [[`overrides.${key.value}`, value]],
     focus: () => key.focus(),
     setTypes: (next) => {

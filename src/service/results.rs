@@ -387,7 +387,13 @@ fn csv_row(out: &mut String, p: &PointRecord, params: &BTreeSet<String>) {
     }
     for name in OUTPUT_FIELDS {
         out.push(',');
-        if let Some(v) = p.result.as_ref().and_then(|r| r.output(name)) {
+        // A value the result does not have (an output of a later solver version) stays empty.
+        if let Some(v) = p
+            .result
+            .as_ref()
+            .and_then(|r| r.output(name))
+            .filter(|v| v.is_finite())
+        {
             // Shortest round-trip form, with an exponent for tiny values.
             out.push_str(&Value::from(v).to_string());
         }
@@ -594,15 +600,16 @@ pub(crate) mod tests {
             OUTPUT_FIELDS.join(",")
         );
         assert_eq!(lines[0], header);
-        // 10 Hz: thrust 10.0, zeros elsewhere, solve_s 0.0, cycles 3.0, no error.
-        let outputs = "10.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,3.0";
+        // 10 Hz: thrust 10.0, zeros elsewhere, no geometric angle or bending velocity (the
+        // record's None), solve_s 0.0, cycles 3.0, no error.
+        let outputs = "10.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,,,0.0,0.0,0.0,3.0";
         assert_eq!(lines[1], format!("101,1,h1,done,10.0,true,{outputs},"));
         // The failed point: no outputs, its error quoted with quotes doubled.
         assert_eq!(
             lines[2],
             format!(
                 "102,2,h2,failed,11.0,false{},\"diverged, \"\"badly\"\"\"",
-                ",".repeat(15)
+                ",".repeat(17)
             )
         );
     }

@@ -205,16 +205,16 @@ result_columns! {
     /// Mean geometric angle of attack of the right wing at 75 % span where the stroke angle
     /// changes sign: between the chord and the velocity the stroke alone gives that point, deg
     /// (null for results of solver versions that did not compute it).
-    mid_stroke_geometric_aoa_deg: Option<f64> => output 15,
+    mid_stroke_geometric_aoa_deg: Option<f64> => output 11,
     /// Largest speed of the right rod tip relative to the hub over the last cycle (its elastic
     /// velocity), m/s (null for results of solver versions that did not compute it).
-    tip_bending_velocity_m_s: Option<f64> => output 16,
+    tip_bending_velocity_m_s: Option<f64> => output 12,
     /// Mass of both wings (rods and main wings), g.
-    wing_mass_g: f64 => output 11,
+    wing_mass_g: f64 => output 13,
     /// Mass of the whole vehicle: mechanism, control and payload plus both wings, g.
-    vehicle_mass_g: f64 => output 12,
+    vehicle_mass_g: f64 => output 14,
     /// Flapping cycles run.
-    cycles: i64 => output 14,
+    cycles: i64 => output 16,
     /// Time steps taken.
     steps: i64,
     /// Full Newton iterations over all steps.
@@ -222,7 +222,7 @@ result_columns! {
     /// Whether the cycle-mean thrust became periodic within the design's `max_cycles`.
     periodic: bool,
     /// Wall time of the solve, s.
-    solve_s: f64 => output 13,
+    solve_s: f64 => output 15,
     /// The solver's warnings (e.g. not periodic), joined with `; `; empty when none.
     warnings: String,
 }
@@ -311,10 +311,18 @@ mod tests {
 
     #[test]
     fn outputs_keep_their_listed_order() {
-        assert_eq!(OUTPUT_FIELDS.len(), 15);
+        assert_eq!(OUTPUT_FIELDS.len(), 17);
         assert_eq!(OUTPUT_FIELDS[0], "mean_thrust_gf");
         assert_eq!(
-            &OUTPUT_FIELDS[12..],
+            &OUTPUT_FIELDS[10..13],
+            [
+                "mid_stroke_aoa_deg",
+                "mid_stroke_geometric_aoa_deg",
+                "tip_bending_velocity_m_s"
+            ]
+        );
+        assert_eq!(
+            &OUTPUT_FIELDS[14..],
             ["vehicle_mass_g", "solve_s", "cycles"]
         );
     }

@@ -93,10 +93,15 @@ pub enum Wing {
     Stiffened,
 }
 
-/// The stiffness factor of the decomposition's stiffened parts. At 1e4 the stiffened beam's
-/// lowest modes sit above 30 times the flapping frequency; docs/validation.md shows that 1e4 gives
-/// the same thrust.
-pub const STIFFENED: f64 = 1e4;
+/// The factor on the twist stiffness of the decomposition's twist-stiff wings. At 1e4 the wing
+/// stiffened in both gives the rigid-body wing's thrust to 0.07 % at 14 Hz, where 1e3 leaves
+/// 0.4 % (docs/validation.md).
+pub const TWIST_STIFFENED: f64 = 1e4;
+
+/// The factor on the bending stiffness of the decomposition's bending-stiff wings. 1e3 raises
+/// the beam's bending frequencies √1000 ≈ 32-fold; with the twist left soft, a factor of 3e3
+/// makes the run diverge in its first cycle.
+pub const BENDING_STIFFENED: f64 = 1e3;
 
 impl Wing {
     /// A short name for tables.
@@ -115,9 +120,9 @@ impl Wing {
         let (rigid, bending, twist) = match self {
             Wing::Flexible => (false, 1.0, 1.0),
             Wing::Rigid => (true, 1.0, 1.0),
-            Wing::BendingOnly => (false, 1.0, STIFFENED),
-            Wing::TwistOnly => (false, STIFFENED, 1.0),
-            Wing::Stiffened => (false, STIFFENED, STIFFENED),
+            Wing::BendingOnly => (false, 1.0, TWIST_STIFFENED),
+            Wing::TwistOnly => (false, BENDING_STIFFENED, 1.0),
+            Wing::Stiffened => (false, BENDING_STIFFENED, TWIST_STIFFENED),
         };
         let mut o = serde_json::Map::new();
         o.insert("rigid_wing".into(), rigid.into());
