@@ -429,6 +429,49 @@ fn draw_validation_figures(base: &Design, outcomes: &Outcomes, out_dir: &Path) -
         ],
     );
     write_plot(&out_dir.join("validation-thrust.svg"), svg)?;
+    // The flexibility gain, flexible over rigid thrust less one, in per cent.
+    let gain: Vec<(f64, f64)> = validation::sweep_frequencies_hz()
+        .into_iter()
+        .chain([validation::CLIMB_ONSET_HZ])
+        .filter_map(
+            |f| match (outcomes.find(f, false), outcomes.find(f, true)) {
+                (Some(a), Some(b)) => Some((
+                    f,
+                    100.0 * (a.summary.mean_thrust_gf / b.summary.mean_thrust_gf - 1.0),
+                )),
+                _ => None,
+            },
+        )
+        .collect();
+    let band = validation::FLEXIBLE_TO_RIGID_14_HZ;
+    let at_14 = |ratio: f64| (validation::CLIMB_ONSET_HZ, 100.0 * (ratio - 1.0));
+    let least_growth = gain.first().map_or(Vec::new(), |&(f, g)| {
+        vec![(f, g), (13.5, g + 100.0 * validation::RATIO_GROWTH)]
+    });
+    let svg = flapsweep::plot::render_chart_with_legend(
+        (
+            "Flexibility gain (flexible over rigid thrust, less one) against frequency",
+            "flapping frequency (Hz)",
+            "flexibility gain (%)",
+        ),
+        &[
+            ("model".into(), gain),
+            (
+                format!("paper's band at 14 Hz, {} ± {}", band.value, band.band),
+                vec![at_14(band.value - band.band), at_14(band.value + band.band)],
+            ),
+            (
+                "least growth the paper's trend is held to (+2 points, 9 to 13.5 Hz)".into(),
+                least_growth,
+            ),
+        ],
+        &[(
+            "paper, 23.05/18.69 at 14 Hz".into(),
+            vec![at_14(band.value)],
+        )],
+        flapsweep::plot::LegendPosition::LowerRight,
+    );
+    write_plot(&out_dir.join("validation-ratio.svg"), svg)?;
     let thrust = |h: &History| h.thrust_gf.clone();
     let omega = |h: &History| h.tip_angular_velocity_rad_s.clone();
     let last_cycle = |rigid: bool, column: &dyn Fn(&History) -> Vec<f64>, filter: bool| {

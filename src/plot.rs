@@ -6,6 +6,9 @@
 
 use plotters::prelude::*;
 
+/// Where a chart's legend goes.
+pub use plotters::prelude::SeriesLabelPosition as LegendPosition;
+
 use crate::aero::simulate::SectionHistory;
 use crate::run::RunOutput;
 
@@ -98,7 +101,13 @@ pub fn render(output: &RunOutput) -> Result<String, String> {
                     .chain([0.0]),
             );
             series.retain(|(_, p)| p.iter().any(|(_, v)| v.abs() >= 1e-12 * (y1 - y0)));
-            lines(&root, &title, x_desc, "probe displacement", &series, &[])?;
+            lines(
+                &root,
+                (&title, x_desc, "probe displacement"),
+                &series,
+                &[],
+                SeriesLabelPosition::MiddleRight,
+            )?;
         }
         root.present().map_err(|e| e.to_string())?;
     }
@@ -123,11 +132,14 @@ pub fn render_section(title: &str, h: &SectionHistory) -> Result<String, String>
         ];
         lines(
             &root,
-            if title.is_empty() { "section" } else { title },
-            "time",
-            "per unit span",
+            (
+                if title.is_empty() { "section" } else { title },
+                "time",
+                "per unit span",
+            ),
             &series,
             &[],
+            SeriesLabelPosition::MiddleRight,
         )?;
         root.present().map_err(|e| e.to_string())?;
     }
@@ -156,15 +168,14 @@ fn frame<'a, 'b>(
         .map_err(|e| e.to_string())
 }
 
-/// Named (x, y) series as lines and marker series as dots, with a legend, axes fitted to the data
-/// (and to y = 0).
+/// Named (x, y) series as lines and marker series as dots, with a legend at `legend_at`, axes
+/// fitted to the data (and to y = 0).
 fn lines(
     root: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
-    title: &str,
-    x_desc: &str,
-    y_desc: &str,
+    (title, x_desc, y_desc): (&str, &str, &str),
     series: &[(String, Vec<(f64, f64)>)],
     markers: &[(String, Vec<(f64, f64)>)],
+    legend_at: SeriesLabelPosition,
 ) -> Result<(), String> {
     let all = || series.iter().chain(markers).flat_map(|(_, p)| p.iter());
     let (x0, x1) = bounds(all().map(|q| q.0));
@@ -206,6 +217,7 @@ fn lines(
     }
     chart
         .configure_series_labels()
+        .position(legend_at)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
@@ -220,11 +232,26 @@ pub fn render_chart(
     series: &[(String, Vec<(f64, f64)>)],
     markers: &[(String, Vec<(f64, f64)>)],
 ) -> Result<String, String> {
+    render_chart_with_legend(
+        (title, x_desc, y_desc),
+        series,
+        markers,
+        SeriesLabelPosition::MiddleRight,
+    )
+}
+
+/// `render_chart` with the legend where the data leaves room: `(title, x axis, y axis)`.
+pub fn render_chart_with_legend(
+    (title, x_desc, y_desc): (&str, &str, &str),
+    series: &[(String, Vec<(f64, f64)>)],
+    markers: &[(String, Vec<(f64, f64)>)],
+    legend_at: SeriesLabelPosition,
+) -> Result<String, String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        lines(&root, title, x_desc, y_desc, series, markers)?;
+        lines(&root, (title, x_desc, y_desc), series, markers, legend_at)?;
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)

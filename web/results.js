@@ -39,13 +39,11 @@ export function outputLabel(name) {
 }
 
 const TABLE_OUTPUTS = ['mean_thrust_gf', 'mean_roll_nmm', 'mean_pitch_nmm', 'mean_yaw_nmm', 'power_mw',
-  'tip_displacement_mm', 'pitch_amplitude_deg', 'mid_stroke_aoa_deg', 'mid_stroke_geometric_aoa_deg', 'tip_bending_velocity_m_s',
-  'vehicle_mass_g', 'solve_s'];
+  'tip_displacement_mm', 'pitch_amplitude_deg', 'mid_stroke_aoa_deg', 'vehicle_mass_g', 'solve_s'];
 const SHORT = {
   mean_thrust_gf: 'Thrust (gf)', mean_roll_nmm: 'Roll (N·mm)', mean_pitch_nmm: 'Pitch (N·mm)',
   mean_yaw_nmm: 'Yaw (N·mm)', power_mw: 'Power (mW)', tip_displacement_mm: 'Tip disp. (mm)',
-  pitch_amplitude_deg: 'Pitch amp. (°)', mid_stroke_aoa_deg: 'AoA mid (°)',
-  mid_stroke_geometric_aoa_deg: 'AoA geom. (°)', tip_bending_velocity_m_s: 'Bend. vel. (m/s)', vehicle_mass_g: 'Mass (g)',
+  pitch_amplitude_deg: 'Pitch amp. (°)', mid_stroke_aoa_deg: 'AoA mid (°)', vehicle_mass_g: 'Mass (g)',
   solve_s: 'Solve (s)',
 };
 const OPS = { eq: '=', ne: '≠', lt: '<', le: '≤', gt: '>', ge: '≥' };
