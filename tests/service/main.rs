@@ -14,6 +14,7 @@ use std::time::Duration;
 
 use common::{databases, frequency_sweep, start};
 use flapsweep::store::Store;
+use serde::Deserialize;
 use serde_json::{json, Value};
 
 const MINUTE: Duration = Duration::from_secs(60);
@@ -46,6 +47,17 @@ async fn submit_complete_and_read_results() {
             "{}: thrust must rise with frequency: {thrust:?}",
             db.name
         );
+        // The mechanism outputs are stored on both backends: a geometric angle between the chord
+        // and the stroke, and a flexible tip's elastic speed.
+        for r in rows {
+            let geometric = r["outputs"]["mid_stroke_geometric_aoa_deg"].as_f64();
+            let bending = r["outputs"]["tip_bending_velocity_m_s"].as_f64();
+            assert!(
+                geometric.is_some_and(|a| a > 0.0 && a < 90.0) && bending.is_some_and(|v| v > 0.0),
+                "{}: {r}",
+                db.name
+            );
+        }
 
         let (_, sorted) = server
             .get(&format!(
@@ -108,6 +120,51 @@ async fn submit_complete_and_read_results() {
             point["history"]["thrust_gf"].as_array().map(Vec::len),
             Some(300)
         );
+        server.stop().await;
+    }
+}
+
+/// A sweep of the aspect ratio at constant area (`planform_hold = "area"`): each point keeps the
+/// area and takes the length √(AR·S), so the points' designs differ in aspect ratio only and the
+/// more slender wing is the longer one (R = √(3·3495.1) = 102.4 mm and √(6·3495.1) = 144.8 mm,
+/// hand computed); both are solved.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn aspect_ratio_sweeps_at_constant_area() {
+    for db in databases("constant_area").await {
+        let server = start(&db.url, |_| {}).await;
+        let mut overrides = common::cheap();
+        overrides["planform_hold"] = json!("area");
+        overrides["wing_area_mm2"] = json!(3495.1);
+        let id = server
+            .submit(&json!({
+                "name": "aspect ratio at constant area",
+                "overrides": overrides,
+                "vary": {"aspect_ratio": [3.0, 6.0]},
+            }))
+            .await;
+        let sweep = server.wait(id, MINUTE).await;
+        assert_eq!(sweep["counts"]["done"], 2, "{}: {sweep}", db.name);
+        let (_, results) = server.get(&format!("/api/sweeps/{id}/results")).await;
+        for row in results["rows"].as_array().expect("rows") {
+            let hash = row["hash"].as_str().expect("hash");
+            let (_, point) = server.get(&format!("/api/points/{hash}")).await;
+            let design = flapsweep::vehicle::design::Design::deserialize(&point["design"])
+                .expect("a design");
+            let expected_mm = if design.aspect_ratio == 3.0 {
+                102.397_754
+            } else {
+                144.812_292
+            };
+            assert_eq!(design.wing_area_mm2, Some(3495.1));
+            assert!(
+                (design.wing_length() - expected_mm).abs() < 1e-6,
+                "{}: AR {} gives {} mm",
+                db.name,
+                design.aspect_ratio,
+                design.wing_length()
+            );
+            assert!((design.wing_area() - 3495.1).abs() < 1e-9);
+        }
         server.stop().await;
     }
 }
