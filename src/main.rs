@@ -429,7 +429,41 @@ fn draw_validation_figures(base: &Design, outcomes: &Outcomes, out_dir: &Path) -
         ],
     );
     write_plot(&out_dir.join("validation-thrust.svg"), svg)?;
-    // The flexibility gain, flexible over rigid thrust less one, in per cent.
+    draw_flexibility_gain(outcomes, out_dir)?;
+    let thrust = |h: &History| h.thrust_gf.clone();
+    let omega = |h: &History| h.tip_angular_velocity_rad_s.clone();
+    let last_cycle = |rigid: bool, column: &dyn Fn(&History) -> Vec<f64>, filter: bool| {
+        outcomes
+            .find(validation::CLIMB_ONSET_HZ, rigid)
+            .map_or(Vec::new(), |r| last_cycle_of(r, column(&r.history), filter))
+    };
+    let svg = flapsweep::plot::render_chart(
+        "14 Hz: thrust over the last cycle, low-passed at 100 Hz",
+        "t/T",
+        "thrust (gf)",
+        &[
+            ("flexible".into(), last_cycle(false, &thrust, true)),
+            ("rigid".into(), last_cycle(true, &thrust, true)),
+        ],
+        &[],
+    );
+    write_plot(&out_dir.join("validation-thrust-14hz.svg"), svg)?;
+    let svg = flapsweep::plot::render_chart(
+        "14 Hz: rod-tip angular velocity about the flapping axis",
+        "t/T",
+        "angular velocity (rad/s)",
+        &[
+            ("flexible".into(), last_cycle(false, &omega, false)),
+            ("rigid".into(), last_cycle(true, &omega, false)),
+        ],
+        &[],
+    );
+    write_plot(&out_dir.join("validation-tip-omega-14hz.svg"), svg)
+}
+
+/// The flexibility gain (flexible over rigid thrust, less one) against frequency, with the
+/// paper's band at 14 Hz and the least growth its trend is held to.
+fn draw_flexibility_gain(outcomes: &Outcomes, out_dir: &Path) -> Result<()> {
     let gain: Vec<(f64, f64)> = validation::sweep_frequencies_hz()
         .into_iter()
         .chain([validation::CLIMB_ONSET_HZ])
@@ -471,36 +505,7 @@ fn draw_validation_figures(base: &Design, outcomes: &Outcomes, out_dir: &Path) -
         )],
         flapsweep::plot::LegendPosition::LowerRight,
     );
-    write_plot(&out_dir.join("validation-ratio.svg"), svg)?;
-    let thrust = |h: &History| h.thrust_gf.clone();
-    let omega = |h: &History| h.tip_angular_velocity_rad_s.clone();
-    let last_cycle = |rigid: bool, column: &dyn Fn(&History) -> Vec<f64>, filter: bool| {
-        outcomes
-            .find(validation::CLIMB_ONSET_HZ, rigid)
-            .map_or(Vec::new(), |r| last_cycle_of(r, column(&r.history), filter))
-    };
-    let svg = flapsweep::plot::render_chart(
-        "14 Hz: thrust over the last cycle, low-passed at 100 Hz",
-        "t/T",
-        "thrust (gf)",
-        &[
-            ("flexible".into(), last_cycle(false, &thrust, true)),
-            ("rigid".into(), last_cycle(true, &thrust, true)),
-        ],
-        &[],
-    );
-    write_plot(&out_dir.join("validation-thrust-14hz.svg"), svg)?;
-    let svg = flapsweep::plot::render_chart(
-        "14 Hz: rod-tip angular velocity about the flapping axis",
-        "t/T",
-        "angular velocity (rad/s)",
-        &[
-            ("flexible".into(), last_cycle(false, &omega, false)),
-            ("rigid".into(), last_cycle(true, &omega, false)),
-        ],
-        &[],
-    );
-    write_plot(&out_dir.join("validation-tip-omega-14hz.svg"), svg)
+    write_plot(&out_dir.join("validation-ratio.svg"), svg)
 }
 
 /// (t/T, value) over a run's last cycle, the values low-passed at the load cell's 100 Hz first

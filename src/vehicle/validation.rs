@@ -459,22 +459,27 @@ pub fn bands(outcomes: &Outcomes) -> Vec<Band> {
         .find(CLIMB_ONSET_HZ, false)
         .map(maxima_per_half_stroke)
         .unwrap_or_default();
+    let thrust = |name, gf: f64, target: Target| Band {
+        name,
+        value: format!("{gf:.2} gf"),
+        holds: target.holds_relative(gf),
+    };
     vec![
-        Band {
-            name: "10.6 Hz flexible, 12.5 gf ± 5 %",
-            value: format!("{:.2} gf", flexible(CALIBRATION_HZ)),
-            holds: FLEXIBLE_THRUST_10_6_HZ_GF.holds_relative(flexible(CALIBRATION_HZ)),
-        },
-        Band {
-            name: "14 Hz flexible, 23.05 gf ± 10 %",
-            value: format!("{:.2} gf", flexible(CLIMB_ONSET_HZ)),
-            holds: FLEXIBLE_THRUST_14_HZ_GF.holds_relative(flexible(CLIMB_ONSET_HZ)),
-        },
-        Band {
-            name: "14 Hz rigid, 18.69 gf ± 10 %",
-            value: format!("{:.2} gf", rigid(CLIMB_ONSET_HZ)),
-            holds: RIGID_THRUST_14_HZ_GF.holds_relative(rigid(CLIMB_ONSET_HZ)),
-        },
+        thrust(
+            "10.6 Hz flexible, 12.5 gf ± 5 %",
+            flexible(CALIBRATION_HZ),
+            FLEXIBLE_THRUST_10_6_HZ_GF,
+        ),
+        thrust(
+            "14 Hz flexible, 23.05 gf ± 10 %",
+            flexible(CLIMB_ONSET_HZ),
+            FLEXIBLE_THRUST_14_HZ_GF,
+        ),
+        thrust(
+            "14 Hz rigid, 18.69 gf ± 10 %",
+            rigid(CLIMB_ONSET_HZ),
+            RIGID_THRUST_14_HZ_GF,
+        ),
         Band {
             name: "14 Hz flexible/rigid, 1.23 ± 0.08",
             value: format!("{:.3}", ratio(CLIMB_ONSET_HZ)),
