@@ -14,6 +14,8 @@ use flapsweep::vehicle::design::Design;
 use flapsweep::vehicle::simulate::{low_pass, History, Summary, VehicleResult};
 use flapsweep::vehicle::validation::{self, Outcomes};
 
+mod cli;
+
 #[derive(Parser)]
 #[command(
     name = "flapsweep",
@@ -42,6 +44,9 @@ enum Command {
     /// Serve the sweep API and run its worker pool (configs/server.toml, then FLAPSWEEP_*
     /// variables, then these flags).
     Serve(ServeArgs),
+    /// Re-run a regression suite (configs/regression/NAME.toml) and compare it with its baseline:
+    /// exit 0 without drift, 1 with drift, 2 on an error.
+    Regress(cli::regress::RegressArgs),
 }
 
 #[derive(Args)]
@@ -153,19 +158,32 @@ struct ServeArgs {
 }
 
 fn main() {
-    if let Err(err) = run() {
-        eprintln!("error: {err:#}");
-        std::process::exit(1);
+    let cli = Cli::parse();
+    // `regress` keeps 1 for drift, so its errors exit 2.
+    let error_code = if matches!(cli.command, Command::Regress(_)) {
+        2
+    } else {
+        1
+    };
+    match run(cli) {
+        Ok(code) => std::process::exit(code),
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            std::process::exit(error_code);
+        }
     }
 }
 
-fn run() -> Result<()> {
-    match Cli::parse().command {
-        Command::Solve(args) => solve(&args),
-        Command::Section(args) => section(&args),
-        Command::Simulate(args) => simulate(&args),
-        Command::Validate(args) => validate(&args),
-        Command::Serve(args) => serve(args),
+/// Runs the command; its exit code on success.
+fn run(cli: Cli) -> Result<i32> {
+    let done = |r: Result<()>| r.map(|()| 0);
+    match cli.command {
+        Command::Solve(args) => done(solve(&args)),
+        Command::Section(args) => done(section(&args)),
+        Command::Simulate(args) => done(simulate(&args)),
+        Command::Validate(args) => done(validate(&args)),
+        Command::Serve(args) => done(serve(args)),
+        Command::Regress(args) => cli::regress::run(&args),
     }
 }
 

@@ -1,10 +1,12 @@
 //! Sweeps, independent of how they are run or stored: the request (a base design, the parameters to
 //! vary and a design of experiments), its expansion into validated design points, the canonical
-//! hash that identifies a point's result, and feasibility against a vehicle weight. Pure: no I/O,
-//! no clock; the service resolves the base design and picks seeds.
+//! hash that identifies a point's result, feasibility against a vehicle weight, and design
+//! regressions (`regress`: suites, baselines and the drift between them). Pure: no I/O, no clock;
+//! the service and the command line resolve the base design, pick seeds and run the points.
 
 pub mod feasibility;
 mod levels;
+pub mod regress;
 #[cfg(feature = "service")]
 mod schema;
 
