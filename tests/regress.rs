@@ -44,8 +44,9 @@ fn junit_counts(xml: &str) -> (usize, usize) {
 
 /// The quick suite against its checked-in baseline: no drift, exit 0. With the film's modulus
 /// changed from 4 to 3 GPa in every point (`--set`, identities kept), exit 1, the table names
-/// the thrust among the outputs that drifted, and the JUnit report parses with one test case per
-/// point and output (7 points × 16 outputs) and one failure per drifted row of the table.
+/// the thrust among the outputs that drifted, the JUnit report parses with one test case per
+/// point and output (7 points × 16 outputs) and one failure per drifted row of the table, and the
+/// Markdown report holds the table and its plots.
 #[test]
 fn a_changed_design_drifts_and_an_unchanged_one_does_not() {
     let clean = regress(&["configs/regression/quick.toml"]);
@@ -54,12 +55,15 @@ fn a_changed_design_drifts_and_an_unchanged_one_does_not() {
 
     let dir = tempfile::tempdir().expect("temp dir");
     let junit = dir.path().join("quick.xml");
+    let markdown = dir.path().join("report.md");
     let changed = regress(&[
         "configs/regression/quick.toml",
         "--set",
         "membrane_modulus_gpa=3.0",
         "--junit",
         junit.to_str().expect("path"),
+        "--markdown",
+        markdown.to_str().expect("path"),
     ]);
     let table = text(&changed.stdout);
     assert_eq!(changed.status.code(), Some(1), "{table}");
@@ -72,6 +76,19 @@ fn a_changed_design_drifts_and_an_unchanged_one_does_not() {
     let (cases, failures) = junit_counts(&std::fs::read_to_string(&junit).expect("report"));
     assert_eq!(cases, 7 * 16);
     assert_eq!(failures, drifted_rows);
+    // The Markdown report holds the same table and links plots that exist.
+    let report = std::fs::read_to_string(&markdown).expect("report");
+    assert!(report.contains("| hover | frequency_hz=10.6, rigid_wing=false | mean_thrust_gf |"));
+    let thrust_plot = dir
+        .path()
+        .join("report-plots/hover-frequency-hz-mean-thrust-gf.svg");
+    assert!(
+        report.contains("(report-plots/hover-frequency-hz-mean-thrust-gf.svg)"),
+        "{report}"
+    );
+    assert!(std::fs::read_to_string(thrust_plot)
+        .expect("plot")
+        .starts_with("<svg"));
 }
 
 /// Regressions run cold, so the job count changes nothing: the baselines written with one job

@@ -39,6 +39,12 @@ pub struct RegressArgs {
     /// Write a JUnit XML report here: one test case per point and output.
     #[arg(long)]
     pub junit: Option<PathBuf>,
+    /// Write a Markdown report here: the drift table, and plots of baseline against now.
+    #[arg(long)]
+    pub markdown: Option<PathBuf>,
+    /// Where the Markdown report's SVG plots go [default: beside it, in REPORT-plots/].
+    #[arg(long)]
+    pub plots: Option<PathBuf>,
     /// Where named base designs are (NAME.toml); `seed` is built in.
     #[arg(long, default_value = "configs/vehicles")]
     pub vehicles: PathBuf,
@@ -107,6 +113,16 @@ pub fn run(args: &RegressArgs) -> Result<i32> {
     write_table(&mut out, &drifted, now.len())?;
     if let Some(path) = &args.junit {
         write_junit(path, &suite.name, &rows)?;
+    }
+    if let Some(path) = &args.markdown {
+        let report = Report {
+            suite: &suite,
+            baseline_path: &baseline_path,
+            baseline: &baseline,
+            now: &now,
+            rows: &rows,
+        };
+        write_markdown(path, args.plots.as_deref(), &report)?;
     }
     Ok(if drifted.is_empty() { 0 } else { 1 })
 }
@@ -339,4 +355,155 @@ fn write_junit(path: &Path, suite: &str, rows: &[Row]) -> Result<()> {
     report.add_test_suite(cases);
     let xml = report.to_string().context("writing the JUnit report")?;
     std::fs::write(path, xml).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// What a Markdown report is made of.
+struct Report<'a> {
+    suite: &'a Suite,
+    baseline_path: &'a Path,
+    baseline: &'a Baseline,
+    now: &'a [PointOutcome],
+    rows: &'a [Row],
+}
+
+/// The Markdown report: provenance, the drift table, and for every sweep's numeric varied
+/// parameter, plots of baseline (black) against now (orange) for the thrust and for every output
+/// that drifted in that sweep. The SVGs go to `plots`, by default `REPORT-plots/` beside it.
+fn write_markdown(path: &Path, plots: Option<&Path>, report: &Report) -> Result<()> {
+    let parent = path.parent().unwrap_or(Path::new(""));
+    let stem = path
+        .file_stem()
+        .map_or("report".into(), |s| s.to_string_lossy().into_owned());
+    let plots = plots.map_or_else(|| parent.join(format!("{stem}-plots")), Path::to_path_buf);
+    std::fs::create_dir_all(&plots)
+        .with_context(|| format!("cannot create {}", plots.display()))?;
+    let drifted: Vec<Row> = report
+        .rows
+        .iter()
+        .filter(|r| r.drifted())
+        .cloned()
+        .collect();
+    let mut md = Vec::new();
+    writeln!(md, "# Design regression: {}\n", report.suite.name)?;
+    writeln!(
+        md,
+        "- baseline: `{}`, solver {}, commit {}, made {}",
+        report.baseline_path.display(),
+        report.baseline.solver_version,
+        report.baseline.commit,
+        report.baseline.created
+    )?;
+    writeln!(
+        md,
+        "- now: solver {}, commit {}, {}\n",
+        solver_version(),
+        git_commit(),
+        now_utc()
+    )?;
+    write_table(&mut md, &drifted, report.now.len())?;
+    for sweep in &report.suite.sweeps {
+        for (file, title) in sweep_plots(&sweep.name, &plots, report, &drifted)? {
+            let link = file.strip_prefix(parent).unwrap_or(&file);
+            writeln!(md, "\n![{title}]({})", link.display())?;
+        }
+    }
+    std::fs::write(path, md).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The plots of one sweep, written to `dir`: (file, title) for each numeric varied parameter
+/// and each output shown (the thrust, and every output that drifted in the sweep).
+fn sweep_plots(
+    sweep: &str,
+    dir: &Path,
+    report: &Report,
+    drifted: &[Row],
+) -> Result<Vec<(PathBuf, String)>> {
+    let of_sweep = |points: &[PointOutcome]| -> Vec<PointOutcome> {
+        points
+            .iter()
+            .filter(|p| p.sweep == sweep)
+            .cloned()
+            .collect()
+    };
+    let (base, now) = (of_sweep(&report.baseline.points), of_sweep(report.now));
+    let mut outputs = vec!["mean_thrust_gf".to_string()];
+    for r in drifted.iter().filter(|r| r.sweep == sweep) {
+        if let Some(o) = &r.output {
+            if !outputs.contains(o) {
+                outputs.push(o.clone());
+            }
+        }
+    }
+    let parameters: std::collections::BTreeSet<String> =
+        now.iter().flat_map(|p| p.params.keys().cloned()).collect();
+    let slug = |s: &str| -> String {
+        s.chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+            .collect()
+    };
+    let mut files = Vec::new();
+    for parameter in &parameters {
+        for output in &outputs {
+            let (lines, dots) = baseline_and_now(&base, &now, parameter, output);
+            if dots.is_empty() && lines.is_empty() {
+                continue;
+            }
+            let title = format!("{sweep}: {output} against {parameter}");
+            let svg = flapsweep::plot::render_chart(
+                &title,
+                parameter,
+                output,
+                &lines,
+                &[("now".into(), dots)],
+            );
+            let file = dir.join(format!(
+                "{}-{}-{}.svg",
+                slug(sweep),
+                slug(parameter),
+                slug(output)
+            ));
+            let svg = svg.map_err(|e| anyhow::anyhow!("drawing {title}: {e}"))?;
+            std::fs::write(&file, svg)
+                .with_context(|| format!("cannot write {}", file.display()))?;
+            files.push((file, title));
+        }
+    }
+    Ok(files)
+}
+
+/// The baseline as lines, one per combination of the other varied values (so a two-parameter
+/// sweep does not zigzag), and the run now as dots over them.
+type Series = Vec<(String, Vec<(f64, f64)>)>;
+
+fn baseline_and_now(
+    base: &[PointOutcome],
+    now: &[PointOutcome],
+    parameter: &str,
+    output: &str,
+) -> (Series, Vec<(f64, f64)>) {
+    let point = |p: &PointOutcome| -> Option<(f64, f64)> {
+        let x = p.params.get(parameter)?.as_f64()?;
+        Some((x, *p.outputs.as_ref()?.get(output)?))
+    };
+    let mut groups: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for p in base {
+        if let Some(xy) = point(p) {
+            let mut others = p.params.clone();
+            others.remove(parameter);
+            let label = if others.is_empty() {
+                "baseline".to_string()
+            } else {
+                format!("baseline, {}", describe(&others))
+            };
+            groups.entry(label).or_default().push(xy);
+        }
+    }
+    let lines = groups
+        .into_iter()
+        .map(|(label, mut xy)| {
+            xy.sort_by(|a, b| a.0.total_cmp(&b.0));
+            (label, xy)
+        })
+        .collect();
+    (lines, now.iter().filter_map(point).collect())
 }
