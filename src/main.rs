@@ -127,6 +127,13 @@ struct ValidateArgs {
     /// Run only the cases the bands need, print the bands and one study row, draw no figures.
     #[arg(long)]
     bands_only: bool,
+    /// Write the bands as JUnit XML here: one test case per band, a documented miss skipped
+    /// with its reason.
+    #[arg(long)]
+    junit: Option<PathBuf>,
+    /// Write the bands and the figures' links as a Markdown report here.
+    #[arg(long)]
+    markdown: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -246,7 +253,8 @@ fn overrides_of(assignments: &[String], flag: &str) -> Result<serde_json::Map<St
 /// The paper's validation cases for a vehicle config (docs/validation.md): the cases run on a
 /// rayon pool of `threads`; the bands, the table and the thrust decomposition go to standard
 /// output and the figures to `out_dir`. With `--bands-only`, only the bands' cases, and one
-/// model-form study row.
+/// model-form study row. Without `--set` or `--rigid-set`, a missed band that
+/// `validation::DOCUMENTED_MISSES` does not list is an error.
 fn validate(args: &ValidateArgs) -> Result<()> {
     let config = read_design(&args.config)?;
     let mut base = config
@@ -299,11 +307,89 @@ fn validate(args: &ValidateArgs) -> Result<()> {
             .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
         draw_validation_figures(&base, &outcomes, &args.out_dir)?;
     }
+    let bands = validation::bands(&outcomes);
+    if let Some(path) = &args.junit {
+        write_bands_junit(path, &bands)?;
+    }
+    if let Some(path) = &args.markdown {
+        let figures = (!args.bands_only).then_some(args.out_dir.as_path());
+        write_bands_markdown(path, &bands, figures)?;
+    }
     let failed = outcomes.failures();
     if failed > 0 {
         anyhow::bail!("{failed} validation runs failed");
     }
+    // The documented misses are the seed's: a run with overrides is a study, not a check.
+    let studied = !args.overrides.is_empty() || !args.rigid_overrides.is_empty();
+    let unexplained: Vec<&str> = bands
+        .iter()
+        .filter(|b| !b.holds && b.documented_miss.is_none())
+        .map(|b| b.name)
+        .collect();
+    if !studied && !unexplained.is_empty() {
+        anyhow::bail!(
+            "bands missed that docs/validation.md does not document: {}",
+            unexplained.join("; ")
+        );
+    }
     Ok(())
+}
+
+/// The bands as JUnit XML: a test case per band, failed when missed, skipped with its reason
+/// when the miss is documented.
+fn write_bands_junit(path: &Path, bands: &[validation::Band]) -> Result<()> {
+    use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
+    let mut suite = TestSuite::new("the paper's validation bands");
+    for b in bands {
+        let status = match (b.holds, b.documented_miss) {
+            (true, _) => TestCaseStatus::success(),
+            (false, Some(why)) => {
+                let mut s = TestCaseStatus::skipped();
+                s.set_message(format!("{}: {why}", b.value));
+                s
+            }
+            (false, None) => {
+                let mut s = TestCaseStatus::non_success(NonSuccessKind::Failure);
+                s.set_message(format!("the model gives {}", b.value));
+                s
+            }
+        };
+        suite.add_test_case(TestCase::new(b.name, status));
+    }
+    let mut report = Report::new("flapsweep validate");
+    report.add_test_suite(suite);
+    let xml = report.to_string().context("writing the JUnit report")?;
+    std::fs::write(path, xml).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The bands as a Markdown report, and the figures (in `figures`, when drawn) linked below.
+fn write_bands_markdown(
+    path: &Path,
+    bands: &[validation::Band],
+    figures: Option<&Path>,
+) -> Result<()> {
+    let mut md = String::from(
+        "# The paper's validation bands\n\n| band | model | verdict |\n|---|---|---|\n",
+    );
+    for b in bands {
+        let verdict = match (b.holds, b.documented_miss) {
+            (true, _) => "holds".to_string(),
+            (false, Some(why)) => format!("missed, documented: {why}"),
+            (false, None) => "**missed**".to_string(),
+        };
+        md.push_str(&format!("| {} | {} | {verdict} |\n", b.name, b.value));
+    }
+    if let Some(dir) = figures {
+        for name in [
+            "validation-thrust.svg",
+            "validation-ratio.svg",
+            "validation-thrust-14hz.svg",
+            "validation-tip-omega-14hz.svg",
+        ] {
+            md.push_str(&format!("\n![{name}]({})\n", dir.join(name).display()));
+        }
+    }
+    std::fs::write(path, md).with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// The bands, one per line, then the model-form study's row: the bands' values and the

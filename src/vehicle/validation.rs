@@ -443,6 +443,30 @@ pub struct Band {
     pub value: String,
     /// Whether it holds.
     pub holds: bool,
+    /// Why the model misses it, when docs/validation.md documents the miss (its test is
+    /// ignored with the same reason): a nightly report shows it as skipped, not failed.
+    pub documented_miss: Option<&'static str>,
+}
+
+/// The bands docs/validation.md documents as missed, by name, with the reason.
+pub const DOCUMENTED_MISSES: [(&str, &str); 2] = [
+    (
+        "14 Hz rigid, 18.69 gf ± 10 %",
+        "the rigid wing over-travels its soft root stops, 10.0 % above the paper \
+         (docs/validation.md, model-form study)",
+    ),
+    (
+        "ratio at 13.5 Hz − ratio at 9 Hz ≥ 0.02",
+        "the bending gain grows with frequency, the twist gain does not: +0.013 \
+         (docs/validation.md, model-form study)",
+    ),
+];
+
+fn documented_miss(name: &str) -> Option<&'static str> {
+    DOCUMENTED_MISSES
+        .iter()
+        .find(|(band, _)| *band == name)
+        .map(|(_, why)| *why)
 }
 
 /// The least rise of the flexible/rigid ratio from 9 to 13.5 Hz that counts as growing.
@@ -463,8 +487,9 @@ pub fn bands(outcomes: &Outcomes) -> Vec<Band> {
         name,
         value: format!("{gf:.2} gf"),
         holds: target.holds_relative(gf),
+        documented_miss: None,
     };
-    vec![
+    let bands = vec![
         thrust(
             "10.6 Hz flexible, 12.5 gf ± 5 %",
             flexible(CALIBRATION_HZ),
@@ -484,23 +509,34 @@ pub fn bands(outcomes: &Outcomes) -> Vec<Band> {
             name: "14 Hz flexible/rigid, 1.23 ± 0.08",
             value: format!("{:.3}", ratio(CLIMB_ONSET_HZ)),
             holds: FLEXIBLE_TO_RIGID_14_HZ.holds_absolute(ratio(CLIMB_ONSET_HZ)),
+            documented_miss: None,
         },
         Band {
             name: "ratio at 13.5 Hz − ratio at 9 Hz ≥ 0.02",
             value: format!("{:+.3} ({:.3} → {:.3})", growth, ratio(9.0), ratio(13.5)),
             holds: growth >= RATIO_GROWTH,
+            documented_miss: None,
         },
         Band {
             name: "climb crossing of 23.2 g in 13.5–14.5 Hz",
             value: crossing.map_or("none".into(), |f| format!("{f:.1}–{:.1} Hz", f + 0.5)),
             holds: crossing.is_some_and(|f| (13.5 - 1e-9..14.5 - 1e-9).contains(&f)),
+            documented_miss: None,
         },
         Band {
             name: "14 Hz flexible tip: two ω maxima per half stroke",
             value: format!("{maxima:?}"),
             holds: !maxima.is_empty() && maxima.iter().all(|&c| c >= 2),
+            documented_miss: None,
         },
-    ]
+    ];
+    bands
+        .into_iter()
+        .map(|b| Band {
+            documented_miss: documented_miss(b.name),
+            ..b
+        })
+        .collect()
 }
 
 /// The thrust decomposition at one frequency: the rigid-body wing, the beam model stiffened in
@@ -582,6 +618,19 @@ mod tests {
         assert_eq!(decomposition_cases().len(), 10);
         // The decomposition shares 9 and 14 Hz flexible and rigid with the cases.
         assert_eq!(full_cases().len(), 32 + 10 - 4);
+    }
+
+    /// Every documented miss names a band, so renaming a band cannot silently turn its miss into
+    /// a failure or hide it.
+    #[test]
+    fn documented_misses_name_bands() {
+        let names: Vec<&str> = bands(&Outcomes { runs: Vec::new() })
+            .iter()
+            .map(|b| b.name)
+            .collect();
+        for (band, _) in DOCUMENTED_MISSES {
+            assert!(names.contains(&band), "{band} is not a band: {names:?}");
+        }
         assert!(all
             .windows(2)
             .all(|w| w[0].frequency_hz <= w[1].frequency_hz));
