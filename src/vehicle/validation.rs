@@ -618,6 +618,11 @@ mod tests {
         assert_eq!(decomposition_cases().len(), 10);
         // The decomposition shares 9 and 14 Hz flexible and rigid with the cases.
         assert_eq!(full_cases().len(), 32 + 10 - 4);
+        assert!(all
+            .windows(2)
+            .all(|w| w[0].frequency_hz <= w[1].frequency_hz));
+        assert!((sweep_frequencies_hz()[11] - 13.5).abs() < 1e-12);
+        assert!((thrust_proxy_gf(10.6) - 12.8).abs() < 1e-12);
     }
 
     /// Every documented miss names a band, so renaming a band cannot silently turn its miss into
@@ -631,10 +636,5 @@ mod tests {
         for (band, _) in DOCUMENTED_MISSES {
             assert!(names.contains(&band), "{band} is not a band: {names:?}");
         }
-        assert!(all
-            .windows(2)
-            .all(|w| w[0].frequency_hz <= w[1].frequency_hz));
-        assert!((sweep_frequencies_hz()[11] - 13.5).abs() < 1e-12);
-        assert!((thrust_proxy_gf(10.6) - 12.8).abs() < 1e-12);
     }
 }
