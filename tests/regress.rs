@@ -119,9 +119,10 @@ fn one_job_and_two_give_identical_numbers() {
     assert_eq!(outputs("1"), outputs("2"));
 }
 
-/// A corrupted baseline, the baseline of another suite, and a tolerance for an output that does
-/// not exist each exit 2 with a message naming the file or the key, and none writes a baseline
-/// (the corrupted one is left as it was, even with --update).
+/// A corrupted baseline, the baseline of another suite, a tolerance for an output that does not
+/// exist, and a point of unbounded cost each exit 2 with a message naming the file, the key or
+/// the field, and none writes a baseline (the corrupted one is left as it was, even with
+/// --update).
 #[test]
 fn broken_inputs_exit_2_and_write_nothing() {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -180,6 +181,26 @@ fn broken_inputs_exit_2_and_write_nothing() {
     assert_eq!(run.status.code(), Some(2));
     assert!(
         text(&run.stderr).contains("tolerances.outputs.thrust: not an output"),
+        "{}",
+        text(&run.stderr)
+    );
+    assert!(!fresh.exists(), "no baseline may be written");
+
+    // A point costing hundreds of seed points is refused before anything runs, naming the field
+    // that drives its cost (work is bounded as in the service).
+    let costly = path("costly.toml");
+    std::fs::write(
+        &costly,
+        suite
+            .replace("steps_per_cycle = 300", "steps_per_cycle = 100000")
+            .replace("elements = 4", "elements = 100"),
+    )
+    .expect("write");
+    let run = regress(&[&arg(&costly), "--update", "--baseline", &arg(&fresh)]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(
+        text(&run.stderr)
+            .contains("seed points of work, more than 20 (mostly through steps_per_cycle)"),
         "{}",
         text(&run.stderr)
     );

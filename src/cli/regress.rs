@@ -50,8 +50,12 @@ pub struct RegressArgs {
     pub vehicles: PathBuf,
 }
 
-/// The most points one sweep of a suite may expand to.
-const MAX_POINTS_PER_SWEEP: usize = 10_000;
+/// The most points a suite may hold, all sweeps together: the service's limit for one sweep.
+const MAX_POINTS: usize = 10_000;
+
+/// The most work a point may take, in seed design points (`Design::work_relative_to_seed`): the
+/// service's default limit.
+const MAX_WORK_PER_POINT: f64 = 20.0;
 
 /// The outputs a regression compares: every numeric output of a result but the wall time.
 pub fn compared_outputs() -> Vec<&'static str> {
@@ -162,10 +166,24 @@ fn points_of(
     for (i, sweep) in suite.sweeps.iter().enumerate() {
         let base =
             base_design(&sweep.base, vehicles).with_context(|| format!("sweeps[{i}].base"))?;
-        let expanded = expand(sweep, &base, sweep.seed.unwrap_or(0), MAX_POINTS_PER_SWEEP)
-            .with_context(|| format!("sweeps[{i}] ('{}')", sweep.name))?;
+        let room = MAX_POINTS - points.len();
+        let expanded = expand(sweep, &base, sweep.seed.unwrap_or(0), room).with_context(|| {
+            format!(
+                "sweeps[{i}] ('{}'), with {room} of the suite's {MAX_POINTS} points left",
+                sweep.name
+            )
+        })?;
         for p in expanded {
             let design = p.design.with_overrides(overrides).context("in --set")?;
+            let work = design.work_relative_to_seed();
+            if work > MAX_WORK_PER_POINT {
+                anyhow::bail!(
+                    "sweeps[{i}] ('{}'): a point needs {work:.1} seed points of work, more than \
+                     {MAX_WORK_PER_POINT} (mostly through {})",
+                    sweep.name,
+                    design.work_field()
+                );
+            }
             points.push(PointOutcome {
                 sweep: sweep.name.clone(),
                 params: p.params,
@@ -195,8 +213,9 @@ fn base_design(base: &BaseDesign, vehicles: &Path) -> Result<Design> {
 /// Solves every point on a pool of `jobs` threads, as the service's workers do, cold (no result
 /// is reused), with a progress bar on standard error.
 fn solve_all(points: &[PointOutcome], jobs: usize) -> Result<Vec<PointOutcome>> {
+    // More threads than points would only idle.
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
+        .num_threads(jobs.clamp(1, points.len().max(1)))
         .build()
         .context("starting the regression threads")?;
     let done = AtomicUsize::new(0);
