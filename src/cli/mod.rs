@@ -2,3 +2,4 @@
 //! reports, over the library's pure parts.
 
 pub mod regress;
+pub mod remote;

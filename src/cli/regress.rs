@@ -1,8 +1,8 @@
 //! `flapsweep regress`: a suite's points solved in this process on a rayon pool, each exactly as
-//! the service's workers solve it, compared with the suite's baseline; the drift table on
-//! standard output, progress on standard error, and a JUnit report. `--update` writes the
-//! baseline from the run instead. The suite, the baseline and the comparison are
-//! `flapsweep::sweep::regress`.
+//! the service's workers solve it (or, with `--server`, by a running service: `remote`),
+//! compared with the suite's baseline; the drift table on standard output, progress on standard
+//! error, JUnit and Markdown reports. `--update` writes the baseline from the run instead. The
+//! suite, the baseline and the comparison are `flapsweep::sweep::regress`.
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -14,8 +14,9 @@ use clap::Args;
 use rayon::prelude::*;
 use serde_json::{Map, Value};
 
+use super::remote::{self, Server};
 use flapsweep::service::worker::{Evaluator, FsiSolver};
-use flapsweep::store::OUTPUT_FIELDS;
+use flapsweep::store::compared_output_names;
 use flapsweep::sweep::regress::{compare, Baseline, PointOutcome, Row, Suite, Verdict};
 use flapsweep::sweep::{expand, solver_version, BaseDesign};
 use flapsweep::vehicle::design::Design;
@@ -33,9 +34,15 @@ pub struct RegressArgs {
     /// Set a design field in every point, keeping each point's identity (repeatable).
     #[arg(long = "set", value_name = "FIELD=VALUE")]
     pub overrides: Vec<String>,
-    /// Points solved at once.
+    /// Points solved at once (in this process; a server runs its own workers).
     #[arg(long, default_value_t = 2)]
     pub jobs: usize,
+    /// Run the suite on the service at this URL instead, following its progress by SSE.
+    #[arg(long, value_name = "URL")]
+    pub server: Option<String>,
+    /// The service's API token, for submitting the sweeps.
+    #[arg(long, env = "FLAPSWEEP_API_TOKEN", hide_env_values = true)]
+    pub token: Option<String>,
     /// Write a JUnit XML report here: one test case per point and output.
     #[arg(long)]
     pub junit: Option<PathBuf>,
@@ -57,21 +64,12 @@ const MAX_POINTS: usize = 10_000;
 /// service's default limit.
 const MAX_WORK_PER_POINT: f64 = 20.0;
 
-/// The outputs a regression compares: every numeric output of a result but the wall time.
-pub fn compared_outputs() -> Vec<&'static str> {
-    OUTPUT_FIELDS
-        .iter()
-        .copied()
-        .filter(|name| *name != "solve_s")
-        .collect()
-}
-
 /// Runs the suite and compares it (or, with `--update`, rewrites its baseline); the exit code:
 /// 0 without drift, 1 with drift.
 pub fn run(args: &RegressArgs) -> Result<i32> {
     let text = std::fs::read_to_string(&args.suite)
         .with_context(|| format!("cannot read the suite {}", args.suite.display()))?;
-    let suite = Suite::from_toml(&text, &compared_outputs())
+    let suite = Suite::from_toml(&text, &compared_output_names())
         .with_context(|| format!("in {}", args.suite.display()))?;
     let baseline_path = args
         .baseline
@@ -82,7 +80,17 @@ pub fn run(args: &RegressArgs) -> Result<i32> {
     let baseline = read_baseline(&baseline_path, &suite.name, args.update)?;
     let overrides = assignments(&args.overrides)?;
     let points = points_of(&suite, &overrides, &args.vehicles)?;
-    let now = solve_all(&points, args.jobs)?;
+    let (now, now_version) = match &args.server {
+        None => (solve_all(&points, args.jobs)?, solver_version()),
+        Some(url) => {
+            let server = Server {
+                url,
+                token: args.token.as_deref(),
+            };
+            let answered = remote::solve_on_server(&server, &suite, &overrides, &points)?;
+            (answered.points, answered.solver_version)
+        }
+    };
     let mut out = std::io::stdout().lock();
     if args.update {
         if let Some(old) = &baseline {
@@ -93,7 +101,7 @@ pub fn run(args: &RegressArgs) -> Result<i32> {
             writeln!(out, "changes against the previous baseline:")?;
             write_table(&mut out, &changes, now.len())?;
         }
-        write_baseline(&baseline_path, &suite.name, now)?;
+        write_baseline(&baseline_path, &suite.name, &now_version, now)?;
         writeln!(out, "wrote {}", baseline_path.display())?;
         return Ok(0);
     }
@@ -124,6 +132,7 @@ pub fn run(args: &RegressArgs) -> Result<i32> {
             baseline_path: &baseline_path,
             baseline: &baseline,
             now: &now,
+            now_version: &now_version,
             rows: &rows,
         };
         write_markdown(path, args.plots.as_deref(), &report)?;
@@ -187,7 +196,7 @@ fn points_of(
             points.push(PointOutcome {
                 sweep: sweep.name.clone(),
                 params: p.params,
-                design,
+                design: Some(design),
                 outputs: None,
                 error: None,
             });
@@ -229,26 +238,15 @@ fn solve_all(points: &[PointOutcome], jobs: usize) -> Result<Vec<PointOutcome>> 
             .par_iter()
             .map(|p| {
                 let mut p = p.clone();
-                match solver.evaluate(&p.design, &never) {
-                    Ok(record) => {
-                        let outputs: BTreeMap<String, f64> = compared_outputs()
-                            .into_iter()
-                            .filter_map(|name| {
-                                let v = record.output(name)?;
-                                v.is_finite().then(|| (name.to_string(), v))
-                            })
-                            .collect();
-                        p.outputs = Some(outputs);
-                    }
-                    Err(e) => p.error = Some(e.to_string()),
+                let solved = match &p.design {
+                    Some(design) => solver.evaluate(design, &never).map_err(|e| e.to_string()),
+                    None => Err("no design".to_string()),
+                };
+                match solved {
+                    Ok(record) => p.outputs = Some(record.compared_outputs()),
+                    Err(e) => p.error = Some(e),
                 }
-                let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-                let filled = 30 * k / total.max(1);
-                eprint!(
-                    "\rregress [{}{}] {k}/{total} points",
-                    "#".repeat(filled),
-                    ".".repeat(30 - filled)
-                );
+                remote::progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 p
             })
             .collect()
@@ -257,11 +255,17 @@ fn solve_all(points: &[PointOutcome], jobs: usize) -> Result<Vec<PointOutcome>> 
     Ok(solved)
 }
 
-/// Writes the run as the suite's baseline, with the solver version, the commit and the time.
-fn write_baseline(path: &Path, suite: &str, points: Vec<PointOutcome>) -> Result<()> {
+/// Writes the run as the suite's baseline, with the solver version that made it, the commit and
+/// the time.
+fn write_baseline(
+    path: &Path,
+    suite: &str,
+    solver_version: &str,
+    points: Vec<PointOutcome>,
+) -> Result<()> {
     let baseline = Baseline {
         suite: suite.to_string(),
-        solver_version: solver_version(),
+        solver_version: solver_version.to_string(),
         commit: git_commit(),
         created: now_utc(),
         points,
@@ -382,6 +386,7 @@ struct Report<'a> {
     baseline_path: &'a Path,
     baseline: &'a Baseline,
     now: &'a [PointOutcome],
+    now_version: &'a str,
     rows: &'a [Row],
 }
 
@@ -415,7 +420,7 @@ fn write_markdown(path: &Path, plots: Option<&Path>, report: &Report) -> Result<
     writeln!(
         md,
         "- now: solver {}, commit {}, {}\n",
-        solver_version(),
+        report.now_version,
         git_commit(),
         now_utc()
     )?;

@@ -25,11 +25,12 @@ use utoipa_axum::routes;
 
 use crate::service::auth::{self, Token};
 use crate::service::charts;
+use crate::service::compare::{self, BaselineList, BaselineView, Comparison, PinRequest};
 use crate::service::error::{ApiError, ApiResult, ErrorBody};
 use crate::service::metrics::Metrics;
 use crate::service::query::{
-    plot_selection, FeasibilityQuery, Format, HistoryQuery, MarginQuery, MomentsQuery, PlotQuery,
-    Query, ResultsQuery, SweepsQuery,
+    plot_selection, CompareQuery, FeasibilityQuery, Format, HistoryQuery, MarginQuery,
+    MomentsQuery, PlotQuery, Query, ResultsQuery, SweepsQuery,
 };
 use crate::service::results::{self, Filter};
 use crate::service::submit;
@@ -39,7 +40,9 @@ use crate::service::views::{
 };
 use crate::service::{guard, web};
 use crate::service::{openapi, ServerConfig};
-use crate::store::{Counts, PointRecord, PointStatus, Store, SweepRecord};
+use crate::store::{
+    Counts, NewBaseline, Pinned, PinnedPoint, PointRecord, PointStatus, Store, SweepRecord,
+};
 use crate::sweep::{solver_version, SweepRequest};
 
 /// What every handler shares.
@@ -115,6 +118,10 @@ pub(crate) fn api_routes(token: Token) -> OpenApiRouter<AppState> {
         .routes(routes!(moments_plot))
         .routes(routes!(point))
         .routes(routes!(history_plot))
+        .routes(routes!(list_baselines))
+        .routes(write(routes!(pin_baseline)))
+        .routes(write(routes!(delete_baseline)))
+        .routes(routes!(compare_with_baseline))
 }
 
 fn sweep_id(raw: &str) -> ApiResult<i64> {
@@ -689,4 +696,172 @@ async fn load_point(state: &AppState, hash: &str) -> ApiResult<PointView> {
         result,
         history,
     })
+}
+
+/// Every baseline, by name.
+#[utoipa::path(get, path = "/api/baselines", tag = "baselines",
+    responses((status = 200, description = "The baselines", body = BaselineList)))]
+pub(crate) async fn list_baselines(State(state): State<AppState>) -> ApiResult<Json<BaselineList>> {
+    let baselines = state
+        .store
+        .baselines()
+        .await?
+        .iter()
+        .map(BaselineView::of)
+        .collect::<ApiResult<_>>()?;
+    Ok(Json(BaselineList { baselines }))
+}
+
+/// Pins a completed sweep's results as a named baseline: a copy of every point's design and
+/// outputs (or error), which later sweeps are compared with point by point.
+#[utoipa::path(post, path = "/api/baselines", tag = "baselines", request_body = PinRequest,
+    security(("bearer" = [])),
+    responses((status = 201, description = "Pinned", body = BaselineView),
+              (status = 400, description = "Malformed JSON", body = ErrorBody),
+              (status = 401, description = "Missing or wrong token", body = ErrorBody),
+              (status = 404, description = "No such sweep", body = ErrorBody),
+              (status = 409, description = "The name is taken, or the sweep has not completed", body = ErrorBody),
+              (status = 422, description = "Bad name, unknown field or output, negative tolerance", body = ErrorBody)))]
+pub(crate) async fn pin_baseline(
+    State(state): State<AppState>,
+    body: Result<Bytes, BytesRejection>,
+) -> ApiResult<Response> {
+    let request: PinRequest = submit::parse_json(body)?;
+    let tolerances = request.checked()?;
+    let sweep =
+        state.store.sweep(request.sweep_id).await?.ok_or_else(|| {
+            ApiError::not_found("sweep_id", format!("no sweep {}", request.sweep_id))
+        })?;
+    let status = SweepStatus::of(&sweep);
+    if status != SweepStatus::Completed {
+        return Err(ApiError::new(
+            StatusCode::CONFLICT,
+            Some("sweep_id"),
+            format!(
+                "sweep {} is {}; only a completed sweep can be pinned",
+                sweep.id,
+                status.as_str()
+            ),
+        ));
+    }
+    let points = state.store.points(sweep.id).await?;
+    let new = NewBaseline {
+        name: request.name.clone(),
+        sweep_id: sweep.id,
+        sweep_name: sweep.name.clone(),
+        solver_version: sweep.solver_version.clone(),
+        tolerances_json: serde_json::to_string(&tolerances)
+            .map_err(|e| ApiError::internal("serialising tolerances", &e, "internal error"))?,
+        points: points
+            .iter()
+            .map(|p| {
+                let (outputs, error) = compare::pinned(p);
+                PinnedPoint {
+                    point_id: p.point_id,
+                    outputs,
+                    error,
+                }
+            })
+            .collect(),
+    };
+    match state.store.pin_baseline(&new).await? {
+        Pinned::Created => {}
+        Pinned::NameTaken => {
+            return Err(ApiError::new(
+                StatusCode::CONFLICT,
+                Some("name"),
+                format!(
+                    "a baseline '{}' exists; delete it first or choose another name",
+                    request.name
+                ),
+            ))
+        }
+        Pinned::SweepGone => {
+            return Err(ApiError::not_found(
+                "sweep_id",
+                format!("sweep {} was deleted while it was pinned", sweep.id),
+            ))
+        }
+    }
+    info!(baseline = %request.name, sweep_id = sweep.id, points = points.len(), "baseline pinned");
+    let (record, _) = state
+        .store
+        .baseline(&request.name)
+        .await?
+        .ok_or_else(|| ApiError::not_found("name", "the baseline vanished"))?;
+    Ok((StatusCode::CREATED, Json(BaselineView::of(&record)?)).into_response())
+}
+
+/// Deletes a baseline; the sweep it was pinned from is left as it is.
+#[utoipa::path(delete, path = "/api/baselines/{name}", tag = "baselines", security(("bearer" = [])),
+    params(("name" = String, Path, description = "Baseline name")),
+    responses((status = 204, description = "Deleted"),
+              (status = 401, description = "Missing or wrong token", body = ErrorBody),
+              (status = 404, description = "No such baseline", body = ErrorBody),
+              (status = 422, description = "Not a baseline name", body = ErrorBody)))]
+pub(crate) async fn delete_baseline(
+    State(state): State<AppState>,
+    Path(name): Path<String>,
+) -> ApiResult<StatusCode> {
+    compare::check_name(&name)?;
+    if !state.store.delete_baseline(&name).await? {
+        return Err(ApiError::not_found("name", format!("no baseline '{name}'")));
+    }
+    info!(baseline = %name, "baseline deleted");
+    Ok(StatusCode::NO_CONTENT)
+}
+
+/// The drift table of a finished sweep against a baseline: per point and output, the baseline's
+/// value, the value now, the difference and the tolerance; points solved on one side only, or
+/// present on one side only, are rows of their own. Points are matched by their varied values.
+#[utoipa::path(get, path = "/api/sweeps/{id}/compare", tag = "baselines",
+    params(("id" = i64, Path, description = "Sweep id"),
+           ("baseline" = String, Query, description = "the baseline's name (GET /api/baselines)"),
+           ("all" = Option<bool>, Query, description = "every row, not only the drifted ones (default false)"),
+           ("limit" = Option<usize>, Query, minimum = 1, maximum = 100000, description = "rows per page, 1 to 100000 (default 1000)"),
+           ("offset" = Option<usize>, Query, minimum = 0, description = "rows to skip")),
+    responses((status = 200, description = "The drift table", body = Comparison),
+              (status = 400, description = "Malformed request, or no baseline named", body = ErrorBody),
+              (status = 404, description = "No such sweep or baseline", body = ErrorBody),
+              (status = 409, description = "The sweep is still queued or running", body = ErrorBody)))]
+pub(crate) async fn compare_with_baseline(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    Query(query): Query<CompareQuery>,
+) -> ApiResult<Json<Comparison>> {
+    let sweep = load_sweep(&state, &id).await?;
+    let name = query.baseline.as_deref().ok_or_else(|| {
+        ApiError::bad(
+            "baseline",
+            "required: the name of a baseline to compare with (GET /api/baselines lists them)",
+        )
+    })?;
+    compare::check_name(name).map_err(|e| ApiError::bad("baseline", e.message))?;
+    let status = SweepStatus::of(&sweep);
+    if !status.is_final() {
+        let c = sweep.counts;
+        return Err(ApiError::new(
+            StatusCode::CONFLICT,
+            Some("id"),
+            format!(
+                "sweep {} is {} ({} of {} points to go); compare it once it has finished",
+                sweep.id,
+                status.as_str(),
+                c.queued + c.running,
+                c.total()
+            ),
+        ));
+    }
+    let (baseline, pinned) = state
+        .store
+        .baseline(name)
+        .await?
+        .ok_or_else(|| ApiError::not_found("baseline", format!("no baseline '{name}'")))?;
+    let points = state.store.points(sweep.id).await?;
+    let page = compare::Page {
+        all: query.all,
+        offset: query.offset,
+        limit: query.limit,
+    };
+    compare::comparison(sweep.id, &baseline, &pinned, &points, page).map(Json)
 }

@@ -7,6 +7,7 @@
 
 pub mod auth;
 pub mod charts;
+pub mod compare;
 pub mod error;
 pub mod guard;
 pub mod http;

@@ -22,6 +22,7 @@ use crate::service::http;
     tags(
         (name = "sweeps", description = "Submitting, following and cancelling sweeps"),
         (name = "results", description = "Results, feasibility and single points"),
+        (name = "baselines", description = "Sweeps pinned as baselines, and the drift of a sweep against one"),
         (name = "service", description = "Health, metrics and this document"),
     )
 )]

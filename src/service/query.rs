@@ -253,6 +253,32 @@ impl ResultsQuery {
     }
 }
 
+fn boolean<'de, D: Deserializer<'de>>(d: D) -> Result<bool, D::Error> {
+    match String::deserialize(d)?.trim() {
+        "true" => Ok(true),
+        "false" => Ok(false),
+        other => Err(de::Error::custom(format!("'{other}' is not true or false"))),
+    }
+}
+
+/// `GET /api/sweeps/{id}/compare`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompareQuery {
+    /// `baseline`: the name of the baseline to compare with (required; the handler says so).
+    #[serde(default)]
+    pub baseline: Option<String>,
+    /// `all`: every row, not only the drifted ones (default false).
+    #[serde(default, deserialize_with = "boolean")]
+    pub all: bool,
+    /// `limit`: rows per page, 1 to 100 000 (default 1000).
+    #[serde(default = "default_limit", deserialize_with = "limit")]
+    pub limit: usize,
+    /// `offset`: rows skipped before the page (default 0).
+    #[serde(default, deserialize_with = "offset")]
+    pub offset: usize,
+}
+
 /// `GET /api/sweeps/{id}/feasibility`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -14,8 +14,10 @@
 //!
 //! `records` holds the types that go in and come out, `result` the one definition of the result
 //! columns, `sweeps` the sweeps and their points, `queue` the claim, lease and completion
-//! statements.
+//! statements, `baselines` the named copies of finished sweeps that later sweeps are compared
+//! with.
 
+mod baselines;
 mod queue;
 mod records;
 mod result;
@@ -29,10 +31,11 @@ use sqlx::any::AnyPoolOptions;
 use sqlx::{AnyPool, Executor};
 use thiserror::Error;
 
+pub use baselines::{BaselinePoint, BaselineRecord, NewBaseline, Pinned, PinnedPoint};
 pub use records::{
     Claimed, Counts, NewPoint, NewSweep, PointRecord, PointStatus, SweepRecord, SweepState, Totals,
 };
-pub use result::{Output, ResultRecord, OUTPUTS, OUTPUT_FIELDS};
+pub use result::{compared_output_names, Output, ResultRecord, OUTPUTS, OUTPUT_FIELDS};
 
 static SQLITE_MIGRATIONS: sqlx::migrate::Migrator = sqlx::migrate!("migrations/sqlite");
 static POSTGRES_MIGRATIONS: sqlx::migrate::Migrator = sqlx::migrate!("migrations/postgres");

@@ -238,7 +238,29 @@ pub const OUTPUT_FIELDS: [&str; OUTPUT_COUNT] = {
     names
 };
 
+/// The outputs a design regression compares: every numeric output but the wall time, which no two
+/// runs share.
+pub fn compared_output_names() -> Vec<&'static str> {
+    OUTPUT_FIELDS
+        .iter()
+        .copied()
+        .filter(|name| *name != "solve_s")
+        .collect()
+}
+
 impl ResultRecord {
+    /// The outputs a regression compares, by name; one that is not finite (an output this
+    /// result's solver version did not compute) is left out.
+    pub fn compared_outputs(&self) -> std::collections::BTreeMap<String, f64> {
+        compared_output_names()
+            .into_iter()
+            .filter_map(|name| {
+                let v = self.output(name)?;
+                v.is_finite().then(|| (name.to_string(), v))
+            })
+            .collect()
+    }
+
     /// A numeric output by name; None for a name that is not one.
     pub fn output(&self, name: &str) -> Option<f64> {
         OUTPUTS

@@ -29,6 +29,7 @@ pub enum RegressError {
 
 /// An output's tolerance: |now − base| ≤ abs + rel·|base|.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Tolerance {
     /// The absolute part, in the output's unit.
@@ -44,13 +45,62 @@ impl Tolerance {
     }
 }
 
-/// The suite file's tolerances: a default and any outputs of their own.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+/// Tolerances as a suite or a pinned baseline states them: a default, and any outputs of their
+/// own.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
-struct TolerancesFile {
-    default: Tolerance,
+pub struct Tolerances {
+    /// The tolerance of every output not named in `outputs`.
+    pub default: Tolerance,
+    /// Tolerances of particular outputs, by name.
     #[serde(default)]
-    outputs: BTreeMap<String, Tolerance>,
+    pub outputs: BTreeMap<String, Tolerance>,
+}
+
+impl Default for Tolerances {
+    /// The repository's suites' default: far below a physical effect, far above round-off.
+    fn default() -> Self {
+        Self {
+            default: Tolerance {
+                abs: 1e-9,
+                rel: 1e-6,
+            },
+            outputs: BTreeMap::new(),
+        }
+    }
+}
+
+impl Tolerances {
+    /// The tolerance of each of `outputs`, after checking that every named output is one of them
+    /// and every tolerance is finite and non-negative; an error names the key (`default`,
+    /// `outputs.NAME`).
+    pub fn resolve(&self, outputs: &[&str]) -> Result<BTreeMap<String, Tolerance>, String> {
+        let check = |key: String, t: &Tolerance| {
+            if t.abs.is_finite() && t.rel.is_finite() && t.abs >= 0.0 && t.rel >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{key}: abs and rel must be finite and at least 0"))
+            }
+        };
+        check("default".into(), &self.default)?;
+        for (name, t) in &self.outputs {
+            if !outputs.contains(&name.as_str()) {
+                return Err(format!(
+                    "outputs.{name}: not an output (one of {})",
+                    outputs.join(", ")
+                ));
+            }
+            check(format!("outputs.{name}"), t)?;
+        }
+        Ok(outputs
+            .iter()
+            .map(|&o| {
+                let t = self.outputs.get(o).copied().unwrap_or(self.default);
+                (o.to_string(), t)
+            })
+            .collect())
+    }
 }
 
 /// The suite file as written.
@@ -58,7 +108,7 @@ struct TolerancesFile {
 #[serde(deny_unknown_fields)]
 struct SuiteFile {
     name: String,
-    tolerances: TolerancesFile,
+    tolerances: Tolerances,
     sweeps: Vec<SweepRequest>,
 }
 
@@ -100,37 +150,10 @@ impl Suite {
                 )));
             }
         }
-        let check = |key: String, t: &Tolerance| {
-            if t.abs.is_finite() && t.rel.is_finite() && t.abs >= 0.0 && t.rel >= 0.0 {
-                Ok(())
-            } else {
-                Err(RegressError::Suite(format!(
-                    "{key}: abs and rel must be finite and at least 0"
-                )))
-            }
-        };
-        check("tolerances.default".into(), &file.tolerances.default)?;
-        for (name, t) in &file.tolerances.outputs {
-            if !outputs.contains(&name.as_str()) {
-                return Err(RegressError::Suite(format!(
-                    "tolerances.outputs.{name}: not an output (one of {})",
-                    outputs.join(", ")
-                )));
-            }
-            check(format!("tolerances.outputs.{name}"), t)?;
-        }
-        let tolerances = outputs
-            .iter()
-            .map(|&o| {
-                let t = file
-                    .tolerances
-                    .outputs
-                    .get(o)
-                    .copied()
-                    .unwrap_or(file.tolerances.default);
-                (o.to_string(), t)
-            })
-            .collect();
+        let tolerances = file
+            .tolerances
+            .resolve(outputs)
+            .map_err(|m| RegressError::Suite(format!("tolerances.{m}")))?;
         Ok(Self {
             name: file.name,
             sweeps: file.sweeps,
@@ -166,8 +189,10 @@ pub struct PointOutcome {
     pub sweep: String,
     /// The varied parameters' values.
     pub params: BTreeMap<String, Value>,
-    /// The design solved.
-    pub design: Design,
+    /// The design solved; a baseline file always holds it, a service's comparison needs only
+    /// the point's identity and outputs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub design: Option<Design>,
     /// Every compared output, by name, when the point was solved.
     pub outputs: Option<BTreeMap<String, f64>>,
     /// Why it failed, when it did.
@@ -210,6 +235,11 @@ impl Baseline {
         }
         let mut seen = BTreeSet::new();
         for (i, p) in baseline.points.iter().enumerate() {
+            if p.design.is_none() {
+                return Err(RegressError::Baseline(format!(
+                    "points[{i}].design: missing; a baseline holds every point's design"
+                )));
+            }
             if !seen.insert(p.key()) {
                 return Err(RegressError::Baseline(format!(
                     "points[{i}]: sweep '{}' at {} appears twice",
@@ -385,7 +415,7 @@ vary = {{ frequency_hz = [10, 12] }}
         PointOutcome {
             sweep: "hover".into(),
             params: [("frequency_hz".to_string(), Value::from(f))].into(),
-            design: Design::default(),
+            design: Some(Design::default()),
             outputs: thrust.map(|t| {
                 [
                     ("mean_thrust_gf".to_string(), t),
