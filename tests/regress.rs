@@ -1,6 +1,7 @@
 //! `flapsweep regress` end to end on the quick suite (configs/regression/quick.toml, seven cheap
 //! points): drift is found and named, the job count changes nothing, and a broken input exits 2
-//! without writing a baseline.
+//! without writing a baseline. The `--server` path is tested against a running service in
+//! tests/service/baselines.rs.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -120,8 +121,8 @@ fn one_job_and_two_give_identical_numbers() {
 }
 
 /// A corrupted baseline, the baseline of another suite, a tolerance for an output that does not
-/// exist, and a point of unbounded cost each exit 2 with a message naming the file, the key or
-/// the field, and none writes a baseline (the corrupted one is left as it was, even with
+/// exist, a point of unbounded cost and a server that cannot be reached each exit 2 with a
+/// message naming the file, the key, the field or the URL, and none writes a baseline (the corrupted one is left as it was, even with
 /// --update).
 #[test]
 fn broken_inputs_exit_2_and_write_nothing() {
@@ -201,6 +202,23 @@ fn broken_inputs_exit_2_and_write_nothing() {
     assert!(
         text(&run.stderr)
             .contains("seed points of work, more than 20 (mostly through steps_per_cycle)"),
+        "{}",
+        text(&run.stderr)
+    );
+    assert!(!fresh.exists(), "no baseline may be written");
+
+    // Port 9 (discard) on the loopback: nothing listens there.
+    let run = regress(&[
+        "configs/regression/quick.toml",
+        "--server",
+        "http://127.0.0.1:9",
+        "--update",
+        "--baseline",
+        &arg(&fresh),
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(
+        text(&run.stderr).contains("cannot reach the server at http://127.0.0.1:9/healthz"),
         "{}",
         text(&run.stderr)
     );

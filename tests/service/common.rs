@@ -145,6 +145,17 @@ impl Server {
         (status, r.json().await.unwrap_or(Value::Null))
     }
 
+    /// A DELETE's status.
+    pub async fn delete(&self, path: &str) -> u16 {
+        let r = self
+            .client
+            .delete(self.url(path))
+            .send()
+            .await
+            .expect("DELETE");
+        r.status().as_u16()
+    }
+
     /// Submits a sweep and returns its id (panics unless 201).
     pub async fn submit(&self, body: &Value) -> i64 {
         let (status, v) = self.post("/api/sweeps", body).await;

@@ -2,6 +2,7 @@
 //! FLAPSWEEP_TEST_POSTGRES_URL is set. Points use cheap numerics (`common::cheap`) so the suite
 //! stays fast; the physics of a point is tested in tests/validation.rs.
 
+mod baselines;
 mod browser;
 mod common;
 mod durability;
@@ -17,7 +18,7 @@ use flapsweep::store::Store;
 use serde::Deserialize;
 use serde_json::{json, Value};
 
-const MINUTE: Duration = Duration::from_secs(60);
+pub(crate) const MINUTE: Duration = Duration::from_secs(60);
 
 /// Submit → complete → results, on every backend: four frequencies, all done, thrust rising with
 /// frequency (a physical check that the rows carry the right outputs: thrust grows with the square
@@ -559,7 +560,8 @@ async fn every_route_is_documented() {
         let (method, path) = operation.split_once(' ').expect("METHOD PATH");
         let path = path
             .replace("{id}", "999999")
-            .replace("{hash}", &"0".repeat(64));
+            .replace("{hash}", &"0".repeat(64))
+            .replace("{name}", "none");
         let method = reqwest::Method::from_bytes(method.as_bytes()).expect("method");
         let r = server
             .client
