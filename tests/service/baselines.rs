@@ -26,7 +26,7 @@ async fn outputs_by_frequency(server: &Server, id: i64, output: &str) -> Vec<(f6
         .collect()
 }
 
-fn rows_where<'a>(comparison: &'a Value, frequency: f64) -> Vec<&'a Value> {
+fn rows_where(comparison: &Value, frequency: f64) -> Vec<&Value> {
     comparison["rows"]
         .as_array()
         .expect("rows")
