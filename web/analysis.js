@@ -20,19 +20,19 @@ export function createAnalysis(sweep, selection, signal) {
 }
 
 /** Varied parameters whose levels are numbers (a number list or a range). */
-function numericParams(vary) {
+export function numericParams(vary) {
   return Object.entries(vary ?? {})
     .filter(([, levels]) => (Array.isArray(levels) ? levels.every((v) => typeof v === 'number') : true))
     .map(([name]) => name);
 }
 
-function select(id, options, chosen) {
+export function select(id, options, chosen) {
   return h('select', { id, value: chosen },
     options.map(([value, text]) => h('option', { value }, text)));
 }
 
 /** An img that shows a server-drawn SVG, or the server's reason when it cannot be drawn. */
-function plotImage(id, signal) {
+export function plotImage(id, signal) {
   const img = h('img', { id, class: 'plot', alt: '', hidden: true });
   const note = h('div', { 'aria-live': 'polite' });
   img.addEventListener('load', () => announce(note, 'muted', ''));

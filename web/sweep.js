@@ -1,7 +1,8 @@
 // The sweep detail (/sweeps/{id}): header, live progress from the sweep's event stream, the
 // Cancel and Delete actions, and the request as submitted; it composes the results table
-// (results.js) and the plots and feasibility panel (analysis.js), refreshing them as points
-// finish (at most every few seconds) and once more when the stream's end event arrives.
+// (results.js), the plots and feasibility panel (analysis.js) and the baseline comparison
+// (compare.js), refreshing them as points finish (at most every few seconds) and once more when
+// the stream's end event arrives.
 
 import { describe, getJson, sweepUrl, write } from '/assets/api.js';
 import {
@@ -10,6 +11,7 @@ import {
 } from '/assets/dom.js';
 import { createFailures, createResults } from '/assets/results.js';
 import { createAnalysis } from '/assets/analysis.js';
+import { createComparison } from '/assets/compare.js';
 
 const REFRESH_MS = 4000;
 
@@ -69,15 +71,16 @@ function build(main, head, sweep, signal) {
 
 const finishedOf = (s) => s.counts.done + s.counts.failed + s.counts.cancelled;
 
-/** The results table, failed points, plots and feasibility. A new results selection redraws
- * only the plots: feasibility does not depend on it. */
+/** The results table, failed points, plots, feasibility and the baseline comparison. A new
+ * results selection redraws only the plots: the other panels do not depend on it. */
 function sweepPanels(sweep, signal) {
   const results = createResults(sweep, signal, () => analysis.plots.reload());
   const analysis = createAnalysis(sweep, results.selection, signal);
   const failures = createFailures(sweep, signal);
+  const comparison = createComparison(sweep, signal);
   return {
-    el: [results.el, failures.el, analysis.plots.el, analysis.feasibility.el],
-    all: [results, failures, analysis.plots, analysis.feasibility],
+    el: [results.el, failures.el, analysis.plots.el, analysis.feasibility.el, comparison.el],
+    all: [results, failures, analysis.plots, analysis.feasibility, comparison],
   };
 }
 

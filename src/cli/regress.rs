@@ -4,7 +4,6 @@
 //! error, JUnit and Markdown reports. `--update` writes the baseline from the run instead. The
 //! suite, the baseline and the comparison are `flapsweep::sweep::regress`.
 
-use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -17,7 +16,9 @@ use serde_json::{Map, Value};
 use super::remote::{self, Server};
 use flapsweep::service::worker::{Evaluator, FsiSolver};
 use flapsweep::store::compared_output_names;
-use flapsweep::sweep::regress::{compare, Baseline, PointOutcome, Row, Suite, Verdict};
+use flapsweep::sweep::regress::{
+    baseline_and_now, compare, describe, Baseline, PointOutcome, Row, Suite, Verdict,
+};
 use flapsweep::sweep::{expand, solver_version, BaseDesign};
 use flapsweep::vehicle::design::Design;
 
@@ -293,15 +294,6 @@ fn git_commit() -> String {
         .map_or_else(|| "unknown".into(), |s| s.trim().to_string())
 }
 
-/// The point's varied values as `name=value, …`.
-fn describe(params: &BTreeMap<String, Value>) -> String {
-    params
-        .iter()
-        .map(|(k, v)| format!("{k}={v}"))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
 /// A value of the table, to seven significant digits; – when there is none.
 fn number(v: Option<f64>) -> String {
     v.map_or("–".to_string(), |v| format!("{v:.6e}"))
@@ -493,41 +485,4 @@ fn sweep_plots(
         }
     }
     Ok(files)
-}
-
-/// The baseline as lines, one per combination of the other varied values (so a two-parameter
-/// sweep does not zigzag), and the run now as dots over them.
-type Series = Vec<(String, Vec<(f64, f64)>)>;
-
-fn baseline_and_now(
-    base: &[PointOutcome],
-    now: &[PointOutcome],
-    parameter: &str,
-    output: &str,
-) -> (Series, Vec<(f64, f64)>) {
-    let point = |p: &PointOutcome| -> Option<(f64, f64)> {
-        let x = p.params.get(parameter)?.as_f64()?;
-        Some((x, *p.outputs.as_ref()?.get(output)?))
-    };
-    let mut groups: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
-    for p in base {
-        if let Some(xy) = point(p) {
-            let mut others = p.params.clone();
-            others.remove(parameter);
-            let label = if others.is_empty() {
-                "baseline".to_string()
-            } else {
-                format!("baseline, {}", describe(&others))
-            };
-            groups.entry(label).or_default().push(xy);
-        }
-    }
-    let lines = groups
-        .into_iter()
-        .map(|(label, mut xy)| {
-            xy.sort_by(|a, b| a.0.total_cmp(&b.0));
-            (label, xy)
-        })
-        .collect();
-    (lines, now.iter().filter_map(point).collect())
 }

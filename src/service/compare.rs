@@ -13,7 +13,9 @@ use crate::service::error::{ApiError, ApiResult};
 use crate::store::{
     compared_output_names, BaselinePoint, BaselineRecord, PointRecord, PointStatus,
 };
-use crate::sweep::regress::{compare, PointOutcome, Row, Tolerance, Tolerances, Verdict};
+use crate::sweep::regress::{
+    baseline_and_now, compare, PointOutcome, Row, Series, Tolerance, Tolerances, Verdict,
+};
 
 /// The longest baseline name.
 const MAX_NAME: usize = 64;
@@ -223,24 +225,7 @@ pub fn comparison(
     page: Page,
 ) -> ApiResult<Comparison> {
     let view = BaselineView::of(baseline)?;
-    let outcome = |params: &BTreeMap<String, Value>, outputs, error| PointOutcome {
-        sweep: baseline.sweep_name.clone(),
-        params: params.clone(),
-        design: None,
-        outputs,
-        error,
-    };
-    let base: Vec<PointOutcome> = pinned
-        .iter()
-        .map(|p| outcome(&p.params, p.outputs.clone(), p.error.clone()))
-        .collect();
-    let now: Vec<PointOutcome> = points
-        .iter()
-        .map(|p| {
-            let (outputs, error) = self::pinned(p);
-            outcome(&p.params, outputs, error)
-        })
-        .collect();
+    let (base, now) = outcomes(baseline, pinned, points);
     let rows = compare(&base, &now, &view.tolerances);
     let drifted = rows.iter().filter(|r| r.drifted()).count();
     let selected: Vec<&Row> = rows.iter().filter(|r| page.all || r.drifted()).collect();
@@ -259,5 +244,103 @@ pub fn comparison(
             .map(|r| DriftRow::from(*r))
             .collect(),
         baseline: view,
+    })
+}
+
+/// Both sides as point outcomes, keyed by the baseline's sweep name and each point's varied
+/// values.
+fn outcomes(
+    baseline: &BaselineRecord,
+    pinned: &[BaselinePoint],
+    points: &[PointRecord],
+) -> (Vec<PointOutcome>, Vec<PointOutcome>) {
+    let outcome = |params: &BTreeMap<String, Value>, outputs, error| PointOutcome {
+        sweep: baseline.sweep_name.clone(),
+        params: params.clone(),
+        design: None,
+        outputs,
+        error,
+    };
+    let base = pinned
+        .iter()
+        .map(|p| outcome(&p.params, p.outputs.clone(), p.error.clone()))
+        .collect();
+    let now = points
+        .iter()
+        .map(|p| {
+            let (outputs, error) = self::pinned(p);
+            outcome(&p.params, outputs, error)
+        })
+        .collect();
+    (base, now)
+}
+
+/// What `compare.svg` draws: `y` (default the thrust) against the numeric varied parameter `x`
+/// (default the first), the baseline as lines and the sweep as dots; a 400 names `x` or `y` when
+/// it is not one.
+pub struct ComparisonPlot {
+    /// The horizontal axis: a numeric varied parameter.
+    pub x: String,
+    /// The vertical axis: a compared output.
+    pub y: String,
+    /// The baseline's lines.
+    pub lines: Series,
+    /// The sweep's dots.
+    pub dots: Vec<(f64, f64)>,
+}
+
+/// The data of a comparison plot.
+pub fn comparison_plot(
+    baseline: &BaselineRecord,
+    pinned: &[BaselinePoint],
+    points: &[PointRecord],
+    x: Option<&str>,
+    y: Option<&str>,
+) -> ApiResult<ComparisonPlot> {
+    let (base, now) = outcomes(baseline, pinned, points);
+    let mut numeric: Vec<&str> = Vec::new();
+    for p in base.iter().chain(&now) {
+        for (name, value) in &p.params {
+            if value.is_number() && !numeric.contains(&name.as_str()) {
+                numeric.push(name);
+            }
+        }
+    }
+    numeric.sort_unstable();
+    let x = match x {
+        Some(x) if numeric.contains(&x) => x.to_string(),
+        Some(x) => {
+            return Err(ApiError::bad(
+                "x",
+                format!(
+                    "'{x}' is not a numeric varied parameter of the baseline or the sweep ({})",
+                    numeric.join(", ")
+                ),
+            ))
+        }
+        None => numeric
+            .first()
+            .ok_or_else(|| {
+                ApiError::bad(
+                    "x",
+                    "neither side varies a numeric parameter to plot against",
+                )
+            })?
+            .to_string(),
+    };
+    let outputs = compared_output_names();
+    let y = y.unwrap_or("mean_thrust_gf");
+    if !outputs.contains(&y) {
+        return Err(ApiError::bad(
+            "y",
+            format!("'{y}' is not a compared output ({})", outputs.join(", ")),
+        ));
+    }
+    let (lines, dots) = baseline_and_now(&base, &now, &x, y);
+    Ok(ComparisonPlot {
+        x,
+        y: y.to_string(),
+        lines,
+        dots,
     })
 }

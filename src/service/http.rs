@@ -29,8 +29,8 @@ use crate::service::compare::{self, BaselineList, BaselineView, Comparison, PinR
 use crate::service::error::{ApiError, ApiResult, ErrorBody};
 use crate::service::metrics::Metrics;
 use crate::service::query::{
-    plot_selection, CompareQuery, FeasibilityQuery, Format, HistoryQuery, MarginQuery,
-    MomentsQuery, PlotQuery, Query, ResultsQuery, SweepsQuery,
+    plot_selection, ComparePlotQuery, CompareQuery, FeasibilityQuery, Format, HistoryQuery,
+    MarginQuery, MomentsQuery, PlotQuery, Query, ResultsQuery, SweepsQuery,
 };
 use crate::service::results::{self, Filter};
 use crate::service::submit;
@@ -41,7 +41,8 @@ use crate::service::views::{
 use crate::service::{guard, web};
 use crate::service::{openapi, ServerConfig};
 use crate::store::{
-    Counts, NewBaseline, Pinned, PinnedPoint, PointRecord, PointStatus, Store, SweepRecord,
+    BaselinePoint, BaselineRecord, Counts, NewBaseline, Pinned, PinnedPoint, PointRecord,
+    PointStatus, Store, SweepRecord,
 };
 use crate::sweep::{solver_version, SweepRequest};
 
@@ -122,6 +123,7 @@ pub(crate) fn api_routes(token: Token) -> OpenApiRouter<AppState> {
         .routes(write(routes!(pin_baseline)))
         .routes(write(routes!(delete_baseline)))
         .routes(routes!(compare_with_baseline))
+        .routes(routes!(compare_plot))
 }
 
 fn sweep_id(raw: &str) -> ApiResult<i64> {
@@ -829,8 +831,29 @@ pub(crate) async fn compare_with_baseline(
     Path(id): Path<String>,
     Query(query): Query<CompareQuery>,
 ) -> ApiResult<Json<Comparison>> {
-    let sweep = load_sweep(&state, &id).await?;
-    let name = query.baseline.as_deref().ok_or_else(|| {
+    let (sweep, baseline, pinned, points) =
+        comparison_inputs(&state, &id, query.baseline.as_deref()).await?;
+    let page = compare::Page {
+        all: query.all,
+        offset: query.offset,
+        limit: query.limit,
+    };
+    compare::comparison(sweep.id, &baseline, &pinned, &points, page).map(Json)
+}
+
+/// What a comparison reads: the finished sweep, the baseline named and both sides' points.
+async fn comparison_inputs(
+    state: &AppState,
+    id: &str,
+    name: Option<&str>,
+) -> ApiResult<(
+    SweepRecord,
+    BaselineRecord,
+    Vec<BaselinePoint>,
+    Vec<PointRecord>,
+)> {
+    let sweep = load_sweep(state, id).await?;
+    let name = name.ok_or_else(|| {
         ApiError::bad(
             "baseline",
             "required: the name of a baseline to compare with (GET /api/baselines lists them)",
@@ -858,10 +881,45 @@ pub(crate) async fn compare_with_baseline(
         .await?
         .ok_or_else(|| ApiError::not_found("baseline", format!("no baseline '{name}'")))?;
     let points = state.store.points(sweep.id).await?;
-    let page = compare::Page {
-        all: query.all,
-        offset: query.offset,
-        limit: query.limit,
-    };
-    compare::comparison(sweep.id, &baseline, &pinned, &points, page).map(Json)
+    Ok((sweep, baseline, pinned, points))
+}
+
+/// A sweep against a baseline as an SVG chart: an output against a varied parameter, the
+/// baseline as lines (one per combination of the other varied values) and the sweep as dots.
+#[utoipa::path(get, path = "/api/sweeps/{id}/compare.svg", tag = "baselines",
+    params(("id" = i64, Path, description = "Sweep id"),
+           ("baseline" = String, Query, description = "the baseline's name"),
+           ("x" = Option<String>, Query, description = "a numeric varied parameter (default: the first by name)"),
+           ("y" = Option<String>, Query, description = "a compared output (default mean_thrust_gf)")),
+    responses((status = 200, description = "The chart", content_type = "image/svg+xml", body = String),
+              (status = 400, description = "Malformed request, no baseline named, or x or y not one", body = ErrorBody),
+              (status = 404, description = "No such sweep or baseline", body = ErrorBody),
+              (status = 409, description = "The sweep is still queued or running", body = ErrorBody)))]
+pub(crate) async fn compare_plot(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+    Query(query): Query<ComparePlotQuery>,
+) -> ApiResult<Response> {
+    let (sweep, baseline, pinned, points) =
+        comparison_inputs(&state, &id, query.baseline.as_deref()).await?;
+    off_the_async_threads(move || {
+        let plot = compare::comparison_plot(
+            &baseline,
+            &pinned,
+            &points,
+            query.x.as_deref(),
+            query.y.as_deref(),
+        )?;
+        svg(crate::plot::render_chart(
+            &format!(
+                "{} against baseline {}: {}",
+                sweep.name, baseline.name, plot.y
+            ),
+            &plot.x,
+            &plot.y,
+            &plot.lines,
+            &[("this sweep".to_string(), plot.dots)],
+        ))
+    })
+    .await
 }

@@ -279,6 +279,21 @@ pub struct CompareQuery {
     pub offset: usize,
 }
 
+/// `GET /api/sweeps/{id}/compare.svg`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComparePlotQuery {
+    /// `baseline`: the name of the baseline to compare with (required; the handler says so).
+    #[serde(default)]
+    pub baseline: Option<String>,
+    /// `x`: a numeric varied parameter (default: the first by name).
+    #[serde(default)]
+    pub x: Option<String>,
+    /// `y`: a compared output (default `mean_thrust_gf`).
+    #[serde(default)]
+    pub y: Option<String>,
+}
+
 /// `GET /api/sweeps/{id}/feasibility`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -27,6 +27,7 @@ const ASSETS: &[(&str, &[u8])] = assets![
     "analysis.js",
     "api.js",
     "app.js",
+    "compare.js",
     "dom.js",
     "form.js",
     "list.js",

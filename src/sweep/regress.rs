@@ -172,12 +172,32 @@ pub struct PointKey {
 }
 
 impl PointKey {
-    /// The key of a point of `sweep` with `params`.
+    /// The key of a point of `sweep` with `params`. Numbers are keyed by their value, so `12`
+    /// and `12.0` (as a JavaScript client writes back what it read) are the same point.
     pub fn new(sweep: &str, params: &BTreeMap<String, Value>) -> Self {
+        let params: serde_json::Map<String, Value> = params
+            .iter()
+            .map(|(k, v)| (k.clone(), by_value(v)))
+            .collect();
         Self {
             sweep: sweep.to_string(),
-            params: Value::Object(params.clone().into_iter().collect()).to_string(),
+            params: Value::Object(params).to_string(),
         }
+    }
+}
+
+/// `value` with every number as a float, at any depth (a vein layout is an object of lists).
+fn by_value(value: &Value) -> Value {
+    match value {
+        Value::Number(n) => n.as_f64().map_or(Value::Null, Value::from),
+        Value::Array(items) => Value::Array(items.iter().map(by_value).collect()),
+        Value::Object(fields) => Value::Object(
+            fields
+                .iter()
+                .map(|(k, v)| (k.clone(), by_value(v)))
+                .collect(),
+        ),
+        other => other.clone(),
     }
 }
 
@@ -392,6 +412,54 @@ fn output_rows(
         .collect()
 }
 
+/// A point's varied values as `name=value, …`.
+pub fn describe(params: &BTreeMap<String, Value>) -> String {
+    params
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Lines of (x, y) points, each with its legend label.
+pub type Series = Vec<(String, Vec<(f64, f64)>)>;
+
+/// A plot of `output` against the varied `parameter`: the baseline as lines, one per combination
+/// of the other varied values (so a two-parameter sweep does not zigzag), sorted along x, and the
+/// run now as dots over them. Points without a numeric value of either are left out.
+pub fn baseline_and_now(
+    base: &[PointOutcome],
+    now: &[PointOutcome],
+    parameter: &str,
+    output: &str,
+) -> (Series, Vec<(f64, f64)>) {
+    let point = |p: &PointOutcome| -> Option<(f64, f64)> {
+        let x = p.params.get(parameter)?.as_f64()?;
+        Some((x, *p.outputs.as_ref()?.get(output)?))
+    };
+    let mut groups: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for p in base {
+        if let Some(xy) = point(p) {
+            let mut others = p.params.clone();
+            others.remove(parameter);
+            let label = if others.is_empty() {
+                "baseline".to_string()
+            } else {
+                format!("baseline, {}", describe(&others))
+            };
+            groups.entry(label).or_default().push(xy);
+        }
+    }
+    let lines = groups
+        .into_iter()
+        .map(|(label, mut xy)| {
+            xy.sort_by(|a, b| a.0.total_cmp(&b.0));
+            (label, xy)
+        })
+        .collect();
+    (lines, now.iter().filter_map(point).collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -533,6 +601,38 @@ vary = {{ frequency_hz = [10, 12] }}
         );
         let thrust = &rows[0];
         assert!((thrust.difference().unwrap() - 0.1).abs() < 1e-12);
+    }
+
+    /// The plot's data by hand: two baseline points of one line come back sorted along x, and a
+    /// point that failed now has no dot.
+    #[test]
+    fn plots_draw_the_baseline_as_sorted_lines_and_now_as_dots() {
+        let (lines, dots) = baseline_and_now(
+            &[point(12.0, Some(18.0)), point(10.0, Some(12.5))],
+            &[point(10.0, Some(12.6)), point(12.0, None)],
+            "frequency_hz",
+            "mean_thrust_gf",
+        );
+        assert_eq!(
+            lines,
+            vec![("baseline".to_string(), vec![(10.0, 12.5), (12.0, 18.0)])]
+        );
+        assert_eq!(dots, vec![(10.0, 12.6)]);
+    }
+
+    /// A point is the same whether its values were written 12 or 12.0, at any depth; 12 and 12.5
+    /// are not.
+    #[test]
+    fn numbers_are_keyed_by_their_value() {
+        let key = |text: &str| {
+            let params: BTreeMap<String, Value> = serde_json::from_str(text).expect("json");
+            PointKey::new("s", &params)
+        };
+        assert_eq!(
+            key(r#"{"f": 12, "v": {"veins": [{"a": 1}]}}"#),
+            key(r#"{"f": 12.0, "v": {"veins": [{"a": 1.0}]}}"#)
+        );
+        assert_ne!(key(r#"{"f": 12}"#), key(r#"{"f": 12.5}"#));
     }
 
     /// A baseline of another suite, and one that holds a point twice, are refused.

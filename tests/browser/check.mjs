@@ -22,7 +22,7 @@ const MAP_SWEEP_ID = process.env.FLAPSWEEP_MAP_SWEEP_ID ?? '';
 const SHOTS = process.env.SCREENSHOT_DIR || 'target/screenshots';
 const TOKEN = process.env.FLAPSWEEP_API_TOKEN ?? '';
 const SIZES = [[1280, 800], [390, 844]];
-const VIEWS = ['list', 'detail', 'map', 'point', 'form', 'form-error'];
+const VIEWS = ['list', 'detail', 'comparison', 'map', 'point', 'form', 'form-error'];
 const CHEAP = { elements: 4, aero_stations: 10, steps_per_cycle: 300, min_cycles: 2, max_cycles: 2 };
 const FINISH_MS = 90_000;
 /** How long the page may take to show what a request answered (a loaded CI machine is slow). */
@@ -72,6 +72,7 @@ async function main() {
   await check(6, 'the feasibility panel shows the API thresholds at 23.2 g', thresholds);
   const hash = await check(12, 'the point view opens from the results by keyboard and links back to its sweep', detailAndPointShots);
   await check(16, 'Back and Forward restore the sweep and the point views in place', () => backAndForward(hash));
+  await check(19, 'the sweep pinned as a baseline from its page; a changed sweep shows the API\'s drift table and the chart', baselineComparison);
   await check(13, 'a two-parameter sweep shows its thrust-margin map: one cell per done point, the boundary', marginMap);
   const running = await check(14, 'leaving a running sweep closes its event stream; leaving the list stops its polling', leavingStops);
   await check(7, 'Cancel (confirmed) cancels a running sweep; Delete removes it', () => cancelAndDelete(running.id));
@@ -390,6 +391,51 @@ async function thresholds() {
     assert(s.text.includes(expected), `threshold ${i} reads "${s.text}", not "${expected}"`);
   });
   return shown.map((s) => s.text.split(' at ')[0]).join('; ');
+}
+
+// 19 (and the comparison screenshots)
+async function baselineComparison() {
+  await page.goto(`${BASE}/sweeps/${SWEEP_ID}`, { timeout: UI_MS });
+  await page.locator('#pin-name').fill('browser-base');
+  await page.locator('#pin').click();
+  await page.locator('#pin-status').filter({ hasText: 'Pinned as baseline “browser-base”' }).waitFor({ timeout: UI_MS });
+  await page.locator('#comparison-summary').filter({ hasText: 'No drift' }).waitFor({ timeout: UI_MS });
+  assert(await page.inputValue('#baseline-select') === 'browser-base', 'the new baseline is not the one chosen');
+
+  // The same sweep with a softer film: every point is there, and outputs drift.
+  const original = await api(`/api/sweeps/${SWEEP_ID}`);
+  const request = { ...original.request, name: 'softer film', overrides: { ...original.request.overrides, membrane_modulus_gpa: 3.0 } };
+  delete request.seed;
+  const created = await page.evaluate(async ({ body, token }) => {
+    const r = await fetch('/api/sweeps', { method: 'POST', body: JSON.stringify(body),
+      headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${token}` } });
+    return r.json();
+  }, { body: request, token: TOKEN });
+  assert(Number.isInteger(created.id), `the changed sweep was not accepted: ${JSON.stringify(created)}`);
+  const deadline = Date.now() + FINISH_MS;
+  while ((await api(`/api/sweeps/${created.id}`)).status !== 'completed') {
+    assert(Date.now() < deadline, `sweep ${created.id} did not complete`);
+    await new Promise((resolve) => setTimeout(resolve, 250));
+  }
+  const expected = await api(`/api/sweeps/${created.id}/compare?baseline=browser-base&limit=200`);
+  assert(expected.drifted > 0, 'the API finds no drift, so there is nothing to compare');
+  // Written back from JavaScript, 12.0 Hz became 12: still the same point.
+  const whole = expected.rows.filter((r) => r.output == null);
+  assert(!whole.length, `${whole.length} points are on one side only (${whole[0]?.verdict}), though both sweeps have the same ones`);
+  await page.goto(`${BASE}/sweeps/${created.id}`, { timeout: UI_MS });
+  await page.locator('#comparison-summary').filter({ hasText: `${expected.drifted} of ${expected.compared} compared rows drifted` })
+    .waitFor({ timeout: UI_MS });
+  const rows = await page.$$eval('#drift-table tbody tr', (trs) => trs.map((tr) => tr.dataset.verdict));
+  assert(rows.length === expected.rows.length, `the table has ${rows.length} rows, the API ${expected.rows.length}`);
+  expected.rows.forEach((r, i) => assert(rows[i] === r.verdict, `row ${i} is ${rows[i]}, the API's ${r.verdict}`));
+  await page.waitForFunction(() => {
+    const img = document.getElementById('compare-plot');
+    return img && !img.hidden && img.complete && img.naturalWidth > 0;
+  }, null, { timeout: UI_MS });
+  assert((await page.getAttribute('#compare-plot', 'alt'))?.includes('browser-base'), 'the chart\'s alt text does not name the baseline');
+  await page.locator('#comparison').scrollIntoViewIfNeeded();
+  await shots('comparison');
+  return `${expected.drifted} drifted rows`;
 }
 
 // 12 (and the detail and point screenshots)
