@@ -435,6 +435,8 @@ async function baselineComparison() {
   assert((await page.getAttribute('#compare-plot', 'alt'))?.includes('browser-base'), 'the chart\'s alt text does not name the baseline');
   await page.locator('#comparison').scrollIntoViewIfNeeded();
   await shots('comparison');
+  // The panel alone, for docs/web.md.
+  await page.locator('#comparison').screenshot({ path: `${SHOTS}/comparison-panel-1280.png`, timeout: UI_MS });
   return `${expected.drifted} drifted rows`;
 }
 
