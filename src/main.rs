@@ -47,6 +47,9 @@ enum Command {
     /// Re-run a regression suite (configs/regression/NAME.toml) and compare it with its baseline:
     /// exit 0 without drift, 1 with drift, 2 on an error.
     Regress(cli::regress::RegressArgs),
+    /// Solve queued points of an existing store without serving the API: one of many workers on
+    /// a PostgreSQL database (or on an SQLite file of this machine). Drains on SIGTERM.
+    Worker(cli::worker::WorkerArgs),
 }
 
 #[derive(Args)]
@@ -144,7 +147,8 @@ struct ServeArgs {
     /// sqlite://PATH (created and migrated at start) or postgres://… [default: sqlite://flapsweep.db].
     #[arg(long, env = "FLAPSWEEP_DATABASE", value_name = "URL")]
     database: Option<String>,
-    /// Points solved at once [default: cores − 1].
+    /// Points solved at once; 0 serves the API alone, for `flapsweep worker` processes [default:
+    /// cores − 1].
     #[arg(long, env = "FLAPSWEEP_WORKERS")]
     workers: Option<usize>,
     /// A directory of vehicle configs (NAME.toml) to offer beside the embedded seed.
@@ -191,11 +195,15 @@ fn run(cli: Cli) -> Result<i32> {
         Command::Validate(args) => done(validate(&args)),
         Command::Serve(args) => done(serve(args)),
         Command::Regress(args) => cli::regress::run(&args),
+        Command::Worker(args) => {
+            init_tracing();
+            done(cli::worker::run(&args))
+        }
     }
 }
 
-fn serve(args: ServeArgs) -> Result<()> {
-    use flapsweep::service::{self, worker::FsiSolver, Overrides, ServerConfig};
+/// Logs to standard error, filtered by `RUST_LOG` (default `flapsweep=info`).
+fn init_tracing() {
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
@@ -203,6 +211,11 @@ fn serve(args: ServeArgs) -> Result<()> {
         )
         .with_writer(std::io::stderr)
         .init();
+}
+
+fn serve(args: ServeArgs) -> Result<()> {
+    use flapsweep::service::{self, worker::FsiSolver, Overrides, ServerConfig};
+    init_tracing();
     // The token comes from the file or the environment only: a flag would show in `ps`.
     let overrides = Overrides {
         bind: args.bind,

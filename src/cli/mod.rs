@@ -3,3 +3,4 @@
 
 pub mod regress;
 pub mod remote;
+pub mod worker;

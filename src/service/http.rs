@@ -169,9 +169,13 @@ pub(crate) async fn healthz(State(state): State<AppState>) -> Response {
     responses((status = 200, description = "Prometheus text format 0.0.4", content_type = "text/plain", body = String)))]
 pub(crate) async fn metrics(State(state): State<AppState>) -> ApiResult<Response> {
     let totals = state.store.totals().await?;
+    let fleet = crate::service::metrics::Fleet {
+        live: state.store.live_workers().await?,
+        results_last_minute: state.store.results_within(60.0).await?,
+    };
     Ok((
         [(header::CONTENT_TYPE, "text/plain; version=0.0.4")],
-        state.metrics.render(&totals, state.workers),
+        state.metrics.render(&totals, state.workers, &fleet),
     )
         .into_response())
 }
@@ -603,8 +607,8 @@ async fn plotted_points(
     Ok((sweep, selected))
 }
 
-/// Computes and draws a plot on the blocking pool: thousands of points take tenths of a second,
-/// which must not hold up the two async threads.
+/// Computes a plot or a comparison on the blocking pool: thousands of points take tenths of a
+/// second, which must not hold up the two async threads.
 async fn off_the_async_threads(
     draw: impl FnOnce() -> ApiResult<Response> + Send + 'static,
 ) -> ApiResult<Response> {
@@ -830,7 +834,7 @@ pub(crate) async fn compare_with_baseline(
     State(state): State<AppState>,
     Path(id): Path<String>,
     Query(query): Query<CompareQuery>,
-) -> ApiResult<Json<Comparison>> {
+) -> ApiResult<Response> {
     let (sweep, baseline, pinned, points) =
         comparison_inputs(&state, &id, query.baseline.as_deref()).await?;
     let page = compare::Page {
@@ -838,7 +842,12 @@ pub(crate) async fn compare_with_baseline(
         offset: query.offset,
         limit: query.limit,
     };
-    compare::comparison(sweep.id, &baseline, &pinned, &points, page).map(Json)
+    // Tens of thousands of rows for the largest sweeps: off the async threads, as a plot.
+    off_the_async_threads(move || {
+        compare::comparison(sweep.id, &baseline, &pinned, &points, page)
+            .map(|c| Json(c).into_response())
+    })
+    .await
 }
 
 /// What a comparison reads: the finished sweep, the baseline named and both sides' points.

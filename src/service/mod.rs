@@ -85,7 +85,8 @@ pub struct ServerConfig {
     pub bind: String,
     /// `sqlite://PATH` (created and migrated at start), a file path, or `postgres://…`.
     pub database: String,
-    /// Points solved at once; default: cores − 1 (at least 1).
+    /// Points solved at once; 0 serves the API alone (`flapsweep worker` processes solve);
+    /// default: cores − 1 (at least 1).
     pub workers: Option<usize>,
     /// Bearer token required by writing endpoints when set.
     pub api_token: Option<String>,
@@ -123,7 +124,7 @@ impl Default for ServerConfig {
             api_token: None,
             max_points_per_sweep: 10_000,
             body_limit_bytes: 1 << 20,
-            lease_s: 30.0,
+            lease_s: worker::DEFAULT_LEASE_S,
             max_attempts: 3,
             poll_s: 1.0,
             shutdown_grace_s: 30.0,
@@ -207,7 +208,6 @@ impl ServerConfig {
             Ok(_) => Ok(()),
             Err(_) => bad(field, "must be at least 1".into()),
         };
-        at_least_one("workers", self.workers.unwrap_or(1))?;
         at_least_one("max_points_per_sweep", self.max_points_per_sweep)?;
         for (i, host) in self.allowed_hosts.iter().enumerate() {
             // A name, or an IPv6 address in brackets; no port (requests are matched without it).
@@ -297,25 +297,25 @@ pub async fn run(
     let workers = config.worker_count();
     let wake = Arc::new(Notify::new());
     let metrics = Arc::new(metrics::Metrics::default());
-    let owner = format!(
-        "{}-{}-{:x}",
-        std::env::var("HOSTNAME").unwrap_or_else(|_| "host".into()),
-        std::process::id(),
-        (crate::store::now_s() * 1e3) as u64
-    );
-    let pool = WorkerPool::start(
-        store.clone(),
-        evaluator,
-        WorkerSettings {
-            workers,
-            lease_s: config.lease_s,
-            max_attempts: config.max_attempts,
-            poll_s: config.poll_s,
-            owner: owner.clone(),
-        },
-        wake.clone(),
-        metrics.clone(),
-    )?;
+    let owner = worker::owner_name();
+    let pool = if workers == 0 {
+        info!("no workers: this server answers the API and solves nothing");
+        None
+    } else {
+        Some(WorkerPool::start(
+            store.clone(),
+            evaluator,
+            WorkerSettings {
+                workers,
+                lease_s: config.lease_s,
+                max_attempts: config.max_attempts,
+                poll_s: config.poll_s,
+                owner: owner.clone(),
+            },
+            wake.clone(),
+            metrics.clone(),
+        )?)
+    };
     let grace = Duration::from_secs_f64(config.shutdown_grace_s);
     // One signal fans out to the HTTP server (stop accepting), open event streams (end) and the
     // workers (stop claiming, drain), all at once: an open stream must not hold the drain back.
@@ -356,8 +356,10 @@ pub async fn run(
     let mut pool_stop = stopping.clone();
     let drain = async move {
         let _ = pool_stop.wait_for(|s| *s).await;
-        info!("stopping: no more claims; draining the workers");
-        pool.shutdown(grace).await;
+        if let Some(pool) = pool {
+            info!("stopping: no more claims; draining the workers");
+            pool.shutdown(grace).await;
+        }
     };
     let (served, ()) = tokio::join!(http, drain);
     store.close().await;

@@ -1,12 +1,20 @@
 //! The worker pool: claims queued points from the store under leases, solves them on a dedicated
-//! rayon pool (never on tokio's threads), renews the leases while they run, and stores results or
-//! errors. A lost lease (the sweep was cancelled or deleted, or the point was reaped) cancels the
-//! running solve at its next time step; shutdown stops claiming, lets running points finish up to
-//! a deadline, then cancels and releases the rest.
+//! rayon pool (never on tokio's threads), renews the leases while they run and while their
+//! results are written, and stores results (with the worker that solved them) or errors. A lost
+//! lease (the sweep was cancelled or deleted, or the point was reaped) cancels the running solve
+//! at its next time step; shutdown stops claiming, lets running points finish up to a deadline,
+//! then cancels and releases the rest. The same pool runs inside `flapsweep serve` and alone in
+//! `flapsweep worker`.
+//!
+//! Lease, heartbeat and retries are chosen together. The heartbeat renews a lease every third of
+//! it, at most a second apart; the reaper runs every half lease; so a point of a worker that died
+//! is claimed again within about 1.5 leases (9 s at the default 6 s). A write that fails is
+//! retried while heartbeats keep renewing the lease, so a live worker keeps its points through a
+//! store's hiccup; when the renewals fail too, it gives up before the lease can have run out.
 
 use std::panic::AssertUnwindSafe;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use tokio::sync::{oneshot, watch, Notify, Semaphore};
@@ -66,6 +74,8 @@ impl Evaluator for FsiSolver {
             periodic: r.diagnostics.periodic,
             solve_s: started.elapsed().as_secs_f64(),
             warnings: r.diagnostics.warnings.join("; "),
+            // The pool that stores it names itself.
+            worker: None,
             history_json,
         })
     }
@@ -130,6 +140,21 @@ pub struct WorkerSettings {
     pub owner: String,
 }
 
+/// The default lease, s: short enough that a dead worker's point runs again within about 10 s,
+/// long enough that a second of heartbeats missed on a loaded machine loses nothing.
+pub const DEFAULT_LEASE_S: f64 = 6.0;
+
+/// This process's lease owner name, which its results record as their worker: the host, the
+/// process id and the start time in hexadecimal milliseconds, unique across restarts.
+pub fn owner_name() -> String {
+    format!(
+        "{}-{}-{:x}",
+        std::env::var("HOSTNAME").unwrap_or_else(|_| "host".into()),
+        std::process::id(),
+        (crate::store::now_s() * 1e3) as u64
+    )
+}
+
 /// A running pool; [`WorkerPool::shutdown`] stops it.
 pub struct WorkerPool {
     stop_claiming: watch::Sender<bool>,
@@ -137,6 +162,27 @@ pub struct WorkerPool {
     task: tokio::task::JoinHandle<()>,
     store: Store,
     owner: String,
+    activity: Arc<Activity>,
+    registration: tokio::task::JoinHandle<()>,
+}
+
+/// How many points the pool holds, and since when it holds none (`--exit-when-idle`).
+#[derive(Debug)]
+struct Activity {
+    running: AtomicUsize,
+    idle_since: Mutex<Instant>,
+}
+
+impl Activity {
+    fn begin(&self) {
+        self.running.fetch_add(1, Ordering::SeqCst);
+    }
+
+    fn end(&self) {
+        if self.running.fetch_sub(1, Ordering::SeqCst) == 1 {
+            *self.idle_since.lock().unwrap_or_else(|p| p.into_inner()) = Instant::now();
+        }
+    }
 }
 
 struct Context {
@@ -146,6 +192,7 @@ struct Context {
     settings: WorkerSettings,
     metrics: Arc<Metrics>,
     hard_stop: watch::Receiver<bool>,
+    activity: Arc<Activity>,
 }
 
 impl WorkerPool {
@@ -164,6 +211,10 @@ impl WorkerPool {
         let (stop_claiming, stop_rx) = watch::channel(false);
         let (hard_stop, hard_rx) = watch::channel(false);
         let owner = settings.owner.clone();
+        let activity = Arc::new(Activity {
+            running: AtomicUsize::new(0),
+            idle_since: Mutex::new(Instant::now()),
+        });
         let ctx = Arc::new(Context {
             store: store.clone(),
             evaluator,
@@ -171,7 +222,14 @@ impl WorkerPool {
             settings,
             metrics,
             hard_stop: hard_rx,
+            activity: activity.clone(),
         });
+        let registration = tokio::spawn(keep_registered(
+            store.clone(),
+            owner.clone(),
+            ctx.settings.workers.max(1),
+            heartbeat_period(ctx.settings.lease_s),
+        ));
         let task = tokio::spawn(claim_loop(ctx, wake, stop_rx));
         Ok(Self {
             stop_claiming,
@@ -179,7 +237,22 @@ impl WorkerPool {
             task,
             store,
             owner,
+            activity,
+            registration,
         })
+    }
+
+    /// How long the pool has held no point; None while it holds one.
+    pub fn idle_for(&self) -> Option<Duration> {
+        if self.activity.running.load(Ordering::SeqCst) > 0 {
+            return None;
+        }
+        let since = *self
+            .activity
+            .idle_since
+            .lock()
+            .unwrap_or_else(|p| p.into_inner());
+        Some(since.elapsed())
     }
 
     /// Stops claiming, waits up to `grace` for running points, then cancels what still runs and
@@ -197,6 +270,21 @@ impl WorkerPool {
             Ok(n) => info!(points = n, "released unfinished points to the queue"),
             Err(e) => warn!(error = %e, "releasing points at shutdown"),
         }
+        self.registration.abort();
+        if let Err(e) = self.store.deregister_worker(&self.owner).await {
+            warn!(error = %e, "removing this pool from the registry");
+        }
+    }
+}
+
+/// Renews this pool's row in the worker registry every heartbeat until aborted.
+async fn keep_registered(store: Store, owner: String, concurrency: usize, every: Duration) {
+    let version = solver_version();
+    loop {
+        if let Err(e) = store.register_worker(&owner, &version, concurrency).await {
+            warn!(error = %e, "renewing this pool's registration");
+        }
+        tokio::time::sleep(every).await;
     }
 }
 
@@ -252,11 +340,13 @@ async fn claim_loop(ctx: Arc<Context>, wake: Arc<Notify>, mut stop: watch::Recei
                 break;
             };
             let ctx = ctx.clone();
+            ctx.activity.begin();
             let span = info_span!("point", point_id = point.point_id, sweep_id = point.sweep_id,
                                   hash = %point.hash.get(..12).unwrap_or(&point.hash));
             running.spawn(
                 async move {
                     run_point(&ctx, point).await;
+                    ctx.activity.end();
                     drop(permit);
                 }
                 .instrument(span),
@@ -350,7 +440,7 @@ async fn solve(
         });
     }
     // At least once a second: the heartbeat is also how a cancel reaches the solve.
-    let beat = Duration::from_secs_f64((ctx.settings.lease_s / 3.0).clamp(0.02, 1.0));
+    let beat = heartbeat_period(ctx.settings.lease_s);
     let mut heartbeat = tokio::time::interval_at(tokio::time::Instant::now() + beat, beat);
     let mut hard_stop = ctx.hard_stop.clone();
     loop {
@@ -378,9 +468,10 @@ async fn record(
     let (store, owner) = (&ctx.store, ctx.settings.owner.as_str());
     let retries = ctx.settings.max_attempts;
     match outcome {
-        Ok((Ok(Ok(record)), elapsed)) => {
+        Ok((Ok(Ok(mut record)), elapsed)) => {
             ctx.metrics.observe_solve(elapsed, true);
-            complete_with_retries(store, point, owner, &record).await
+            record.worker = Some(owner.to_string());
+            complete_with_retries(store, point, owner, ctx.settings.lease_s, &record).await
         }
         Ok((Ok(Err(VehicleError::Cancelled { steps })), _)) => {
             // Cancelled in the store, or shutting down (the point is released afterwards).
@@ -414,27 +505,44 @@ fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".into())
 }
 
+/// The heartbeat period for a lease of `lease_s`: a third of it, at most a second.
+fn heartbeat_period(lease_s: f64) -> Duration {
+    Duration::from_secs_f64((lease_s / 3.0).clamp(0.02, 1.0))
+}
+
 /// Stores a finished solve, retrying a failing store (a busy SQLite writer, a PostgreSQL
-/// failover) for about 15 s, well inside a default lease, so a good result is not thrown away for
-/// a transient error. If the store stays down the lease runs out and the point is solved again.
+/// failover) while heartbeats keep the lease, so that a good result is not thrown away for a
+/// transient error. A renewal that finds the lease gone ends the retries (the point was
+/// cancelled or given to another worker); when renewals fail too, the retries stop a heartbeat
+/// before the lease could have run out, and the point is solved again after it.
 async fn complete_with_retries(
     store: &Store,
     point: &Claimed,
     owner: &str,
+    lease_s: f64,
     record: &ResultRecord,
 ) -> Result<bool, crate::store::StoreError> {
-    let mut wait = Duration::from_millis(500);
-    for _ in 0..5 {
+    let beat = heartbeat_period(lease_s);
+    // The solve renewed the lease at most a heartbeat ago.
+    let mut renewed = Instant::now() - beat;
+    let lease = Duration::from_secs_f64(lease_s);
+    let mut wait = Duration::from_millis(100);
+    loop {
         match store.complete(point, owner, record).await {
             Ok(ours) => return Ok(ours),
-            Err(e) => {
+            Err(e) if renewed.elapsed() + wait + beat < lease => {
                 warn!(error = %e, retry_in_s = wait.as_secs_f64(), "storing a result");
-                tokio::time::sleep(wait).await;
-                wait *= 2;
             }
+            Err(e) => return Err(e),
+        }
+        tokio::time::sleep(wait).await;
+        wait = (wait * 2).min(beat);
+        match store.heartbeat(point, owner, lease_s).await {
+            Ok(true) => renewed = Instant::now(),
+            Ok(false) => return Ok(false),
+            Err(e) => warn!(error = %e, "renewing a lease while storing a result"),
         }
     }
-    store.complete(point, owner, record).await
 }
 
 #[cfg(test)]

@@ -15,20 +15,21 @@
 //! `records` holds the types that go in and come out, `result` the one definition of the result
 //! columns, `sweeps` the sweeps and their points, `queue` the claim, lease and completion
 //! statements, `baselines` the named copies of finished sweeps that later sweeps are compared
-//! with.
+//! with, `workers` the registry of live worker pools.
 
 mod baselines;
 mod queue;
 mod records;
 mod result;
 mod sweeps;
+mod workers;
 
 use std::collections::BTreeMap;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use serde_json::Value;
 use sqlx::any::AnyPoolOptions;
-use sqlx::{AnyPool, Executor};
+use sqlx::{AnyPool, Executor, Row};
 use thiserror::Error;
 
 pub use baselines::{BaselinePoint, BaselineRecord, NewBaseline, Pinned, PinnedPoint};
@@ -36,6 +37,7 @@ pub use records::{
     Claimed, Counts, NewPoint, NewSweep, PointRecord, PointStatus, SweepRecord, SweepState, Totals,
 };
 pub use result::{compared_output_names, Output, ResultRecord, OUTPUTS, OUTPUT_FIELDS};
+pub use workers::{WorkerRecord, LIVE_WITHIN_S};
 
 static SQLITE_MIGRATIONS: sqlx::migrate::Migrator = sqlx::migrate!("migrations/sqlite");
 static POSTGRES_MIGRATIONS: sqlx::migrate::Migrator = sqlx::migrate!("migrations/postgres");
@@ -55,6 +57,10 @@ pub enum StoreError {
     /// Applying the migrations at connection failed.
     #[error("migrating the database: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
+    /// The database is not one this binary may work on as it is: missing, without the schema,
+    /// or at another schema version.
+    #[error("{0}")]
+    Schema(String),
     /// A stored status or parameter JSON that does not parse, or parameters that cannot be
     /// written as JSON.
     #[error("stored {what} is unreadable: {message}")]
@@ -102,8 +108,27 @@ pub struct Store {
 
 impl Store {
     /// Connects to `url` (`sqlite://PATH`, a plain file path, or `postgres://…`), creating an
-    /// SQLite file if it is missing, and applies the migrations.
+    /// SQLite file if it is missing, and applies the migrations: the API server's way in.
     pub async fn connect(url: &str) -> Result<Self> {
+        let store = Self::pool(url, true).await?;
+        match store.backend {
+            Backend::Sqlite => SQLITE_MIGRATIONS.run(&store.pool).await?,
+            Backend::Postgres => POSTGRES_MIGRATIONS.run(&store.pool).await?,
+        }
+        Ok(store)
+    }
+
+    /// Opens an existing store whose schema is exactly this binary's, writing nothing: a
+    /// worker's way in. A missing SQLite file, a database without the schema, and a schema of
+    /// another version (migrations missing or unknown) are [`StoreError::Schema`] errors.
+    pub async fn open(url: &str) -> Result<Self> {
+        let store = Self::pool(url, false).await?;
+        store.check_schema().await?;
+        Ok(store)
+    }
+
+    /// The connection pool for `url`, the SQLite file created only when `create`.
+    async fn pool(url: &str, create: bool) -> Result<Self> {
         sqlx::any::install_default_drivers();
         let (backend, url) = if url.starts_with("postgres://") || url.starts_with("postgresql://") {
             (Backend::Postgres, url.to_string())
@@ -111,9 +136,9 @@ impl Store {
             .strip_prefix("sqlite://")
             .or(url.strip_prefix("sqlite:"))
         {
-            (Backend::Sqlite, sqlite_url(path))
+            (Backend::Sqlite, sqlite_url(path, create)?)
         } else if !url.contains("://") {
-            (Backend::Sqlite, sqlite_url(url))
+            (Backend::Sqlite, sqlite_url(url, create)?)
         } else {
             return Err(StoreError::Url(url.to_string()));
         };
@@ -139,17 +164,46 @@ impl Store {
             }
             Backend::Postgres => options.connect(&url).await?,
         };
-        if backend == Backend::Sqlite {
+        if backend == Backend::Sqlite && create {
             // WAL is a property of the file: readers never block the writer.
             sqlx::query("PRAGMA journal_mode = WAL")
                 .execute(&pool)
                 .await?;
         }
-        match backend {
-            Backend::Sqlite => SQLITE_MIGRATIONS.run(&pool).await?,
-            Backend::Postgres => POSTGRES_MIGRATIONS.run(&pool).await?,
-        }
         Ok(Self { pool, backend })
+    }
+
+    /// Checks that the applied migrations are exactly this binary's.
+    async fn check_schema(&self) -> Result<()> {
+        let migrator = match self.backend {
+            Backend::Sqlite => &SQLITE_MIGRATIONS,
+            Backend::Postgres => &POSTGRES_MIGRATIONS,
+        };
+        let expected: Vec<i64> = migrator.iter().map(|m| m.version).collect();
+        let rows =
+            sqlx::query("SELECT version FROM _sqlx_migrations WHERE success ORDER BY version")
+                .fetch_all(&self.pool)
+                .await
+                .map_err(|_| {
+                    StoreError::Schema(
+                        "the database has no flapsweep schema; `flapsweep serve` creates it".into(),
+                    )
+                })?;
+        let applied = rows
+            .iter()
+            .map(|r| r.try_get::<i64, _>("version"))
+            .collect::<std::result::Result<Vec<i64>, _>>()?;
+        if applied != expected {
+            let last = |v: &[i64]| v.last().map_or("none".to_string(), i64::to_string);
+            return Err(StoreError::Schema(format!(
+                "the database's schema is at migration {}, this binary's at {}; run the \
+                 `flapsweep serve` of one version on it (it migrates) and workers of the same \
+                 version",
+                last(&applied),
+                last(&expected)
+            )));
+        }
+        Ok(())
     }
 
     /// Which database this store is on.
@@ -178,8 +232,17 @@ impl Store {
     }
 }
 
-fn sqlite_url(path: &str) -> String {
+/// The sqlx URL of an SQLite file: created on first use when `create` (mode=rwc), else required
+/// to exist.
+fn sqlite_url(path: &str, create: bool) -> Result<String> {
     let path = path.split('?').next().unwrap_or(path);
-    // mode=rwc creates the file on first use.
-    format!("sqlite://{path}?mode=rwc")
+    if create {
+        return Ok(format!("sqlite://{path}?mode=rwc"));
+    }
+    if !std::path::Path::new(path).is_file() {
+        return Err(StoreError::Schema(format!(
+            "no SQLite database at {path}; `flapsweep serve` creates it"
+        )));
+    }
+    Ok(format!("sqlite://{path}?mode=rw"))
 }

@@ -81,6 +81,22 @@ impl Column for String {
     }
 }
 
+/// Text in a nullable column: rows from before the column existed read as None. The bind is
+/// always text, empty for None, which reads back as None.
+impl Column for Option<String> {
+    fn bind<'q>(
+        &'q self,
+        query: Query<'q, Any, AnyArguments<'q>>,
+    ) -> Query<'q, Any, AnyArguments<'q>> {
+        query.bind(self.as_deref().unwrap_or(""))
+    }
+    fn read(row: &AnyRow, name: &str) -> Result<Self> {
+        Ok(row
+            .try_get::<Option<String>, _>(name)?
+            .filter(|v| !v.is_empty()))
+    }
+}
+
 /// A column type that can be an output: a number.
 pub trait OutputValue: Copy {
     /// The value as a float, as filters, sorts, plots and the CSV compare it.
@@ -225,6 +241,9 @@ result_columns! {
     solve_s: f64 => output 15,
     /// The solver's warnings (e.g. not periodic), joined with `; `; empty when none.
     warnings: String,
+    /// The worker process that solved it (its lease owner name: host, process id, start time);
+    /// null for results stored before workers were recorded.
+    worker: Option<String>,
 }
 
 /// The numeric outputs of a result by name: what results can be filtered and sorted on.
@@ -368,9 +387,9 @@ mod tests {
     #[test]
     fn the_insert_numbers_every_column_once() {
         let n = VALUE_COLUMNS.len();
-        assert_eq!(n, 21);
+        assert_eq!(n, 22);
         assert!(
-            INSERT.contains("$23, CASE WHEN $26 = 1 THEN $24 END, $25)"),
+            INSERT.contains("$24, CASE WHEN $27 = 1 THEN $25 END, $26)"),
             "{}",
             *INSERT
         );
@@ -378,7 +397,7 @@ mod tests {
             "INSERT INTO results (point_hash, solver_version, mean_thrust_gf, mean_roll_nmm,"
         ));
         assert!(
-            SELECT_LIST.ends_with("r.solve_s, r.warnings"),
+            SELECT_LIST.ends_with("r.solve_s, r.warnings, r.worker"),
             "{}",
             *SELECT_LIST
         );

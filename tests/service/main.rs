@@ -9,6 +9,7 @@ mod durability;
 mod page;
 mod requests;
 mod store;
+mod workers;
 
 use std::collections::BTreeSet;
 use std::time::Duration;
