@@ -119,6 +119,17 @@ async fn workers_share_a_sweep_and_survive_kill_and_drain() {
         let id = server.submit(&sweep_of("shared", n)).await;
         let mut workers: Vec<Child> = (0..count).map(|_| worker(&db.url, &[], false)).collect();
         let store = pool(&db.url).await;
+        // The API's /metrics lists every worker pool once they have registered.
+        let live = format!("flapsweep_live_workers {count}\n");
+        let registered = Instant::now();
+        while !server.text("/metrics").await.contains(&live) {
+            assert!(
+                registered.elapsed() < Duration::from_secs(30),
+                "{}: {live} never shown",
+                db.name
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
         let victim = workers[0].id();
         // Kill once the victim has stored a result and holds another point.
         let deadline = Instant::now() + Duration::from_secs(120);
@@ -218,7 +229,8 @@ async fn workers_share_a_sweep_and_survive_kill_and_drain() {
 }
 
 /// Points submitted under another solver version are left queued by a worker of this one, which
-/// says so in its log.
+/// says so in its log, serves its own /metrics (`--metrics-bind`) while it idles, and exits 0
+/// once idle for `--exit-when-idle`.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_worker_leaves_other_versions_points_alone() {
     let db = databases("worker_version").await.remove(0);
@@ -230,7 +242,35 @@ async fn a_worker_leaves_other_versions_points_alone() {
         .execute(&store)
         .await
         .expect("update");
-    let out = worker(&db.url, &["--exit-when-idle", "2"], true).wait_with_output_ok();
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port();
+    let bind = format!("127.0.0.1:{port}");
+    let child = worker(
+        &db.url,
+        &["--exit-when-idle", "6", "--metrics-bind", &bind],
+        true,
+    );
+    // Its own /metrics while it idles: the three points queued, and itself among the live pools.
+    let client = reqwest::Client::new();
+    let started = Instant::now();
+    let metrics = loop {
+        let text = match client.get(format!("http://{bind}/metrics")).send().await {
+            Ok(r) => r.text().await.unwrap_or_default(),
+            Err(_) => String::new(),
+        };
+        if text.contains("flapsweep_live_workers 1\n") {
+            break text;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(5),
+            "no metrics at {bind}: {text}"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    assert!(metrics.contains("flapsweep_queue_depth 3\n"), "{metrics}");
+    let out = child.wait_with_output_ok();
     assert!(out.status.success(), "{}", out.log);
     assert!(out.log.contains("another solver version"), "{}", out.log);
     let (_, v) = server.get(&format!("/api/sweeps/{id}")).await;
