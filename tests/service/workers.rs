@@ -120,39 +120,8 @@ async fn workers_share_a_sweep_and_survive_kill_and_drain() {
         let mut workers: Vec<Child> = (0..count).map(|_| worker(&db.url, &[], false)).collect();
         let store = pool(&db.url).await;
         // The API's /metrics lists every worker pool once they have registered.
-        let live = format!("flapsweep_live_workers {count}\n");
-        let registered = Instant::now();
-        while !server.text("/metrics").await.contains(&live) {
-            assert!(
-                registered.elapsed() < Duration::from_secs(30),
-                "{}: {live} never shown",
-                db.name
-            );
-            tokio::time::sleep(Duration::from_millis(100)).await;
-        }
-        let victim = workers[0].id();
-        // Kill once the victim has stored a result and holds another point.
-        let deadline = Instant::now() + Duration::from_secs(120);
-        let held = loop {
-            assert!(
-                Instant::now() < deadline,
-                "{}: the victim never held a point",
-                db.name
-            );
-            let (_, by_pid) = shares(&server, id).await;
-            let rows = sqlx::query(
-                "SELECT id FROM points WHERE sweep_id = $1 AND status = 'running' AND lease_owner LIKE $2",
-            )
-            .bind(id)
-            .bind(format!("%-{victim}-%"))
-            .fetch_all(&store)
-            .await
-            .expect("query");
-            if by_pid.get(&victim).copied().unwrap_or(0) > 0 && !rows.is_empty() {
-                break rows[0].try_get::<i64, _>("id").expect("id");
-            }
-            tokio::time::sleep(Duration::from_millis(20)).await;
-        };
+        wait_for_live_workers(&server, count, db.name).await;
+        let held = point_held_after_a_result(&server, &store, id, workers[0].id(), db.name).await;
         signal(&workers[0], "KILL");
         let killed_at = Instant::now();
         let _ = workers[0].wait();
@@ -165,28 +134,7 @@ async fn workers_share_a_sweep_and_survive_kill_and_drain() {
                 db.name
             );
         }
-        let mut rerun_s = None;
-        while rerun_s.is_none() || !completed(&server, id).await {
-            assert!(
-                killed_at.elapsed() < Duration::from_secs(120),
-                "{}: the sweep stalled",
-                db.name
-            );
-            if rerun_s.is_none() {
-                let status: String = sqlx::query("SELECT status FROM points WHERE id = $1")
-                    .bind(held)
-                    .fetch_one(&store)
-                    .await
-                    .expect("query")
-                    .try_get("status")
-                    .expect("status");
-                if status == "done" {
-                    rerun_s = Some(killed_at.elapsed().as_secs_f64());
-                }
-            }
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-        let rerun_s = rerun_s.unwrap_or(f64::INFINITY);
+        let rerun_s = seconds_until_done(&server, &store, id, held, killed_at, db.name).await;
         eprintln!(
             "{}: the killed worker's point was done {rerun_s:.1} s after the kill",
             db.name
@@ -226,6 +174,81 @@ async fn workers_share_a_sweep_and_survive_kill_and_drain() {
         store.close().await;
         server.stop().await;
     }
+}
+
+/// Waits until the API's /metrics counts `count` live worker pools.
+async fn wait_for_live_workers(server: &Server, count: usize, db: &str) {
+    let live = format!("flapsweep_live_workers {count}\n");
+    let started = Instant::now();
+    while !server.text("/metrics").await.contains(&live) {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "{db}: {live} never shown"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+/// The id of a point `victim` holds once it has stored a result of sweep `id`.
+async fn point_held_after_a_result(
+    server: &Server,
+    store: &sqlx::AnyPool,
+    id: i64,
+    victim: u32,
+    db: &str,
+) -> i64 {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        assert!(
+            Instant::now() < deadline,
+            "{db}: the victim never held a point"
+        );
+        let (_, by_pid) = shares(server, id).await;
+        let rows = sqlx::query(
+            "SELECT id FROM points WHERE sweep_id = $1 AND status = 'running' AND lease_owner LIKE $2",
+        )
+        .bind(id)
+        .bind(format!("%-{victim}-%"))
+        .fetch_all(store)
+        .await
+        .expect("query");
+        if by_pid.get(&victim).copied().unwrap_or(0) > 0 && !rows.is_empty() {
+            return rows[0].try_get::<i64, _>("id").expect("id");
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// Seconds from `since` until point `held` is done, after which it waits for the whole sweep.
+async fn seconds_until_done(
+    server: &Server,
+    store: &sqlx::AnyPool,
+    id: i64,
+    held: i64,
+    since: Instant,
+    db: &str,
+) -> f64 {
+    let mut rerun_s = None;
+    while rerun_s.is_none() || !completed(server, id).await {
+        assert!(
+            since.elapsed() < Duration::from_secs(120),
+            "{db}: the sweep stalled"
+        );
+        if rerun_s.is_none() {
+            let status: String = sqlx::query("SELECT status FROM points WHERE id = $1")
+                .bind(held)
+                .fetch_one(store)
+                .await
+                .expect("query")
+                .try_get("status")
+                .expect("status");
+            if status == "done" {
+                rerun_s = Some(since.elapsed().as_secs_f64());
+            }
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    rerun_s.unwrap_or(f64::INFINITY)
 }
 
 /// Points submitted under another solver version are left queued by a worker of this one, which
