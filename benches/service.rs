@@ -4,18 +4,23 @@
 //!   costs nothing (used only here), so only the queue, the store and the HTTP layer are timed;
 //! - the real solver: seed-vehicle design points per minute at full numerics;
 //! - browsing a 10 000-point sweep: a page of results and each plot, as the web page asks for
-//!   them (each must answer within 1 s).
+//!   them (each must answer within 1 s);
+//! - on PostgreSQL, the queue's capacity: zero-cost points per second through K worker pools
+//!   claiming at once, and lease renewals per second, from which the number of workers one
+//!   database serves is estimated.
 //!
 //! A whole sweep is the unit, seconds long, so this is a plain timing harness rather than
-//! criterion's many-sample loop. `cargo bench --bench service`.
+//! criterion's many-sample loop. `cargo bench --bench service [overhead|browse|solver|capacity]…`
+//! (every section when none is named).
 
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use flapsweep::service::worker::{Evaluator, FsiSolver};
+use flapsweep::service::metrics::Metrics;
+use flapsweep::service::worker::{Evaluator, FsiSolver, WorkerPool, WorkerSettings};
 use flapsweep::service::{self, ServerConfig};
-use flapsweep::store::ResultRecord;
+use flapsweep::store::{ResultRecord, Store};
 use flapsweep::sweep::solver_version;
 use flapsweep::vehicle::design::Design;
 use flapsweep::vehicle::VehicleError;
@@ -217,6 +222,16 @@ fn median(mut v: Vec<f64>) -> f64 {
 #[tokio::main(flavor = "multi_thread", worker_threads = 2)]
 async fn main() {
     // `cargo bench` passes --bench; `cargo test --benches` would pass nothing: run either way.
+    let named: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let run = |section: &str| named.is_empty() || named.iter().any(|n| n == section);
+    // RUST_LOG (e.g. sqlx=debug: every statement with its time) shows where a figure goes.
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .init();
     let dir = tempfile::tempdir().expect("tempdir");
     let mut databases = vec![("sqlite", None::<String>)];
     if let Ok(url) = std::env::var("FLAPSWEEP_TEST_POSTGRES_URL") {
@@ -228,7 +243,7 @@ async fn main() {
     let frequencies: Vec<f64> = (0..points)
         .map(|i| 9.0 + 5.0 * i as f64 / points as f64)
         .collect();
-    for (name, url) in &databases {
+    for (name, url) in databases.iter().filter(|_| run("overhead")) {
         let mut rates = Vec::new();
         for run in 0..3 {
             let database = match url {
@@ -254,9 +269,11 @@ async fn main() {
             rates.iter().map(|r| r.round()).collect::<Vec<_>>()
         );
     }
-    browse_big_sweep(&format!("sqlite://{}", dir.path().join("big.db").display())).await;
+    if run("browse") {
+        browse_big_sweep(&format!("sqlite://{}", dir.path().join("big.db").display())).await;
+    }
     // The real solver: four seed-vehicle points around hover, full numerics.
-    for workers in [1, 2] {
+    for workers in [1, 2].into_iter().filter(|_| run("solver")) {
         let database = format!(
             "sqlite://{}",
             dir.path().join(format!("solver-{workers}.db")).display()
@@ -278,6 +295,156 @@ async fn main() {
             4.0 * 60.0 / t.as_secs_f64()
         );
     }
+    if let Some(url) = databases
+        .iter()
+        .find_map(|(_, u)| u.as_ref())
+        .filter(|_| run("capacity"))
+    {
+        queue_capacity(url).await;
+    }
+}
+
+/// Zero-cost points per second through `pools` worker pools of one solver each, every pool with
+/// its own connections as a separate process has, all claiming from one sweep at once.
+async fn claim_rate(database: &str, base: &str, pools: usize, points: usize) -> f64 {
+    let body = json!({"name": format!("capacity {pools}"),
+                      "vary": {"frequency_hz": (0..points)
+                          .map(|i| 20.0 + pools as f64 + i as f64 * 1e-4).collect::<Vec<_>>()}});
+    let client = reqwest::Client::new();
+    let created: Value = client
+        .post(format!("{base}/api/sweeps"))
+        .json(&body)
+        .send()
+        .await
+        .expect("submit")
+        .json()
+        .await
+        .expect("json");
+    let id = created["id"].as_i64().expect("id");
+    let store = Store::open(database).await.expect("store");
+    let start = Instant::now();
+    let mut running = Vec::new();
+    for i in 0..pools {
+        let settings = WorkerSettings {
+            workers: 1,
+            lease_s: flapsweep::service::worker::DEFAULT_LEASE_S,
+            max_attempts: 3,
+            poll_s: 0.05,
+            owner: format!("capacity-{pools}-{i}"),
+        };
+        let pool_store = Store::open(database).await.expect("store");
+        let wake = Arc::new(tokio::sync::Notify::new());
+        let metrics = Arc::new(Metrics::default());
+        running.push(
+            WorkerPool::start(pool_store, Arc::new(ZeroCost), settings, wake, metrics)
+                .expect("pool"),
+        );
+    }
+    loop {
+        let sweep = store.sweep(id).await.expect("sweep").expect("exists");
+        if sweep.counts.done == points as i64 {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let rate = points as f64 / start.elapsed().as_secs_f64();
+    for pool in running {
+        pool.shutdown(Duration::from_secs(5)).await;
+    }
+    rate
+}
+
+/// Lease renewals per second with `clients` renewing at once, each over its own connection.
+async fn heartbeat_rate(database: &str, clients: usize, seconds: f64) -> f64 {
+    let store = Store::open(database).await.expect("store");
+    let claimed = store
+        .claim("heartbeat-bench", &solver_version(), clients, 600.0)
+        .await
+        .expect("claim");
+    assert_eq!(claimed.len(), clients, "queued points to renew");
+    let deadline = Instant::now() + Duration::from_secs_f64(seconds);
+    let mut tasks = Vec::new();
+    for claim in claimed {
+        let store = Store::open(database).await.expect("store");
+        tasks.push(tokio::spawn(async move {
+            let mut n = 0u64;
+            while Instant::now() < deadline {
+                assert!(store
+                    .heartbeat(&claim, "heartbeat-bench", 600.0)
+                    .await
+                    .expect("beat"));
+                n += 1;
+            }
+            n
+        }));
+    }
+    let mut total = 0;
+    for t in tasks {
+        total += t.await.expect("task");
+    }
+    total as f64 / seconds
+}
+
+/// The queue's capacity on PostgreSQL and the cluster it would serve. The database shares this
+/// machine's two cores with the pools that load it, so the capacities are lower bounds for a
+/// database on its own machine.
+async fn queue_capacity(url: &str) {
+    // Solved as a worker solves it: on a one-thread rayon pool, off the async threads.
+    let seed_point_s = tokio::task::spawn_blocking(|| {
+        let design =
+            Design::from_toml(include_str!("../configs/vehicles/seed.toml")).expect("seed");
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("pool");
+        let start = Instant::now();
+        pool.install(|| {
+            FsiSolver {
+                store_histories: true,
+            }
+            .evaluate(&design, &AtomicBool::new(false))
+            .expect("seed point")
+        });
+        start.elapsed().as_secs_f64()
+    })
+    .await
+    .expect("solve");
+    println!("queue capacity: one seed point solved in {seed_point_s:.2} s");
+    create_schema(url, "flapsweep_bench_capacity").await;
+    let database = format!("{url}?options=-c%20search_path%3Dflapsweep_bench_capacity");
+    let api = serve(&database, Arc::new(ZeroCost), 0).await;
+    let points = 3000;
+    let mut best = 0.0_f64;
+    for pools in [1, 2, 4, 8, 16] {
+        let rate = claim_rate(&database, &api.base, pools, points).await;
+        best = best.max(rate);
+        println!(
+            "queue capacity, postgres: {pools} pools claiming at once: {rate:.0} points/s \
+             ({points} zero-cost points)"
+        );
+    }
+    // Points to hold while renewing: a small sweep left queued (no pool runs it).
+    let body = json!({"name": "heartbeats",
+                      "vary": {"frequency_hz": (0..16).map(|i| 40.0 + i as f64).collect::<Vec<_>>()}});
+    reqwest::Client::new()
+        .post(format!("{}/api/sweeps", api.base))
+        .json(&body)
+        .send()
+        .await
+        .expect("submit");
+    let beats = heartbeat_rate(&database, 16, 3.0).await;
+    println!("queue capacity, postgres: 16 leases renewed at once: {beats:.0} renewals/s");
+    // A solver busy on a point of t seconds asks the database for 1/t point cycles (claim, cache
+    // check, result, status) and one lease renewal a second; the database is saturated when the
+    // cluster's demand reaches the capacities above.
+    let renewal_period_s = 1.0;
+    let solvers = 1.0 / (1.0 / (seed_point_s * best) + 1.0 / (renewal_period_s * beats));
+    println!(
+        "queue capacity, postgres: one database serves about {solvers:.0} solvers busy on seed \
+         points of {seed_point_s:.2} s ({best:.0} point cycles/s, {beats:.0} renewals/s)"
+    );
+    let _ = api.stop.send(());
+    api.task.await.expect("task").expect("server");
 }
 
 async fn create_schema(url: &str, schema: &str) {

@@ -24,6 +24,13 @@ case $kind in
 esac
 "$bin" serve --bind 127.0.0.1:$port --database "$db" --workers 0 >/dev/null 2>"$dir/api.log" &
 for _ in $(seq 1 100); do curl -sf http://127.0.0.1:$port/healthz >/dev/null && break; sleep 0.1; done
+if [[ $kind == seed ]]; then
+  # The machine's own ceiling: two bare solves at once against one alone, no store at all.
+  t() { local s; s=$(date +%s.%N); "$@"; echo "$(date +%s.%N) - $s" | bc -l; }
+  alone=$(t "$bin" simulate configs/vehicles/seed.toml 2>/dev/null | tail -1)
+  pair=$(t bash -c "'$bin' simulate configs/vehicles/seed.toml >/dev/null 2>&1 & '$bin' simulate configs/vehicles/seed.toml >/dev/null 2>&1; wait" | tail -1)
+  python3 -c "import sys; a,p=float(sys.argv[1]),float(sys.argv[2]); print(f'ceiling: one bare seed solve {a:.2f} s, two at once {p:.2f} s: {2*a/p:.2f} times the rate')" "$alone" "$pair"
+fi
 run=0
 for w in ${counts[*]}; do
   run=$((run + 1))
@@ -36,9 +43,24 @@ for w in ${counts[*]}; do
     "$bin" worker --database "$db" --concurrency 1 --poll-s 0.1 2>>"$dir/workers.log" &
     pids+=($!)
   done
-  until curl -sf http://127.0.0.1:$port/api/sweeps/$id | grep -q '"status":"completed"'; do sleep 0.05; done
+  # Polled slowly so that the polling takes no share of the cores; on SQLite the end is read
+  # from the store (the last point's finish), on PostgreSQL it is the poll that saw it.
+  until curl -sf http://127.0.0.1:$port/api/sweeps/$id | grep -q '"status":"completed"'; do sleep 0.5; done
   end=$(date +%s.%N)
+  if [[ $db == sqlite://* ]]; then
+    end=$(python3 -c "import sqlite3,sys; print(sqlite3.connect(sys.argv[1]).execute('SELECT MAX(finished_at) FROM points WHERE sweep_id = ?', (int(sys.argv[2]),)).fetchone()[0])" "${db#sqlite://}" "$id")
+  fi
   kill -TERM "${pids[@]}"
   wait "${pids[@]}" 2>/dev/null || true
-  python3 -c "import sys; n,w,t=int(sys.argv[1]),int(sys.argv[2]),float(sys.argv[3]); print(f'{sys.argv[4]}: {w} worker(s), {n} points in {t:.2f} s: {n/t:.2f} points/s')" "$points" "$w" "$(echo "$end - $start" | bc -l)" "$kind"
+  # The mean solve time shows whether the processes slowed each other (shared caches and memory)
+  # or waited on the store: busy is the share of the workers' time spent solving.
+  curl -sf "http://127.0.0.1:$port/api/sweeps/$id/results?limit=100000" > "$dir/results.json"
+  python3 -c "
+import json, sys
+n, w, t, kind = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), sys.argv[4]
+solve = [r['outputs']['solve_s'] for r in json.load(open(sys.argv[5]))['rows']]
+mean = sum(solve) / len(solve)
+print(f'{kind}: {w} worker(s), {n} points in {t:.2f} s: {n/t:.2f} points/s; '
+      f'mean solve {mean:.3f} s, busy {sum(solve) / (w * t):.0%}')
+" "$points" "$w" "$(echo "$end - $start" | bc -l)" "$kind" "$dir/results.json"
 done

@@ -18,7 +18,7 @@ use axum::{middleware, Extension, Json, Router};
 use serde_json::{json, Value};
 use tokio::sync::Notify;
 use tower_http::trace::TraceLayer;
-use tracing::{error, info, info_span};
+use tracing::{error, info, info_span, warn};
 use utoipa::OpenApi;
 use utoipa_axum::router::{OpenApiRouter, UtoipaMethodRouter};
 use utoipa_axum::routes;
@@ -36,7 +36,8 @@ use crate::service::results::{self, Filter};
 use crate::service::submit;
 use crate::service::vehicles::{Catalogue, Vehicle};
 use crate::service::views::{
-    FeasibilityReport, Health, PointView, ResultRow, ResultsPage, SweepList, SweepStatus, SweepView,
+    FeasibilityReport, Health, PointView, ResultRow, ResultsPage, Solvers, SweepList, SweepStatus,
+    SweepView,
 };
 use crate::service::{guard, web};
 use crate::service::{openapi, ServerConfig};
@@ -239,7 +240,7 @@ pub(crate) async fn create_sweep(
     info_span!("sweep", sweep_id = id).in_scope(|| {
         info!(name = %sweep.name, points = sweep.point_count, cached = sweep.counts.done, "sweep submitted")
     });
-    let mut view = SweepView::of(&sweep, state.workers);
+    let mut view = sweep_view(&state, &sweep).await;
     view.cached = Some(sweep.counts.done);
     Ok((
         StatusCode::CREATED,
@@ -260,10 +261,11 @@ pub(crate) async fn list_sweeps(
     Query(query): Query<SweepsQuery>,
 ) -> ApiResult<Json<SweepList>> {
     let sweeps = state.store.sweeps(query.tag.as_deref()).await?;
+    let solvers = solvers(&state).await;
     let sweeps = sweeps
         .iter()
         .filter(|s| query.status.is_none_or(|st| SweepStatus::of(s) == st))
-        .map(|s| SweepView::of(s, state.workers))
+        .map(|s| SweepView::of(s, solvers.of(&s.solver_version)))
         .collect();
     Ok(Json(SweepList { sweeps }))
 }
@@ -277,7 +279,25 @@ pub(crate) async fn get_sweep(
     Path(id): Path<String>,
 ) -> ApiResult<Json<SweepView>> {
     let sweep = load_sweep(&state, &id).await?;
-    Ok(Json(SweepView::of(&sweep, state.workers)))
+    Ok(Json(sweep_view(&state, &sweep).await))
+}
+
+/// The solvers at work on each version, across every live pool. An unreadable registry counts
+/// only this server's own pool: the ETA is a hint, not worth failing a request for.
+async fn solvers(state: &AppState) -> Solvers {
+    let live = match state.store.live_workers().await {
+        Ok(live) => live,
+        Err(e) => {
+            warn!(error = %e, "reading the worker registry");
+            Vec::new()
+        }
+    };
+    Solvers::new(&live, &solver_version(), state.workers)
+}
+
+/// A sweep's view with its ETA for the solvers now at work on its version.
+async fn sweep_view(state: &AppState, sweep: &SweepRecord) -> SweepView {
+    SweepView::of(sweep, solvers(state).await.of(&sweep.solver_version))
 }
 
 /// Cancels a sweep: queued points are cancelled, running ones stop at their next time step.
@@ -303,7 +323,7 @@ pub(crate) async fn cancel_sweep(
     }
     info_span!("sweep", sweep_id = id).in_scope(|| info!("sweep cancelled"));
     let sweep = load_sweep(&state, &id.to_string()).await?;
-    Ok(Json(SweepView::of(&sweep, state.workers)))
+    Ok(Json(sweep_view(&state, &sweep).await))
 }
 
 /// The 409 for cancelling a sweep that has nothing left to run.
@@ -347,16 +367,14 @@ pub(crate) async fn events(
     let id = load_sweep(&state, &id).await?.id;
     let progress = Progress {
         id,
-        workers: state.workers,
-        store: state.store.clone(),
-        stopping: state.stopping.clone(),
+        state: state.clone(),
     };
     let stream = futures_util::stream::unfold(
         (None::<Counts>, false, true),
         move |(last, finished, first)| {
             let progress = progress.clone();
             async move {
-                if finished || *progress.stopping.borrow() {
+                if finished || *progress.state.stopping.borrow() {
                     return None;
                 }
                 progress.next(last, first).await
@@ -372,9 +390,7 @@ pub(crate) async fn events(
 #[derive(Clone)]
 struct Progress {
     id: i64,
-    workers: usize,
-    store: Store,
-    stopping: tokio::sync::watch::Receiver<bool>,
+    state: AppState,
 }
 
 /// An event and the stream's next state: the counts last sent, whether it has ended, whether
@@ -391,11 +407,11 @@ impl Progress {
                 tokio::select! {
                     _ = tokio::time::sleep(Duration::from_millis(500)) => {}
                     // The server is stopping: end the stream so it can.
-                    _ = self.stopping.wait_for(|s| *s) => return None,
+                    _ = self.state.stopping.wait_for(|s| *s) => return None,
                 }
             }
             first = false;
-            let sweep = match self.store.sweep(self.id).await {
+            let sweep = match self.state.store.sweep(self.id).await {
                 Ok(Some(s)) => s,
                 Ok(None) => {
                     let event = Event::default()
@@ -411,8 +427,8 @@ impl Progress {
             let terminal = SweepStatus::of(&sweep).is_final();
             if last != Some(sweep.counts) || terminal {
                 let name = if terminal { "end" } else { "progress" };
-                let view =
-                    serde_json::to_string(&SweepView::of(&sweep, self.workers)).unwrap_or_default();
+                let view = serde_json::to_string(&sweep_view(&self.state, &sweep).await)
+                    .unwrap_or_default();
                 let event = Event::default().event(name).data(view);
                 return Some((Ok(event), (Some(sweep.counts), terminal, false)));
             }

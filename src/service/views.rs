@@ -8,7 +8,9 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use utoipa::ToSchema;
 
-use crate::store::{Counts, PointRecord, PointStatus, ResultRecord, SweepRecord, SweepState};
+use crate::store::{
+    Counts, PointRecord, PointStatus, ResultRecord, SweepRecord, SweepState, WorkerRecord,
+};
 use crate::sweep::feasibility::{self, PointFeasibility, PointThrust, Threshold, Verdict};
 
 /// A sweep's state as users see it.
@@ -99,8 +101,9 @@ pub struct SweepView {
     pub counts: Counts,
     /// Finished (done, failed or cancelled) points over all points.
     pub progress: f64,
-    /// Seconds to completion: mean solve time × remaining points / workers; null before the
-    /// first solve of the sweep.
+    /// Seconds to completion: mean solve time × remaining points / the solvers of the sweep's
+    /// version at work in every live worker pool; null before the first solve of the sweep, and
+    /// while no live pool computes its version.
     pub eta_s: Option<f64>,
     /// The varied parameters as submitted.
     #[schema(value_type = Object)]
@@ -115,9 +118,34 @@ pub struct SweepView {
     pub cached: Option<i64>,
 }
 
+/// The solvers at work for each solver version: the concurrency of every live worker pool,
+/// across machines, from the worker registry.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Solvers(BTreeMap<String, usize>);
+
+impl Solvers {
+    /// Sums the live pools' concurrency by version, counting at least `own` solvers of
+    /// `own_version` (this server's pool, before its first registration lands).
+    pub fn new(live: &[WorkerRecord], own_version: &str, own: usize) -> Self {
+        let mut by_version = BTreeMap::<String, usize>::new();
+        for w in live {
+            *by_version.entry(w.solver_version.clone()).or_default() +=
+                usize::try_from(w.concurrency).unwrap_or(0);
+        }
+        let mine = by_version.entry(own_version.to_string()).or_default();
+        *mine = (*mine).max(own);
+        Self(by_version)
+    }
+
+    /// How many points of `solver_version` are solved at once.
+    pub fn of(&self, solver_version: &str) -> usize {
+        self.0.get(solver_version).copied().unwrap_or(0)
+    }
+}
+
 impl SweepView {
-    /// The view of a stored sweep, its ETA for `workers` solving at once.
-    pub fn of(s: &SweepRecord, workers: usize) -> Self {
+    /// The view of a stored sweep, its ETA for `solvers` solving its points at once.
+    pub fn of(s: &SweepRecord, solvers: usize) -> Self {
         let c: &Counts = &s.counts;
         let total = c.total().max(1) as f64;
         let finished = (c.done + c.failed + c.cancelled) as f64;
@@ -125,7 +153,8 @@ impl SweepView {
         let status = SweepStatus::of(s);
         let eta_s = match s.mean_solve_s {
             _ if status.is_final() => Some(0.0),
-            Some(mean) => Some(mean * remaining / workers.max(1) as f64),
+            Some(_) if solvers == 0 => None,
+            Some(mean) => Some(mean * remaining / solvers as f64),
             None => None,
         };
         let request: Value = serde_json::from_str(&s.request_json).unwrap_or(Value::Null);
@@ -309,4 +338,65 @@ pub struct Health {
     pub database: String,
     /// The solver version this server computes results with.
     pub solver_version: String,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pool(owner: &str, version: &str, concurrency: i64) -> WorkerRecord {
+        WorkerRecord {
+            owner: owner.into(),
+            solver_version: version.into(),
+            concurrency,
+            heartbeat_age_s: 0.5,
+        }
+    }
+
+    fn running_sweep(mean_solve_s: Option<f64>) -> SweepRecord {
+        SweepRecord {
+            id: 1,
+            name: "eta".into(),
+            request_json: "{}".into(),
+            doe: "full_factorial".into(),
+            seed: 0,
+            solver_version: "v1".into(),
+            priority: 0,
+            state: SweepState::Active,
+            point_count: 10,
+            created_at: 0.0,
+            tags: Vec::new(),
+            counts: Counts {
+                queued: 4,
+                running: 2,
+                done: 4,
+                failed: 0,
+                cancelled: 0,
+            },
+            mean_solve_s,
+        }
+    }
+
+    #[test]
+    fn solvers_add_up_the_live_pools_of_each_version() {
+        let live = [pool("a", "v1", 2), pool("b", "v1", 1), pool("c", "v2", 8)];
+        // This server solves nothing itself (`serve --workers 0`).
+        let solvers = Solvers::new(&live, "v1", 0);
+        assert_eq!(
+            (solvers.of("v1"), solvers.of("v2"), solvers.of("v3")),
+            (3, 8, 0)
+        );
+        // Its own pool of 4 counts before its registration is visible.
+        assert_eq!(Solvers::new(&[], "v1", 4).of("v1"), 4);
+        assert_eq!(Solvers::new(&live, "v1", 2).of("v1"), 3);
+    }
+
+    #[test]
+    fn the_eta_divides_the_remaining_work_among_the_live_solvers() {
+        // 6 points left at 2 s each on 3 solvers: 4 s.
+        assert_eq!(SweepView::of(&running_sweep(Some(2.0)), 3).eta_s, Some(4.0));
+        // Nobody computes this version: no estimate rather than a made-up one.
+        assert_eq!(SweepView::of(&running_sweep(Some(2.0)), 0).eta_s, None);
+        assert_eq!(SweepView::of(&running_sweep(None), 3).eta_s, None);
+    }
 }
