@@ -608,6 +608,7 @@ mod tests {
                 status: PointStatus::Done,
                 attempts: 1,
                 error: None,
+                refined: false,
                 result: Some(ResultRecord {
                     mean_thrust_gf: f + 10.0 * (a - 4.0),
                     ..ResultRecord::default()

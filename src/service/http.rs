@@ -227,10 +227,15 @@ pub(crate) async fn create_sweep(
     let max = state.config.max_points_per_sweep;
     let points = submit::expand_points(&request, &base, seed, max).await?;
     submit::check_work(&request, &points, state.config.max_work_per_point)?;
+    submit::check_refine(&request, &base, &points, max)?;
     let id = state
         .store
         .create_sweep(&submit::new_sweep(&request, &base, seed, &points))
         .await?;
+    if request.refine.is_some() {
+        // A grid answered from the cache is refined at once.
+        crate::service::refine::advance(&state.store, id).await?;
+    }
     state.wake.notify_one();
     let sweep = state
         .store

@@ -14,6 +14,7 @@ pub mod http;
 pub mod metrics;
 pub mod openapi;
 pub mod query;
+pub mod refine;
 pub mod results;
 pub mod submit;
 pub mod vehicles;

@@ -435,6 +435,7 @@ pub(crate) mod tests {
             status,
             attempts: 1,
             error: (status == PointStatus::Failed).then(|| "diverged, \"badly\"".to_string()),
+            refined: false,
             result: (status == PointStatus::Done).then(|| ResultRecord {
                 mean_thrust_gf: f * f / 10.0,
                 cycles: 3,

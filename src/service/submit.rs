@@ -11,7 +11,7 @@ use serde::de::DeserializeOwned;
 use crate::service::error::{ApiError, ApiResult};
 use crate::service::query::plain_text;
 use crate::service::vehicles::{self, Catalogue};
-use crate::store::{NewPoint, NewSweep};
+use crate::store::{NewPoint, NewSweep, OUTPUT_FIELDS};
 use crate::sweep::{
     expand, solver_version, BaseDesign, Doe, Point, SweepRequest, MAX_SEED, MAX_TAGS,
 };
@@ -212,5 +212,17 @@ pub fn new_sweep(request: &SweepRequest, base: &Design, seed: u64, points: &[Poi
                 design_json: serde_json::to_string(&p.design).unwrap_or_default(),
             })
             .collect(),
+        refining: request.refine.is_some(),
     }
+}
+
+/// Checks the request's refinement against its grid: a 422 naming the `refine` field at fault.
+pub fn check_refine(
+    request: &SweepRequest,
+    base: &Design,
+    points: &[Point],
+    max_points: usize,
+) -> ApiResult<()> {
+    crate::sweep::check_refine(request, base, points, max_points, &OUTPUT_FIELDS)
+        .map_err(|e| ApiError::unprocessable(&e.field, e.message))
 }

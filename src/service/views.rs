@@ -12,6 +12,7 @@ use crate::store::{
     Counts, PointRecord, PointStatus, ResultRecord, SweepRecord, SweepState, WorkerRecord,
 };
 use crate::sweep::feasibility::{self, PointFeasibility, PointThrust, Threshold, Verdict};
+use crate::sweep::refine::RefinedThreshold;
 
 /// A sweep's state as users see it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
@@ -28,12 +29,13 @@ pub enum SweepStatus {
 }
 
 impl SweepStatus {
-    /// The status of a stored sweep: cancelled if a user cancelled it, else from its counts.
+    /// The status of a stored sweep: cancelled if a user cancelled it, else from its counts; a
+    /// sweep whose refinement may still add points is not completed yet.
     pub fn of(s: &SweepRecord) -> Self {
         let c = &s.counts;
         if s.state == SweepState::Cancelled {
             Self::Cancelled
-        } else if c.queued + c.running == 0 {
+        } else if c.queued + c.running == 0 && !s.refining {
             Self::Completed
         } else if c.running > 0 || c.done + c.failed > 0 {
             Self::Running
@@ -265,6 +267,9 @@ pub struct FeasibilityReport {
     pub points: Vec<PointFeasibility>,
     /// Where thrust crosses the weight plus margin along each varied parameter.
     pub thresholds: Vec<Threshold>,
+    /// The sweep's refinement (`refine` of its request): each threshold it closed in on, with
+    /// its bracket. Empty for a sweep without refinement; independent of `weight_g`.
+    pub refined: Vec<RefinedThreshold>,
 }
 
 impl FeasibilityReport {
@@ -308,6 +313,9 @@ impl FeasibilityReport {
             climbing_points: climbing,
             thresholds: feasibility::thresholds(&thrusts, margin_pct),
             points: per_point,
+            refined: serde_json::from_str::<crate::sweep::SweepRequest>(&sweep.request_json)
+                .map(|request| crate::service::refine::thresholds(&request, points))
+                .unwrap_or_default(),
         }
     }
 }
@@ -373,6 +381,7 @@ mod tests {
                 failed: 0,
                 cancelled: 0,
             },
+            refining: false,
             mean_solve_s,
         }
     }

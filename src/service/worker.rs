@@ -22,6 +22,7 @@ use tokio::task::JoinSet;
 use tracing::{info, info_span, warn, Instrument};
 
 use crate::service::metrics::Metrics;
+use crate::service::refine;
 use crate::store::{Claimed, ResultRecord, Store};
 use crate::sweep::solver_version;
 use crate::vehicle::design::Design;
@@ -316,6 +317,9 @@ async fn claim_loop(ctx: Arc<Context>, wake: Arc<Notify>, mut stop: watch::Recei
                 Ok(n) => info!(points = n, "reaped expired leases"),
                 Err(e) => warn!(error = %e, "reaping leases"),
             }
+            if let Err(e) = refine::advance_idle(&ctx.store).await {
+                warn!(error = %e, "refining sweeps");
+            }
             last_reap = Some(Instant::now());
         }
         let free = permits.available_permits();
@@ -369,16 +373,25 @@ async fn claim_loop(ctx: Arc<Context>, wake: Arc<Notify>, mut stop: watch::Recei
 /// Outcome of one solve on the rayon pool.
 type Solved = (std::thread::Result<Result<ResultRecord, VehicleError>>, f64);
 
-/// One claimed point: from the cache if its result is stored, else solved, then recorded.
+/// One claimed point: from the cache if its result is stored, else solved, then recorded; then
+/// its sweep's refinement, which may add points now that this one is finished.
 async fn run_point(ctx: &Context, point: Claimed) {
-    if completed_from_cache(ctx, &point).await {
+    finish_point(ctx, &point).await;
+    if let Err(e) = refine::advance(&ctx.store, point.sweep_id).await {
+        // The pool's maintenance tick plans again for a sweep left with nothing to run.
+        warn!(error = %e, "refining the sweep");
+    }
+}
+
+async fn finish_point(ctx: &Context, point: &Claimed) {
+    if completed_from_cache(ctx, point).await {
         return;
     }
-    let Some(design) = read_design(ctx, &point).await else {
+    let Some(design) = read_design(ctx, point).await else {
         return;
     };
-    let outcome = solve(ctx, &point, design).await;
-    if let Err(e) = record(ctx, &point, outcome).await {
+    let outcome = solve(ctx, point, design).await;
+    if let Err(e) = record(ctx, point, outcome).await {
         // The lease runs out and the reaper requeues the point; a result already stored stays.
         warn!(error = %e, "recording the outcome");
     }

@@ -14,12 +14,13 @@
 //!
 //! `records` holds the types that go in and come out, `result` the one definition of the result
 //! columns, `sweeps` the sweeps and their points, `queue` the claim, lease and completion
-//! statements, `baselines` the named copies of finished sweeps that later sweeps are compared
+//! statements, `refine` the transaction in which threshold refinement adds points, `baselines` the named copies of finished sweeps that later sweeps are compared
 //! with, `workers` the registry of live worker pools.
 
 mod baselines;
 mod queue;
 mod records;
+mod refine;
 mod result;
 mod sweeps;
 mod workers;
@@ -36,6 +37,7 @@ pub use baselines::{BaselinePoint, BaselineRecord, NewBaseline, Pinned, PinnedPo
 pub use records::{
     Claimed, Counts, NewPoint, NewSweep, PointRecord, PointStatus, SweepRecord, SweepState, Totals,
 };
+pub use refine::{RefineInput, Refinement};
 pub use result::{compared_output_names, Output, ResultRecord, OUTPUTS, OUTPUT_FIELDS};
 pub use workers::{WorkerRecord, LIVE_WITHIN_S};
 

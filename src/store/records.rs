@@ -107,6 +107,8 @@ pub struct NewSweep {
     pub tags: Vec<String>,
     /// Rows of `points`, in expansion order (their `idx`).
     pub points: Vec<NewPoint>,
+    /// `sweeps.refining`: refinement may add points once the grid is done.
+    pub refining: bool,
 }
 
 /// A point to insert with its sweep.
@@ -180,6 +182,8 @@ pub struct SweepRecord {
     pub tags: Vec<String>,
     /// Its points by status.
     pub counts: Counts,
+    /// `sweeps.refining`: refinement may still add points.
+    pub refining: bool,
     /// Mean solve time of the points this sweep computed itself (cache hits excluded).
     pub mean_solve_s: Option<f64>,
 }
@@ -216,6 +220,8 @@ pub struct PointRecord {
     pub attempts: i64,
     /// `points.error`: why the point failed (a requeued point keeps its last error).
     pub error: Option<String>,
+    /// `points.refined`: added by threshold refinement rather than submitted with the grid.
+    pub refined: bool,
     /// The result of the point's hash and solver version, when the point is done (without its
     /// history).
     pub result: Option<super::ResultRecord>,

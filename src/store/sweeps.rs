@@ -15,9 +15,10 @@ use super::{
 
 /// A sweep's points in order, each with its result when done. Built once from constant text and
 /// the result columns; nothing a request sends reaches it.
-static POINTS: LazyLock<String> = LazyLock::new(|| {
+pub(super) static POINTS: LazyLock<String> = LazyLock::new(|| {
     format!(
-        "SELECT p.id, p.idx, p.point_hash, p.params_json, p.status, p.attempts, p.error, {} \
+        "SELECT p.id, p.idx, p.point_hash, p.params_json, p.status, p.attempts, p.error, \
+         p.refined, {} \
          FROM points p LEFT JOIN results r \
          ON r.point_hash = p.point_hash AND r.solver_version = p.solver_version \
          AND p.status = 'done' WHERE p.sweep_id = $1 ORDER BY p.idx",
@@ -42,8 +43,8 @@ impl Store {
         let mut tx = self.pool.begin().await?;
         let id: i64 = sqlx::query(
             "INSERT INTO sweeps (name, request_json, base_json, doe, seed, solver_version, \
-             priority, status, point_count, created_at) \
-             VALUES ($1, $2, $3, $4, $5, $6, $7, 'active', $8, $9) RETURNING id",
+             priority, status, point_count, created_at, refining) \
+             VALUES ($1, $2, $3, $4, $5, $6, $7, 'active', $8, $9, $10) RETURNING id",
         )
         .bind(&sweep.name)
         .bind(&sweep.request_json)
@@ -55,6 +56,7 @@ impl Store {
         .bind(sweep.priority)
         .bind(sweep.points.len() as i64)
         .bind(now)
+        .bind(i64::from(sweep.refining))
         .fetch_one(&mut *tx)
         .await?
         .try_get("id")?;
@@ -68,64 +70,14 @@ impl Store {
             .await?;
         }
         for (idx, p) in sweep.points.iter().enumerate() {
-            let cached = sqlx::query(
-                "SELECT 1 AS hit FROM results WHERE point_hash = $1 AND solver_version = $2",
-            )
-            .bind(&p.hash)
-            .bind(&sweep.solver_version)
-            .fetch_optional(&mut *tx)
-            .await?
-            .is_some();
-            let params_json =
-                serde_json::to_string(&p.params).map_err(|e| StoreError::Corrupt {
-                    what: "point parameters",
-                    message: e.to_string(),
-                })?;
-            let point_id: i64 = sqlx::query(
-                "INSERT INTO points (sweep_id, idx, point_hash, params_json, design_json, status, \
-                 priority, solver_version, finished_at) \
-                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, CASE WHEN $6 = 'done' THEN $9 END) \
-                 RETURNING id",
-            )
-            .bind(id)
-            .bind(idx as i64)
-            .bind(&p.hash)
-            .bind(params_json)
-            .bind(&p.design_json)
-            .bind(
-                if cached {
-                    PointStatus::Done
-                } else {
-                    PointStatus::Queued
-                }
-                .as_str(),
-            )
-            .bind(sweep.priority)
-            .bind(&sweep.solver_version)
-            .bind(now)
-            .fetch_one(&mut *tx)
-            .await?
-            .try_get("id")?;
-            for (name, value) in &p.params {
-                let (number, text) = match value {
-                    Value::Number(n) => (n.as_f64(), None),
-                    Value::Bool(b) => (Some(if *b { 1.0 } else { 0.0 }), None),
-                    Value::String(s) => (None, Some(s.clone())),
-                    other => (None, Some(other.to_string())),
-                };
-                sqlx::query(
-                    "INSERT INTO point_params (point_id, name, value, text_value) \
-                     VALUES ($1, $2, CASE WHEN $5 = 1 THEN $3 END, CASE WHEN $6 = 1 THEN $4 END)",
-                )
-                .bind(point_id)
-                .bind(name)
-                .bind(number.unwrap_or(0.0))
-                .bind(text.clone().unwrap_or_default())
-                .bind(i64::from(number.is_some()))
-                .bind(i64::from(text.is_some()))
-                .execute(&mut *tx)
-                .await?;
-            }
+            let at = PointAt {
+                sweep_id: id,
+                idx: idx as i64,
+                priority: sweep.priority,
+                solver_version: &sweep.solver_version,
+                refined: false,
+            };
+            insert_point(&mut tx, &at, p, now).await?;
         }
         tx.commit().await?;
         Ok(id)
@@ -145,6 +97,7 @@ impl Store {
             created_at: row.try_get("created_at")?,
             tags: Vec::new(),
             counts: Counts::default(),
+            refining: row.try_get::<i64, _>("refining")? != 0,
             mean_solve_s: None,
         })
     }
@@ -183,7 +136,7 @@ impl Store {
     pub async fn sweep(&self, id: i64) -> Result<Option<SweepRecord>> {
         let row = sqlx::query(
             "SELECT id, name, request_json, doe, seed, solver_version, priority, status, \
-             point_count, created_at FROM sweeps WHERE id = $1",
+             point_count, created_at, refining FROM sweeps WHERE id = $1",
         )
         .bind(id)
         .fetch_optional(&self.pool)
@@ -200,7 +153,7 @@ impl Store {
             match tag {
                 Some(tag) => sqlx::query(
                     "SELECT id, name, request_json, doe, seed, solver_version, priority, status, \
-                     point_count, created_at FROM sweeps \
+                     point_count, created_at, refining FROM sweeps \
                      WHERE id IN (SELECT sweep_id FROM sweep_tags WHERE tag = $1) ORDER BY id DESC",
                 )
                 .bind(tag.to_string())
@@ -208,7 +161,7 @@ impl Store {
                 .await?,
                 None => sqlx::query(
                     "SELECT id, name, request_json, doe, seed, solver_version, priority, status, \
-                     point_count, created_at FROM sweeps ORDER BY id DESC",
+                     point_count, created_at, refining FROM sweeps ORDER BY id DESC",
                 )
                 .fetch_all(&self.pool)
                 .await?,
@@ -285,20 +238,7 @@ impl Store {
             .bind(sweep_id)
             .fetch_all(&self.pool)
             .await?;
-        rows.iter()
-            .map(|row| {
-                Ok(PointRecord {
-                    point_id: row.try_get("id")?,
-                    idx: row.try_get("idx")?,
-                    hash: row.try_get("point_hash")?,
-                    params: params_of(&row.try_get::<String, _>("params_json")?)?,
-                    status: PointStatus::from_column(&row.try_get::<String, _>("status")?)?,
-                    attempts: row.try_get("attempts")?,
-                    error: row.try_get("error")?,
-                    result: result::read(row, false)?,
-                })
-            })
-            .collect()
+        rows.iter().map(point_of).collect()
     }
 
     /// A design by hash with its newest result (history included), if any point has it.
@@ -353,4 +293,96 @@ impl Store {
                 .try_get("n")?,
         )
     }
+}
+
+/// A point in a row selected with [`POINTS`].
+pub(super) fn point_of(row: &AnyRow) -> Result<PointRecord> {
+    Ok(PointRecord {
+        point_id: row.try_get("id")?,
+        idx: row.try_get("idx")?,
+        hash: row.try_get("point_hash")?,
+        params: params_of(&row.try_get::<String, _>("params_json")?)?,
+        status: PointStatus::from_column(&row.try_get::<String, _>("status")?)?,
+        attempts: row.try_get("attempts")?,
+        error: row.try_get("error")?,
+        refined: row.try_get::<i64, _>("refined")? != 0,
+        result: result::read(row, false)?,
+    })
+}
+
+/// Where a point goes: its sweep, its place in the sweep and what it inherits from it.
+pub(super) struct PointAt<'a> {
+    pub sweep_id: i64,
+    pub idx: i64,
+    pub priority: i64,
+    pub solver_version: &'a str,
+    pub refined: bool,
+}
+
+/// Inserts a point of a sweep with its typed parameters, done at once when its result is stored.
+/// A design the sweep already has is left as it is; returns the inserted point's status, None
+/// when it was not inserted.
+pub(super) async fn insert_point(
+    tx: &mut sqlx::Transaction<'_, sqlx::Any>,
+    at: &PointAt<'_>,
+    p: &super::NewPoint,
+    now: f64,
+) -> Result<Option<PointStatus>> {
+    let cached =
+        sqlx::query("SELECT 1 AS hit FROM results WHERE point_hash = $1 AND solver_version = $2")
+            .bind(&p.hash)
+            .bind(at.solver_version)
+            .fetch_optional(&mut **tx)
+            .await?
+            .is_some();
+    let params_json = serde_json::to_string(&p.params).map_err(|e| StoreError::Corrupt {
+        what: "point parameters",
+        message: e.to_string(),
+    })?;
+    let status = if cached {
+        PointStatus::Done
+    } else {
+        PointStatus::Queued
+    };
+    let row = sqlx::query(
+        "INSERT INTO points (sweep_id, idx, point_hash, params_json, design_json, status, \
+         priority, solver_version, finished_at, refined) \
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, CASE WHEN $6 = 'done' THEN $9 END, $10) \
+         ON CONFLICT (sweep_id, point_hash) DO NOTHING RETURNING id",
+    )
+    .bind(at.sweep_id)
+    .bind(at.idx)
+    .bind(&p.hash)
+    .bind(params_json)
+    .bind(&p.design_json)
+    .bind(status.as_str())
+    .bind(at.priority)
+    .bind(at.solver_version)
+    .bind(now)
+    .bind(i64::from(at.refined))
+    .fetch_optional(&mut **tx)
+    .await?;
+    let Some(row) = row else { return Ok(None) };
+    let point_id: i64 = row.try_get("id")?;
+    for (name, value) in &p.params {
+        let (number, text) = match value {
+            Value::Number(n) => (n.as_f64(), None),
+            Value::Bool(b) => (Some(if *b { 1.0 } else { 0.0 }), None),
+            Value::String(s) => (None, Some(s.clone())),
+            other => (None, Some(other.to_string())),
+        };
+        sqlx::query(
+            "INSERT INTO point_params (point_id, name, value, text_value) \
+             VALUES ($1, $2, CASE WHEN $5 = 1 THEN $3 END, CASE WHEN $6 = 1 THEN $4 END)",
+        )
+        .bind(point_id)
+        .bind(name)
+        .bind(number.unwrap_or(0.0))
+        .bind(text.clone().unwrap_or_default())
+        .bind(i64::from(number.is_some()))
+        .bind(i64::from(text.is_some()))
+        .execute(&mut **tx)
+        .await?;
+    }
+    Ok(Some(status))
 }

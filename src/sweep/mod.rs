@@ -6,6 +6,7 @@
 
 pub mod feasibility;
 mod levels;
+pub mod refine;
 pub mod regress;
 #[cfg(feature = "service")]
 mod schema;
@@ -143,6 +144,9 @@ pub struct SweepRequest {
     /// Higher runs first.
     #[serde(default)]
     pub priority: i64,
+    /// Threshold refinement along one varied parameter (full factorial only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refine: Option<refine::Refine>,
 }
 
 /// One design point of a sweep.
@@ -376,6 +380,79 @@ pub fn expand(
         }
     }
     Ok(points)
+}
+
+/// The point of `request` at `params`, built from the resolved `base` as expansion builds its
+/// points: a point that refinement adds.
+pub fn point_at(
+    request: &SweepRequest,
+    base: &Design,
+    params: BTreeMap<String, Value>,
+) -> Result<Point, SweepError> {
+    let overrides: Map<String, Value> = params.clone().into_iter().collect();
+    let design = base
+        .with_overrides(&request.overrides)
+        .and_then(|b| b.with_overrides(&overrides))
+        .map_err(|e| SweepError::from_design("refine", e))?;
+    let hash = point_hash(&design);
+    Ok(Point {
+        params,
+        design,
+        hash,
+    })
+}
+
+/// Checks a request's refinement against its expanded grid `points`: a full factorial, a
+/// parameter varied over numbers that takes values between its levels, a known output
+/// (`outputs`), and a budget within `max_points` with the grid.
+pub fn check_refine(
+    request: &SweepRequest,
+    base: &Design,
+    points: &[Point],
+    max_points: usize,
+    outputs: &[&str],
+) -> Result<(), SweepError> {
+    let Some(spec) = &request.refine else {
+        return Ok(());
+    };
+    if request.doe != Doe::FullFactorial {
+        return Err(SweepError::new(
+            "refine",
+            "refinement needs a full-factorial sweep (doe is not full_factorial)",
+        ));
+    }
+    let numeric: Vec<&str> = request
+        .vary
+        .keys()
+        .filter(|name| {
+            points
+                .iter()
+                .all(|p| p.params.get(*name).is_some_and(Value::is_number))
+        })
+        .map(String::as_str)
+        .collect();
+    spec.validate(&numeric, outputs, max_points.saturating_sub(points.len()))?;
+    // A value between two levels must make a design: not so for whole-number fields.
+    let mut levels: Vec<f64> = points
+        .iter()
+        .filter_map(|p| p.params.get(&spec.parameter).and_then(Value::as_f64))
+        .collect();
+    levels.sort_by(f64::total_cmp);
+    levels.dedup();
+    if let (Some(point), [a, b, ..]) = (points.first(), levels.as_slice()) {
+        let mut params = point.params.clone();
+        params.insert(spec.parameter.clone(), Value::from(0.5 * (a + b)));
+        point_at(request, base, params).map_err(|e| {
+            SweepError::new(
+                "refine.parameter",
+                format!(
+                    "'{}' cannot take values between its levels: {}",
+                    spec.parameter, e.message
+                ),
+            )
+        })?;
+    }
+    Ok(())
 }
 
 /// `vary.NAME[i]` when the field at fault is a listed parameter (its value is the list's i-th),

@@ -7,6 +7,7 @@ mod browser;
 mod common;
 mod durability;
 mod page;
+mod refine;
 mod requests;
 mod store;
 mod workers;

@@ -27,6 +27,7 @@ fn sweep(version: &str, hashes: &[&str]) -> NewSweep {
                 design_json: "{}".into(),
             })
             .collect(),
+        refining: false,
     }
 }
 

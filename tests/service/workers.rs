@@ -328,11 +328,17 @@ async fn a_worker_refuses_stores_it_cannot_work_on() {
             .await
             .expect("an older schema");
         // Out of WAL mode, so that the file's bytes are all of its content and a later reader's
-        // checkpoint cannot change them.
-        sqlx::query("PRAGMA journal_mode = DELETE")
+        // checkpoint cannot change them. That needs the file to itself, which the closed pool's
+        // connections may still hold for a moment on a loaded machine: a few tries.
+        let mut tries = 0;
+        while let Err(e) = sqlx::query("PRAGMA journal_mode = DELETE")
             .execute(&mut conn)
             .await
-            .expect("rollback journal");
+        {
+            tries += 1;
+            assert!(tries < 20, "rollback journal: {e}");
+            tokio::time::sleep(Duration::from_millis(250)).await;
+        }
         conn.close().await.expect("closed");
     }
     let before = |p: &std::path::Path| std::fs::read(p).expect("bytes");
