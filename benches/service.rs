@@ -90,8 +90,8 @@ async fn serve(database: &str, evaluator: Arc<dyn Evaluator>, workers: usize) ->
     Running { base, stop, task }
 }
 
-/// Submits `body` and waits until the sweep is completed; its id.
-async fn run_sweep(client: &reqwest::Client, base: &str, body: &Value) -> i64 {
+/// Submits `body`; the new sweep's id.
+async fn submit(client: &reqwest::Client, base: &str, body: &Value) -> i64 {
     let created: Value = client
         .post(format!("{base}/api/sweeps"))
         .json(body)
@@ -101,7 +101,12 @@ async fn run_sweep(client: &reqwest::Client, base: &str, body: &Value) -> i64 {
         .json()
         .await
         .expect("json");
-    let id = created["id"].as_i64().expect("id");
+    created["id"].as_i64().expect("id")
+}
+
+/// Submits `body` and waits until the sweep is completed; its id.
+async fn run_sweep(client: &reqwest::Client, base: &str, body: &Value) -> i64 {
+    let id = submit(client, base, body).await;
     loop {
         let v: Value = client
             .get(format!("{base}/api/sweeps/{id}"))
@@ -310,17 +315,7 @@ async fn claim_rate(database: &str, base: &str, pools: usize, points: usize) -> 
     let body = json!({"name": format!("capacity {pools}"),
                       "vary": {"frequency_hz": (0..points)
                           .map(|i| 20.0 + pools as f64 + i as f64 * 1e-4).collect::<Vec<_>>()}});
-    let client = reqwest::Client::new();
-    let created: Value = client
-        .post(format!("{base}/api/sweeps"))
-        .json(&body)
-        .send()
-        .await
-        .expect("submit")
-        .json()
-        .await
-        .expect("json");
-    let id = created["id"].as_i64().expect("id");
+    let id = submit(&reqwest::Client::new(), base, &body).await;
     let store = Store::open(database).await.expect("store");
     let start = Instant::now();
     let mut running = Vec::new();
@@ -426,12 +421,7 @@ async fn queue_capacity(url: &str) {
     // Points to hold while renewing: a small sweep left queued (no pool runs it).
     let body = json!({"name": "heartbeats",
                       "vary": {"frequency_hz": (0..16).map(|i| 40.0 + i as f64).collect::<Vec<_>>()}});
-    reqwest::Client::new()
-        .post(format!("{}/api/sweeps", api.base))
-        .json(&body)
-        .send()
-        .await
-        .expect("submit");
+    submit(&reqwest::Client::new(), &api.base, &body).await;
     let beats = heartbeat_rate(&database, 16, 3.0).await;
     println!("queue capacity, postgres: 16 leases renewed at once: {beats:.0} renewals/s");
     // A solver busy on a point of t seconds asks the database for 1/t point cycles (claim, cache
