@@ -233,8 +233,11 @@ pub(crate) async fn create_sweep(
         .create_sweep(&submit::new_sweep(&request, &base, seed, &points))
         .await?;
     if request.refine.is_some() {
-        // A grid answered from the cache is refined at once.
-        crate::service::refine::advance(&state.store, id).await?;
+        // A grid answered from the cache is refined at once; should that fail, the sweep is
+        // stored all the same and the pools' maintenance tick plans it.
+        if let Err(e) = crate::service::refine::advance(&state.store, id).await {
+            warn!(error = %e, sweep_id = id, "refining a new sweep");
+        }
     }
     state.wake.notify_one();
     let sweep = state
