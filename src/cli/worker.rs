@@ -15,7 +15,7 @@ use tracing::info;
 
 use flapsweep::service::metrics::{Fleet, Metrics};
 use flapsweep::service::worker::{
-    owner_name, FsiSolver, WorkerPool, WorkerSettings, DEFAULT_LEASE_S,
+    owner_name, FsiSolver, WorkerPool, WorkerSettings, DEFAULT_LEASE_S, MAX_CONCURRENCY,
 };
 use flapsweep::store::Store;
 use flapsweep::sweep::solver_version;
@@ -79,10 +79,12 @@ fn check(args: &WorkerArgs) -> Result<()> {
     if let Some(idle) = args.exit_when_idle {
         positive("exit-when-idle", idle)?;
     }
-    anyhow::ensure!(
-        args.concurrency != Some(0),
-        "--concurrency: must be at least 1"
-    );
+    if let Some(n) = args.concurrency {
+        anyhow::ensure!(
+            (1..=MAX_CONCURRENCY).contains(&n),
+            "--concurrency: {n} is not 1 to {MAX_CONCURRENCY}"
+        );
+    }
     anyhow::ensure!(args.max_attempts >= 1, "--max-attempts: must be at least 1");
     Ok(())
 }
@@ -198,7 +200,26 @@ async fn serve_metrics(
 
 #[cfg(test)]
 mod tests {
-    use super::redacted;
+    use super::{check, redacted, WorkerArgs};
+
+    #[test]
+    fn settings_out_of_range_are_refused_by_name() {
+        let args = |concurrency, lease_s| WorkerArgs {
+            database: "sqlite://x.db".into(),
+            concurrency,
+            lease_s,
+            exit_when_idle: None,
+            metrics_bind: None,
+            shutdown_grace_s: 30.0,
+            max_attempts: 3,
+            poll_s: 1.0,
+        };
+        assert!(check(&args(Some(8), 6.0)).is_ok());
+        let message = |a| check(&a).expect_err("refused").to_string();
+        assert!(message(args(Some(0), 6.0)).starts_with("--concurrency: 0 is not 1 to 1024"));
+        assert!(message(args(Some(5000), 6.0)).starts_with("--concurrency: 5000"));
+        assert!(message(args(None, f64::NAN)).starts_with("--lease-s: NaN"));
+    }
 
     #[test]
     fn passwords_stay_out_of_messages() {

@@ -210,6 +210,15 @@ impl ServerConfig {
             Err(_) => bad(field, "must be at least 1".into()),
         };
         at_least_one("max_points_per_sweep", self.max_points_per_sweep)?;
+        if let Some(n) = self.workers.filter(|n| *n > worker::MAX_CONCURRENCY) {
+            return bad(
+                "workers",
+                format!(
+                    "{n} is more than {} points at once",
+                    worker::MAX_CONCURRENCY
+                ),
+            );
+        }
         for (i, host) in self.allowed_hosts.iter().enumerate() {
             // A name, or an IPv6 address in brackets; no port (requests are matched without it).
             let name = !host.is_empty()
@@ -386,5 +395,29 @@ pub async fn shutdown_signal() {
     tokio::select! {
         _ = ctrl_c => {}
         _ = terminate => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_out_of_range_name_their_field() {
+        assert!(ServerConfig::default().check().is_ok());
+        let field = |config: ServerConfig| match config.check() {
+            Err(ServiceError::Setting { field, .. }) => field,
+            other => panic!("{other:?}"),
+        };
+        let wide = ServerConfig {
+            workers: Some(worker::MAX_CONCURRENCY + 1),
+            ..ServerConfig::default()
+        };
+        assert_eq!(field(wide), "workers");
+        let no_lease = ServerConfig {
+            lease_s: 0.0,
+            ..ServerConfig::default()
+        };
+        assert_eq!(field(no_lease), "lease_s");
     }
 }

@@ -96,14 +96,16 @@ fn new_point(
     })
 }
 
-/// Runs refinement on the sweep `id` if it is refining; returns the points it queued.
-pub async fn advance(store: &Store, id: i64) -> Result<usize, StoreError> {
+/// Runs refinement on the sweep `id`; returns the points it queued, or None when the sweep is
+/// not refining (a sweep that stops refining never starts again, so callers may remember it).
+pub async fn advance(store: &Store, id: i64) -> Result<Option<usize>, StoreError> {
+    // A read first: most sweeps never refine, and the plan's transaction takes a write lock.
     if !store.is_refining(id).await? {
-        return Ok(0);
+        return Ok(None);
     }
     let queued = store.refine_with(id, decide).await?;
-    if queued > 0 {
-        info!(sweep_id = id, points = queued, "refinement queued points");
+    if let Some(n @ 1..) = queued {
+        info!(sweep_id = id, points = n, "refinement queued points");
     }
     Ok(queued)
 }
@@ -112,7 +114,7 @@ pub async fn advance(store: &Store, id: i64) -> Result<usize, StoreError> {
 pub async fn advance_idle(store: &Store) -> Result<usize, StoreError> {
     let mut queued = 0;
     for id in store.sweeps_to_refine().await? {
-        queued += advance(store, id).await?;
+        queued += advance(store, id).await?.unwrap_or(0);
     }
     Ok(queued)
 }

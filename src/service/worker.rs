@@ -12,6 +12,7 @@
 //! retried while heartbeats keep renewing the lease, so a live worker keeps its points through a
 //! store's hiccup; when the renewals fail too, it gives up before the lease can have run out.
 
+use std::collections::HashSet;
 use std::panic::AssertUnwindSafe;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -141,6 +142,10 @@ pub struct WorkerSettings {
     pub owner: String,
 }
 
+/// The most points one pool solves at once: each is a thread with its own solver state, and a
+/// pool far wider than any machine's cores would only exhaust memory.
+pub const MAX_CONCURRENCY: usize = 1024;
+
 /// The default lease, s: short enough that a dead worker's point runs again within about 10 s,
 /// long enough that a second of heartbeats missed on a loaded machine loses nothing.
 pub const DEFAULT_LEASE_S: f64 = 6.0;
@@ -194,6 +199,29 @@ struct Context {
     metrics: Arc<Metrics>,
     hard_stop: watch::Receiver<bool>,
     activity: Arc<Activity>,
+    /// Sweeps known not to refine. A sweep never starts refining after it stopped, so a point
+    /// of these needs no refinement check: one query per sweep and process, not per point.
+    settled: Mutex<HashSet<i64>>,
+}
+
+/// How many settled sweeps a pool remembers before it starts afresh (ids: a few hundred kB).
+const SETTLED_CAPACITY: usize = 100_000;
+
+impl Context {
+    fn settled(&self, sweep_id: i64) -> bool {
+        self.settled
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .contains(&sweep_id)
+    }
+
+    fn settle(&self, sweep_id: i64) {
+        let mut settled = self.settled.lock().unwrap_or_else(|p| p.into_inner());
+        if settled.len() >= SETTLED_CAPACITY {
+            settled.clear();
+        }
+        settled.insert(sweep_id);
+    }
 }
 
 impl WorkerPool {
@@ -224,6 +252,7 @@ impl WorkerPool {
             metrics,
             hard_stop: hard_rx,
             activity: activity.clone(),
+            settled: Mutex::new(HashSet::new()),
         });
         let registration = tokio::spawn(keep_registered(
             store.clone(),
@@ -377,9 +406,14 @@ type Solved = (std::thread::Result<Result<ResultRecord, VehicleError>>, f64);
 /// its sweep's refinement, which may add points now that this one is finished.
 async fn run_point(ctx: &Context, point: Claimed) {
     finish_point(ctx, &point).await;
-    if let Err(e) = refine::advance(&ctx.store, point.sweep_id).await {
+    if ctx.settled(point.sweep_id) {
+        return;
+    }
+    match refine::advance(&ctx.store, point.sweep_id).await {
+        Ok(None) => ctx.settle(point.sweep_id),
+        Ok(Some(_)) => {}
         // The pool's maintenance tick plans again for a sweep left with nothing to run.
-        warn!(error = %e, "refining the sweep");
+        Err(e) => warn!(error = %e, "refining the sweep"),
     }
 }
 

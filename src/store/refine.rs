@@ -59,40 +59,21 @@ impl Store {
 
     /// Runs `plan` on the refining sweep `id` and stores its decision, in one transaction that
     /// holds the sweep's row. Points added whose results are stored start done, and the plan runs
-    /// again on them. Returns the points added that wait for a worker; 0 when the sweep is not
-    /// refining.
-    pub async fn refine_with<F>(&self, id: i64, mut plan: F) -> Result<usize>
+    /// again on them. Returns the points added that wait for a worker, or None when the sweep is
+    /// not refining (it never will be again).
+    pub async fn refine_with<F>(&self, id: i64, mut plan: F) -> Result<Option<usize>>
     where
         F: FnMut(&RefineInput) -> Refinement,
     {
         let mut tx = self.pool.begin().await?;
-        // A write first: PostgreSQL locks the row until commit, SQLite takes its write lock, so
-        // the reads below see every other planner's points.
-        let held = sqlx::query(
-            "UPDATE sweeps SET refining = refining \
-             WHERE id = $1 AND refining = 1 AND status = 'active'",
-        )
-        .bind(id)
-        .execute(&mut *tx)
-        .await?
-        .rows_affected()
-            > 0;
-        if !held {
-            return Ok(0);
-        }
-        let sweep = sqlx::query(
-            "SELECT request_json, base_json, priority, solver_version FROM sweeps WHERE id = $1",
-        )
-        .bind(id)
-        .fetch_one(&mut *tx)
-        .await?;
-        let solver_version: String = sweep.try_get("solver_version")?;
+        let Some(sweep) = hold(&mut tx, id).await? else {
+            return Ok(None);
+        };
         let mut input = RefineInput {
-            request_json: sweep.try_get("request_json")?,
-            base_json: sweep.try_get("base_json")?,
+            request_json: sweep.request_json.clone(),
+            base_json: sweep.base_json.clone(),
             points: Vec::new(),
         };
-        let priority: i64 = sweep.try_get("priority")?;
         let now = now_s();
         let mut queued = 0;
         loop {
@@ -102,40 +83,104 @@ impl Store {
                 .await?;
             input.points = rows.iter().map(point_of).collect::<Result<_>>()?;
             let decision = plan(&input);
-            let mut next_idx = input.points.iter().map(|p| p.idx + 1).max().unwrap_or(0);
-            let mut added = 0;
-            for point in &decision.add {
-                let at = PointAt {
-                    sweep_id: id,
-                    idx: next_idx,
-                    priority,
-                    solver_version: &solver_version,
-                    refined: true,
-                };
-                match insert_point(&mut tx, &at, point, now).await? {
-                    Some(PointStatus::Queued) => queued += 1,
-                    Some(_) => {}
-                    None => continue,
-                }
-                next_idx += 1;
-                added += 1;
-            }
+            let (added, newly_queued) =
+                insert_refined(&mut tx, &sweep, &input.points, &decision.add, now).await?;
+            queued += newly_queued;
+            // The plan is a function of the points: one that neither adds a point nor waits
+            // for one (its designs were all refused or already there) would say the same next
+            // time, so the sweep is done with refinement rather than left running for ever.
+            let waiting = queued > 0
+                || input
+                    .points
+                    .iter()
+                    .any(|p| matches!(p.status, PointStatus::Queued | PointStatus::Running));
+            let finished = decision.finished || (added == 0 && !waiting);
             sqlx::query(
                 "UPDATE sweeps SET point_count = point_count + $1, \
                  refining = CASE WHEN $2 = 1 THEN 0 ELSE 1 END WHERE id = $3",
             )
             .bind(added as i64)
-            .bind(i64::from(decision.finished))
+            .bind(i64::from(finished))
             .bind(id)
             .execute(&mut *tx)
             .await?;
             // Points that wait for a worker, or nothing new: the next plan runs when they are
             // done. Points done from the cache: plan again now.
-            if decision.finished || added == 0 || queued > 0 {
+            if finished || added == 0 || queued > 0 {
                 break;
             }
         }
         tx.commit().await?;
-        Ok(queued)
+        Ok(Some(queued))
     }
+}
+
+/// What the points refinement adds inherit from their sweep.
+struct HeldSweep {
+    id: i64,
+    request_json: String,
+    base_json: String,
+    priority: i64,
+    solver_version: String,
+}
+
+/// Takes the refining sweep `id` for this transaction, or None if it is not refining. A write
+/// first: PostgreSQL locks the row until commit and SQLite takes its write lock, so the reads
+/// that follow see every other planner's points.
+async fn hold(tx: &mut sqlx::Transaction<'_, sqlx::Any>, id: i64) -> Result<Option<HeldSweep>> {
+    let held = sqlx::query(
+        "UPDATE sweeps SET refining = refining \
+         WHERE id = $1 AND refining = 1 AND status = 'active'",
+    )
+    .bind(id)
+    .execute(&mut **tx)
+    .await?
+    .rows_affected()
+        > 0;
+    if !held {
+        return Ok(None);
+    }
+    let row = sqlx::query(
+        "SELECT request_json, base_json, priority, solver_version FROM sweeps WHERE id = $1",
+    )
+    .bind(id)
+    .fetch_one(&mut **tx)
+    .await?;
+    Ok(Some(HeldSweep {
+        id,
+        request_json: row.try_get("request_json")?,
+        base_json: row.try_get("base_json")?,
+        priority: row.try_get("priority")?,
+        solver_version: row.try_get("solver_version")?,
+    }))
+}
+
+/// Inserts refined points after the sweep's last; returns how many were inserted and how many
+/// of those wait for a worker (the others were done from the cache).
+async fn insert_refined(
+    tx: &mut sqlx::Transaction<'_, sqlx::Any>,
+    sweep: &HeldSweep,
+    existing: &[PointRecord],
+    add: &[NewPoint],
+    now: f64,
+) -> Result<(usize, usize)> {
+    let mut idx = existing.iter().map(|p| p.idx + 1).max().unwrap_or(0);
+    let (mut added, mut queued) = (0, 0);
+    for point in add {
+        let at = PointAt {
+            sweep_id: sweep.id,
+            idx,
+            priority: sweep.priority,
+            solver_version: &sweep.solver_version,
+            refined: true,
+        };
+        match insert_point(tx, &at, point, now).await? {
+            Some(PointStatus::Queued) => queued += 1,
+            Some(_) => {}
+            None => continue,
+        }
+        idx += 1;
+        added += 1;
+    }
+    Ok((added, queued))
 }

@@ -181,8 +181,13 @@ pub fn plan(spec: &Refine, samples: &[Sample]) -> Plan {
     let mut budget = spec
         .max_points
         .saturating_sub(samples.iter().filter(|s| s.refined).count());
+    // Brackets between answered neighbours are refined at once; the grid's pending points may
+    // still show more.
+    let grid_pending = samples
+        .iter()
+        .any(|s| !s.refined && s.answer == Answer::Pending);
     let mut out = Plan {
-        finished: true,
+        finished: !grid_pending,
         ..Plan::default()
     };
     for line in lines(spec, samples) {
@@ -234,31 +239,37 @@ fn lines<'a>(spec: &Refine, samples: &'a [Sample]) -> Vec<Line<'a>> {
     lines
 }
 
-/// A sign change between neighbouring grid points, or a grid point on the crossing.
+/// A sign change between neighbouring grid points, or a grid point on the crossing (with the
+/// crossing's direction, read off its neighbours).
 #[derive(Debug, Clone, Copy)]
 enum Bracket {
     Between { a: (f64, f64), b: (f64, f64) },
-    Exact(f64),
+    Exact { x: f64, rising: bool },
 }
 
-/// The line's brackets from its grid, in order. A point not yet answered splits the line, since
-/// the neighbours it separates may not be neighbours of a sign change; its brackets appear once
-/// it is done.
+/// The line's brackets from its grid, in order. A point without an answer (pending or failed)
+/// splits the line, since the neighbours it separates may not be neighbours of a sign change.
 fn brackets(line: &Line<'_>) -> Vec<Bracket> {
+    let value = |i: usize| match line.grid.get(i) {
+        Some(&(_, Answer::Value(f))) => Some(f),
+        _ => None,
+    };
     let mut out = Vec::new();
-    for (i, &(x, answer)) in line.grid.iter().enumerate() {
-        let Answer::Value(f) = answer else { continue };
+    for (i, &(x, _)) in line.grid.iter().enumerate() {
+        let Some(f) = value(i) else { continue };
         if f == 0.0 {
-            out.push(Bracket::Exact(x));
-            continue;
-        }
-        if let Some(&(y, Answer::Value(g))) = line.grid.get(i + 1) {
-            if f * g < 0.0 {
-                out.push(Bracket::Between {
-                    a: (x, f),
-                    b: (y, g),
-                });
-            }
+            let after = value(i + 1).filter(|g| *g != 0.0);
+            let before = i.checked_sub(1).and_then(value).filter(|g| *g != 0.0);
+            let rising = after.map(|g| g > 0.0).or(before.map(|g| g < 0.0));
+            out.push(Bracket::Exact {
+                x,
+                rising: rising.unwrap_or(true),
+            });
+        } else if let Some(g) = value(i + 1).filter(|g| f * g < 0.0) {
+            out.push(Bracket::Between {
+                a: (x, f),
+                b: (line.grid[i + 1].0, g),
+            });
         }
     }
     out
@@ -271,7 +282,7 @@ enum Next {
     Add(f64),
     /// The answer of a pending point.
     Wait,
-    /// Nothing: closed, or a point failed.
+    /// Nothing: closed, a point failed, or the bracket is as narrow as floating point allows.
     Stop,
 }
 
@@ -279,6 +290,7 @@ enum Next {
 struct Step {
     lo: (f64, f64),
     hi: (f64, f64),
+    rising: bool,
     next: Next,
     converged: bool,
     points: usize,
@@ -299,11 +311,76 @@ impl Step {
             bracket: [a, b],
             converged: self.converged,
             points: self.points,
-            direction: if fb > fa || (fa == fb && fa <= 0.0) {
-                "rising"
-            } else {
-                "falling"
-            },
+            direction: if self.rising { "rising" } else { "falling" },
+        }
+    }
+}
+
+/// The Illinois method on one bracket: its ends with their objective values, the values the
+/// secant uses (Illinois halves the one of an end kept twice in a row), and which end the last
+/// step kept.
+struct Illinois {
+    lo: (f64, f64),
+    hi: (f64, f64),
+    secant_lo: f64,
+    secant_hi: f64,
+    kept_hi: Option<bool>,
+    points: usize,
+}
+
+impl Illinois {
+    fn new(lo: (f64, f64), hi: (f64, f64)) -> Self {
+        Self {
+            lo,
+            hi,
+            secant_lo: lo.1,
+            secant_hi: hi.1,
+            kept_hi: None,
+            points: 0,
+        }
+    }
+
+    /// The secant estimate inside the bracket, kept at least 0.45 tolerances from either end:
+    /// each added point then shrinks the bracket by that much at least, and a point proposed
+    /// next to the crossing closes the bracket from the near side in one more step.
+    fn propose(&self, tolerance: f64) -> f64 {
+        let ((a, fa), (b, fb)) = ((self.lo.0, self.secant_lo), (self.hi.0, self.secant_hi));
+        let secant = a - fa * (b - a) / (fb - fa);
+        let margin = (0.45 * tolerance).min(0.5 * (b - a));
+        // max then min rather than clamp: at the parameter's floating-point resolution the two
+        // bounds may cross, which the caller then detects (clamp would panic), and a NaN
+        // secant (overflowing values) falls to a bound.
+        secant.max(a + margin).min(b - margin)
+    }
+
+    /// Takes the answer `f` (non-zero) at `x` inside the bracket.
+    fn absorb(&mut self, x: f64, f: f64) {
+        self.points += 1;
+        if f * self.lo.1 > 0.0 {
+            self.lo = (x, f);
+            self.secant_lo = f;
+            if self.kept_hi == Some(true) {
+                self.secant_hi /= 2.0;
+            }
+            self.kept_hi = Some(true);
+        } else {
+            self.hi = (x, f);
+            self.secant_hi = f;
+            if self.kept_hi == Some(false) {
+                self.secant_lo /= 2.0;
+            }
+            self.kept_hi = Some(false);
+        }
+    }
+
+    fn step(&self, next: Next, converged: bool) -> Step {
+        Step {
+            lo: self.lo,
+            hi: self.hi,
+            rising: self.hi.1 > self.lo.1,
+            next,
+            converged,
+            points: self.points,
         }
     }
 }
@@ -311,95 +388,43 @@ impl Step {
 /// Runs the Illinois method on one bracket against the stored refined points, until it closes
 /// or needs a point that is not (yet) answered.
 fn replay(spec: &Refine, line: &Line<'_>, bracket: Bracket) -> Step {
-    let (mut lo, mut hi) = match bracket {
-        Bracket::Exact(x) => {
-            return Step {
-                lo: (x, 0.0),
-                hi: (x, 0.0),
-                next: Next::Stop,
-                converged: true,
-                points: 0,
-            }
-        }
-        Bracket::Between { a, b } => (a, b),
+    let exact = |x: f64, rising: bool, points: usize| Step {
+        lo: (x, 0.0),
+        hi: (x, 0.0),
+        rising,
+        next: Next::Stop,
+        converged: true,
+        points,
     };
-    // The objective values the secant uses: Illinois halves the one kept twice in a row.
-    let (mut f_lo, mut f_hi) = (lo.1, hi.1);
-    let mut kept: Option<bool> = None; // Some(true): `hi` was kept by the last step.
-    let mut points = 0;
+    let mut method = match bracket {
+        Bracket::Exact { x, rising } => return exact(x, rising, 0),
+        Bracket::Between { a, b } => Illinois::new(a, b),
+    };
     loop {
-        if hi.0 - lo.0 < spec.tolerance {
-            return Step {
-                lo,
-                hi,
-                next: Next::Stop,
-                converged: true,
-                points,
-            };
+        if method.hi.0 - method.lo.0 < spec.tolerance {
+            return method.step(Next::Stop, true);
         }
-        let x = propose(lo.0, f_lo, hi.0, f_hi, spec.tolerance);
+        let x = method.propose(spec.tolerance);
+        if !(method.lo.0 < x && x < method.hi.0) {
+            // Below the parameter's floating-point resolution: no narrower bracket exists.
+            return method.step(Next::Stop, false);
+        }
         let answer = line
             .refined
             .iter()
             .find(|(_, v)| *v == x)
             .map(|(s, _)| s.answer);
-        let fx = match answer {
-            None => Some(Next::Add(x)),
-            Some(Answer::Pending) => Some(Next::Wait),
-            Some(Answer::Missing) => Some(Next::Stop),
-            Some(Answer::Value(f)) => {
-                points += 1;
-                if f == 0.0 {
-                    return Step {
-                        lo: (x, 0.0),
-                        hi: (x, 0.0),
-                        next: Next::Stop,
-                        converged: true,
-                        points,
-                    };
-                }
-                if f * lo.1 > 0.0 {
-                    lo = (x, f);
-                    f_lo = f;
-                    if kept == Some(true) {
-                        f_hi /= 2.0;
-                    }
-                    kept = Some(true);
-                } else {
-                    hi = (x, f);
-                    f_hi = f;
-                    if kept == Some(false) {
-                        f_lo /= 2.0;
-                    }
-                    kept = Some(false);
-                }
-                None
+        match answer {
+            None => return method.step(Next::Add(x), false),
+            Some(Answer::Pending) => return method.step(Next::Wait, false),
+            Some(Answer::Missing) => return method.step(Next::Stop, false),
+            Some(Answer::Value(0.0)) => {
+                let rising = method.hi.1 > method.lo.1;
+                return exact(x, rising, method.points + 1);
             }
-        };
-        if let Some(next) = fx {
-            return Step {
-                lo,
-                hi,
-                next,
-                converged: false,
-                points,
-            };
+            Some(Answer::Value(f)) => method.absorb(x, f),
         }
     }
-}
-
-/// The secant (regula falsi) estimate inside [a, b], kept at least 0.45 tolerances from either
-/// end: each added point then shrinks the bracket by that much at least, and a point proposed
-/// next to the crossing closes the bracket from the near side in one more step.
-fn propose(a: f64, fa: f64, b: f64, fb: f64, tolerance: f64) -> f64 {
-    let secant = a - fa * (b - a) / (fb - fa);
-    let margin = (0.45 * tolerance).min(0.5 * (b - a));
-    let x = if secant.is_finite() {
-        secant
-    } else {
-        0.5 * (a + b)
-    };
-    x.clamp(a + margin, b - margin)
 }
 
 #[cfg(test)]
@@ -493,6 +518,51 @@ mod tests {
         assert_eq!(added, 0);
         assert_eq!(found.len(), 1, "{found:?}");
         assert_eq!((found[0].value, found[0].bracket), (2.0, [2.0, 2.0]));
+    }
+
+    #[test]
+    fn falling_crossings_keep_their_direction_when_hit_exactly() {
+        // On a grid point: 2 − x at x = 2.
+        let (found, _) = run(&spec(0.01, 40), &[0.0, 1.0, 2.0, 3.0], |x| 2.0 - x);
+        assert_eq!((found[0].value, found[0].direction), (2.0, "falling"));
+        // On a refined point: the first secant of the line 1.25 − x is its root.
+        let (found, added) = run(&spec(0.01, 40), &[0.0, 1.0, 2.0, 3.0], |x| 1.25 - x);
+        assert_eq!(added, 1);
+        let t = &found[0];
+        assert_eq!(
+            (t.value, t.bracket, t.direction),
+            (1.25, [1.25, 1.25], "falling")
+        );
+    }
+
+    #[test]
+    fn a_tolerance_below_floating_point_resolution_ends_at_the_resolution() {
+        let (found, added) = run(&spec(1e-300, 1000), &[1.0, 2.0], |x| x * x - 2.0);
+        let t = &found[0];
+        assert!(!t.converged && added < 100, "{added} points: {t:?}");
+        // The closest doubles around √2, or as good as the objective's rounding allows.
+        assert!(t.bracket[1] - t.bracket[0] <= 8.0 * f64::EPSILON, "{t:?}");
+    }
+
+    #[test]
+    fn pending_grid_points_keep_refinement_open() {
+        // 0 and 1 answered, the crossing between 1 and 2 not yet seen: not finished.
+        let spec = spec(0.01, 40);
+        let sample = |x: f64, answer| Sample {
+            params: params(x),
+            refined: false,
+            answer,
+        };
+        let mut samples = vec![
+            sample(0.0, Answer::Value(-2.0)),
+            sample(1.0, Answer::Value(-1.0)),
+            sample(2.0, Answer::Pending),
+            sample(3.0, Answer::Value(7.0)),
+        ];
+        let waiting = plan(&spec, &samples);
+        assert!(waiting.add.is_empty() && !waiting.finished && waiting.thresholds.is_empty());
+        samples[2].answer = Answer::Value(2.0);
+        assert_eq!(plan(&spec, &samples).add.len(), 1);
     }
 
     #[test]

@@ -32,9 +32,10 @@ fn thrusts(results: &Value) -> Vec<(f64, f64)> {
 async fn a_refined_sweep_closes_in_on_the_threshold_and_agrees_with_a_fine_grid() {
     for db in databases("refine_threshold").await {
         let server = start(&db.url, |_| {}).await;
-        // The grid alone first: a weight whose crossing lies between 13.5 and 14 Hz, away from
-        // both points.
-        let grid = server.submit(&frequency_sweep("grid", &GRID_HZ)).await;
+        // Two points first, for a weight whose crossing lies between 13.5 and 14 Hz, away from
+        // both. The refined sweep finds them in the cache and solves its other five grid points,
+        // so refinement starts while the grid is still running.
+        let grid = server.submit(&frequency_sweep("grid", &[13.5, 14.0])).await;
         server.wait(grid, Duration::from_secs(120)).await;
         let (_, rows) = server.get(&format!("/api/sweeps/{grid}/results")).await;
         let at = |hz: f64, rows: &[(f64, f64)]| {
@@ -63,7 +64,7 @@ async fn a_refined_sweep_closes_in_on_the_threshold_and_agrees_with_a_fine_grid(
         assert_eq!(t["converged"], true, "{t}");
         assert!(13.5 < lo && lo <= value && value <= hi && hi < 14.0, "{t}");
         assert!(hi - lo < 0.01, "{t}");
-        // The grid's 7 points came from the cache; at most 8 more reach 0.01 Hz from 0.5 Hz.
+        // At most 8 more points reach 0.01 Hz from the grid's 0.5 Hz.
         let added = t["points"].as_u64().unwrap();
         eprintln!("{}: {added} points added: {value} in [{lo}, {hi}]", db.name);
         assert!(added <= 8, "{}: {added} points added", db.name);
