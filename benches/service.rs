@@ -18,6 +18,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use flapsweep::service::metrics::Metrics;
+use flapsweep::service::warm::Start;
 use flapsweep::service::worker::{Evaluator, FsiSolver, WorkerPool, WorkerSettings};
 use flapsweep::service::{self, ServerConfig};
 use flapsweep::store::{ResultRecord, Store};
@@ -30,7 +31,12 @@ use serde_json::{json, Value};
 struct ZeroCost;
 
 impl Evaluator for ZeroCost {
-    fn evaluate(&self, design: &Design, _: &AtomicBool) -> Result<ResultRecord, VehicleError> {
+    fn evaluate(
+        &self,
+        design: &Design,
+        _: &Start,
+        _: &AtomicBool,
+    ) -> Result<ResultRecord, VehicleError> {
         Ok(ResultRecord {
             solver_version: solver_version(),
             mean_thrust_gf: design.frequency_hz,
@@ -46,7 +52,12 @@ impl Evaluator for ZeroCost {
 struct ZeroCostGrid;
 
 impl Evaluator for ZeroCostGrid {
-    fn evaluate(&self, design: &Design, _: &AtomicBool) -> Result<ResultRecord, VehicleError> {
+    fn evaluate(
+        &self,
+        design: &Design,
+        _: &Start,
+        _: &AtomicBool,
+    ) -> Result<ResultRecord, VehicleError> {
         Ok(ResultRecord {
             solver_version: solver_version(),
             mean_thrust_gf: design.frequency_hz * design.aspect_ratio / 4.12,
@@ -397,7 +408,7 @@ async fn queue_capacity(url: &str) {
             FsiSolver {
                 store_histories: true,
             }
-            .evaluate(&design, &AtomicBool::new(false))
+            .evaluate(&design, &Start::default(), &AtomicBool::new(false))
             .expect("seed point")
         });
         start.elapsed().as_secs_f64()

@@ -41,6 +41,6 @@ pub mod prelude {
     pub use crate::solver::model::Model;
     pub use crate::solver::system::{State, System};
     pub use crate::vehicle::design::Design;
-    pub use crate::vehicle::simulate::{simulate, VehicleResult};
+    pub use crate::vehicle::simulate::{simulate, simulate_from, VehicleResult};
     pub use crate::vehicle::VehicleError;
 }

@@ -101,6 +101,13 @@ struct SimulateArgs {
     /// Low-pass the CSV histories at this cut-off (the paper filtered at 100 Hz).
     #[arg(long, value_name = "HZ")]
     filter_hz: Option<f64>,
+    /// Start from the periodic state another run saved (`--save-state`) instead of from rest; a
+    /// design of another structure runs from rest with a warning.
+    #[arg(long, value_name = "FILE")]
+    warm_start: Option<PathBuf>,
+    /// Save the state the run ends in, for `--warm-start` of a neighbouring design.
+    #[arg(long, value_name = "FILE")]
+    save_state: Option<PathBuf>,
     /// Do not print progress on standard error.
     #[arg(long)]
     quiet: bool,
@@ -664,6 +671,16 @@ fn simulate(args: &SimulateArgs) -> Result<()> {
         overrides.insert("rigid_wing".into(), serde_json::Value::Bool(true));
     }
     let design = base.with_overrides(&overrides).context("in --set")?;
+    let warm = match &args.warm_start {
+        Some(path) => {
+            let bytes =
+                std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+            let state = flapsweep::vehicle::periodic::PeriodicState::from_bytes(&bytes)
+                .with_context(|| format!("in --warm-start {}", path.display()))?;
+            Some(state)
+        }
+        None => None,
+    };
     let start = std::time::Instant::now();
     let quiet = args.quiet;
     let mut report = |p: flapsweep::vehicle::simulate::Progress| {
@@ -675,9 +692,14 @@ fn simulate(args: &SimulateArgs) -> Result<()> {
         }
         true
     };
-    let result = flapsweep::vehicle::simulate::simulate(&design, &mut report, &|| false)
-        .with_context(|| format!("simulating {}", args.config.display()))?;
+    let result =
+        flapsweep::vehicle::simulate::simulate_from(&design, warm.as_ref(), &mut report, &|| false)
+            .with_context(|| format!("simulating {}", args.config.display()))?;
     let wall = start.elapsed().as_secs_f64();
+    if let Some(p) = &args.save_state {
+        std::fs::write(p, result.end_state.to_bytes())
+            .with_context(|| format!("cannot write {}", p.display()))?;
+    }
     for w in &result.diagnostics.warnings {
         eprintln!("warning: {w}");
     }
@@ -746,10 +768,11 @@ fn history_csv(h: &History, dt_s: f64, filter_hz: Option<f64>) -> String {
 fn write_summary_table(design: &Design, result: &VehicleResult, wall_s: f64) -> Result<()> {
     let s = &result.summary;
     let d = &result.diagnostics;
-    let periodic = if d.periodic {
-        "periodic"
-    } else {
-        "not periodic"
+    let periodic = match (d.periodic, d.warm_started) {
+        (true, false) => "periodic",
+        (true, true) => "periodic, warm start",
+        (false, false) => "not periodic",
+        (false, true) => "not periodic, warm start",
     };
     let rows = [
         ("mean thrust", format!("{:.3} gf", s.mean_thrust_gf)),

@@ -620,6 +620,28 @@ impl LoadProvider for LiftingSurface {
         self.lin.fill(Linearization::default());
     }
 
+    fn internal_states(&self) -> Vec<f64> {
+        [self.nu.as_slice(), self.nu_dot.as_slice()].concat()
+    }
+
+    /// ν are velocities and scale with `rate`, their rates with `rate²`; the auxiliary rates start
+    /// equal to the true ones, as at any start.
+    fn restore_internal_states(&mut self, states: &[f64], rate: f64) -> bool {
+        let n = self.nu.len();
+        if states.len() != 2 * n {
+            return false;
+        }
+        let (nu, nu_dot) = states.split_at(n);
+        for (v, s) in self.nu.iter_mut().zip(nu) {
+            *v = rate * s;
+        }
+        for (v, s) in self.nu_dot.iter_mut().zip(nu_dot) {
+            *v = rate * rate * s;
+        }
+        self.aux.clone_from(&self.nu_dot);
+        true
+    }
+
     fn begin_step(&mut self, p: &StepParameters) {
         self.start_nu.clone_from(&self.nu);
         self.start_nu_dot.clone_from(&self.nu_dot);

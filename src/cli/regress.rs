@@ -14,6 +14,7 @@ use rayon::prelude::*;
 use serde_json::{Map, Value};
 
 use super::remote::{self, Server};
+use flapsweep::service::warm::Start;
 use flapsweep::service::worker::{Evaluator, FsiSolver};
 use flapsweep::store::compared_output_names;
 use flapsweep::sweep::regress::{
@@ -240,7 +241,9 @@ fn solve_all(points: &[PointOutcome], jobs: usize) -> Result<Vec<PointOutcome>> 
             .map(|p| {
                 let mut p = p.clone();
                 let solved = match &p.design {
-                    Some(design) => solver.evaluate(design, &never).map_err(|e| e.to_string()),
+                    Some(design) => solver
+                        .evaluate(design, &Start::default(), &never)
+                        .map_err(|e| e.to_string()),
                     None => Err("no design".to_string()),
                 };
                 match solved {

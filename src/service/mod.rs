@@ -19,6 +19,7 @@ pub mod results;
 pub mod submit;
 pub mod vehicles;
 pub mod views;
+pub mod warm;
 pub mod web;
 mod wire;
 pub mod worker;

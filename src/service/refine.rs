@@ -93,6 +93,7 @@ fn new_point(
         hash: point.hash,
         params: point.params,
         design_json: serde_json::to_string(&point.design).unwrap_or_default(),
+        warm_start: request.warm_start,
     })
 }
 

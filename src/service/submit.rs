@@ -210,6 +210,7 @@ pub fn new_sweep(request: &SweepRequest, base: &Design, seed: u64, points: &[Poi
                 hash: p.hash.clone(),
                 params: p.params.clone(),
                 design_json: serde_json::to_string(&p.design).unwrap_or_default(),
+                warm_start: request.warm_start,
             })
             .collect(),
         refining: request.refine.is_some(),

@@ -24,17 +24,23 @@ use tracing::{info, info_span, warn, Instrument};
 
 use crate::service::metrics::Metrics;
 use crate::service::refine;
+use crate::service::warm::{start_of, Start};
 use crate::store::{Claimed, ResultRecord, Store};
 use crate::sweep::solver_version;
 use crate::vehicle::design::Design;
-use crate::vehicle::simulate::{simulate, History};
+use crate::vehicle::simulate::{simulate_from, History};
 use crate::vehicle::VehicleError;
 
 /// What the pool runs on a design point. The service uses [`FsiSolver`]; benchmarks of the
 /// service's own overhead use an evaluator that costs nothing.
 pub trait Evaluator: Send + Sync + 'static {
-    /// Solves one design, polling `cancel` between time steps.
-    fn evaluate(&self, design: &Design, cancel: &AtomicBool) -> Result<ResultRecord, VehicleError>;
+    /// Solves one design from `start`, polling `cancel` between time steps.
+    fn evaluate(
+        &self,
+        design: &Design,
+        start: &Start,
+        cancel: &AtomicBool,
+    ) -> Result<ResultRecord, VehicleError>;
 }
 
 /// The flexible FSI solver of `vehicle::simulate`, storing the last cycle's histories.
@@ -46,9 +52,23 @@ pub struct FsiSolver {
 }
 
 impl Evaluator for FsiSolver {
-    fn evaluate(&self, design: &Design, cancel: &AtomicBool) -> Result<ResultRecord, VehicleError> {
+    fn evaluate(
+        &self,
+        design: &Design,
+        start: &Start,
+        cancel: &AtomicBool,
+    ) -> Result<ResultRecord, VehicleError> {
         let started = Instant::now();
-        let r = simulate(design, &mut |_| true, &|| cancel.load(Ordering::Relaxed))?;
+        let from = start.from.as_ref();
+        let r = simulate_from(design, from.map(|(_, state)| state), &mut |_| true, &|| {
+            cancel.load(Ordering::Relaxed)
+        })?;
+        let warm_start_from = from
+            .filter(|_| r.diagnostics.warm_started)
+            .map(|(hash, _)| hash.clone());
+        // Only a periodic end is a state worth starting a neighbour from.
+        let end_state =
+            (start.warm_start && r.diagnostics.periodic).then(|| r.end_state.to_bytes());
         let s = &r.summary;
         let history_json = self
             .store_histories
@@ -78,7 +98,9 @@ impl Evaluator for FsiSolver {
             warnings: r.diagnostics.warnings.join("; "),
             // The pool that stores it names itself.
             worker: None,
+            warm_start_from,
             history_json,
+            end_state,
         })
     }
 }
@@ -424,7 +446,8 @@ async fn finish_point(ctx: &Context, point: &Claimed) {
     let Some(design) = read_design(ctx, point).await else {
         return;
     };
-    let outcome = solve(ctx, point, design).await;
+    let start = start_of(&ctx.store, point).await;
+    let outcome = solve(ctx, point, design, start).await;
     if let Err(e) = record(ctx, point, outcome).await {
         // The lease runs out and the reaper requeues the point; a result already stored stays.
         warn!(error = %e, "recording the outcome");
@@ -473,6 +496,7 @@ async fn solve(
     ctx: &Context,
     point: &Claimed,
     design: Design,
+    start: Start,
 ) -> Result<Solved, oneshot::error::RecvError> {
     let cancel = Arc::new(AtomicBool::new(false));
     let (tx, mut rx) = oneshot::channel::<Solved>();
@@ -481,8 +505,9 @@ async fn solve(
         let evaluator = ctx.evaluator.clone();
         ctx.pool.spawn(move || {
             let started = Instant::now();
-            let r =
-                std::panic::catch_unwind(AssertUnwindSafe(|| evaluator.evaluate(&design, &cancel)));
+            let r = std::panic::catch_unwind(AssertUnwindSafe(|| {
+                evaluator.evaluate(&design, &start, &cancel)
+            }));
             let _ = tx.send((r, started.elapsed().as_secs_f64()));
         });
     }

@@ -484,11 +484,23 @@ impl Integrator {
         state: &mut State,
         settings: &DynamicSettings,
     ) -> Result<Self, SolveError> {
+        initial_accelerations(system, state, 0.0)?;
+        Ok(Self::prepared(system, state, settings))
+    }
+
+    /// Prepares the stepper from `state` at t = 0 as it is, its accelerations and multipliers
+    /// included, with the providers' internal states as they are: a warm start from the end of
+    /// another run. (Accelerations solved afresh from the equations of motion would not be the
+    /// ones the run's steps left, and the difference starts a transient that costs cycles.)
+    pub fn resume(system: &System, state: &State, settings: &DynamicSettings) -> Self {
+        Self::prepared(system, state, settings)
+    }
+
+    fn prepared(system: &System, state: &State, settings: &DynamicSettings) -> Self {
         let h = settings.dt;
         let params = GenAlpha::new(settings.rho_inf);
         let n = system.node_count();
-        initial_accelerations(system, state, 0.0)?;
-        Ok(Self {
+        Self {
             settings: *settings,
             params,
             beta_prime: (1.0 - params.alpha_m) / (h * h * params.beta * (1.0 - params.alpha_f)),
@@ -506,7 +518,7 @@ impl Integrator {
             start_velocity: state.velocity.clone(),
             start_acceleration: state.acceleration.clone(),
             step: 0,
-        })
+        }
     }
 
     /// Time reached after the steps taken so far.

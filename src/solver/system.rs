@@ -151,6 +151,18 @@ pub trait LoadProvider: Send + std::any::Any {
     fn end_step(&mut self, _step: &StepParameters) {}
     /// Internal states at t = 0 for the initial state.
     fn initialize(&mut self, _time: f64, _state: &State) {}
+    /// The internal states as a flat list, for starting another run where this one ended; empty
+    /// for a provider without any.
+    fn internal_states(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    /// Sets the internal states from [`LoadProvider::internal_states`] of a provider of the same
+    /// structure whose motion was `rate` times slower than this one's (each state scaled as its
+    /// dimension says: a velocity by `rate`, its rate of change by `rate²`). False, and nothing
+    /// changed, if `states` has another length.
+    fn restore_internal_states(&mut self, states: &[f64], _rate: f64) -> bool {
+        states.is_empty()
+    }
 }
 
 /// How the iteration matrix combines its parts: row_scale·(mass·M + damping·G + K·T) for the node
@@ -626,6 +638,22 @@ impl System {
         for p in self.providers.iter_mut() {
             p.initialize(time, state);
         }
+    }
+
+    /// Each provider's internal states, in order ([`LoadProvider::internal_states`]).
+    pub fn provider_states(&self) -> Vec<Vec<f64>> {
+        self.providers.iter().map(|p| p.internal_states()).collect()
+    }
+
+    /// Restores every provider's internal states ([`LoadProvider::restore_internal_states`]);
+    /// false if the providers or their state counts differ (states already restored stay).
+    pub fn restore_provider_states(&mut self, states: &[Vec<f64>], rate: f64) -> bool {
+        states.len() == self.providers.len()
+            && self
+                .providers
+                .iter_mut()
+                .zip(states)
+                .all(|(p, s)| p.restore_internal_states(s, rate))
     }
 
     /// The load provider at `index` (in the order given to [`System::new`]) as its concrete type

@@ -15,7 +15,8 @@
 //! `records` holds the types that go in and come out, `result` the one definition of the result
 //! columns, `sweeps` the sweeps and their points, `queue` the claim, lease and completion
 //! statements, `refine` the transaction in which threshold refinement adds points, `baselines` the named copies of finished sweeps that later sweeps are compared
-//! with, `workers` the registry of live worker pools.
+//! with, `warm` the sources of warm starts (the end states kept for a sweep's neighbours),
+//! `workers` the registry of live worker pools.
 
 mod baselines;
 mod queue;
@@ -23,6 +24,7 @@ mod records;
 mod refine;
 mod result;
 mod sweeps;
+mod warm;
 mod workers;
 
 use std::collections::BTreeMap;
@@ -39,6 +41,7 @@ pub use records::{
 };
 pub use refine::{RefineInput, Refinement};
 pub use result::{compared_output_names, Output, ResultRecord, OUTPUTS, OUTPUT_FIELDS};
+pub use warm::{WarmCandidate, WARM_START_CANDIDATES};
 pub use workers::{WorkerRecord, LIVE_WITHIN_S};
 
 static SQLITE_MIGRATIONS: sqlx::migrate::Migrator = sqlx::migrate!("migrations/sqlite");

@@ -35,7 +35,7 @@ impl Store {
              lease_expires_at = {now} + $2, attempts = attempts + 1, started_at = {now} \
              WHERE id IN (SELECT id FROM points WHERE status = 'queued' AND solver_version = $3 \
              ORDER BY priority DESC, id LIMIT $4 {lock}) \
-             RETURNING id, sweep_id, point_hash, design_json, attempts",
+             RETURNING id, sweep_id, point_hash, design_json, attempts, warm_start",
             now = self.now_sql()
         );
         let rows = sqlx::query(&sql)
@@ -54,6 +54,7 @@ impl Store {
                     hash: r.try_get("point_hash")?,
                     design_json: r.try_get("design_json")?,
                     attempts: r.try_get("attempts")?,
+                    warm_start: r.try_get::<i64, _>("warm_start")? != 0,
                 })
             })
             .collect::<Result<_>>()?;
@@ -115,6 +116,17 @@ impl Store {
         result::insert(&claim.hash, result, now)
             .execute(&mut *tx)
             .await?;
+        if let Some(state) = &result.end_state {
+            sqlx::query(
+                "INSERT INTO end_states (point_hash, solver_version, state) VALUES ($1, $2, $3) \
+                 ON CONFLICT (point_hash, solver_version) DO NOTHING",
+            )
+            .bind(&claim.hash)
+            .bind(&result.solver_version)
+            .bind(state.as_slice())
+            .execute(&mut *tx)
+            .await?;
+        }
         let sql = format!(
             "UPDATE points SET status = 'done', finished_at = {}, lease_owner = NULL, \
              error = NULL \

@@ -120,6 +120,8 @@ pub struct NewPoint {
     pub params: BTreeMap<String, Value>,
     /// `points.design_json`: the full design.
     pub design_json: String,
+    /// `points.warm_start`: start from the nearest solved point's periodic state.
+    pub warm_start: bool,
 }
 
 /// Points of a sweep by status.
@@ -201,6 +203,8 @@ pub struct Claimed {
     pub design_json: String,
     /// `points.attempts` after this claim: with the owner, what identifies the claim.
     pub attempts: i64,
+    /// `points.warm_start`: start from the nearest solved point's periodic state.
+    pub warm_start: bool,
 }
 
 /// One point of a sweep with its result when done.

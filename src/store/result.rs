@@ -149,6 +149,10 @@ macro_rules! result_columns {
             /// `GET /api/points/{hash}`, as `history`.
             #[serde(skip)]
             pub history_json: Option<String>,
+            /// The periodic state the run ended in (`vehicle::periodic`'s byte form), kept for
+            /// the neighbours of a warm-start sweep's point; never read back into a record.
+            #[serde(skip)]
+            pub end_state: Option<Vec<u8>>,
         }
 
         /// The value columns in table order (the key and the history are not among them).
@@ -188,6 +192,7 @@ macro_rules! result_columns {
                 solver_version,
                 $( $name: Column::read(row, stringify!($name))?, )+
                 history_json: None,
+                end_state: None,
             })
         }
     };
@@ -244,6 +249,9 @@ result_columns! {
     /// The worker process that solved it (its lease owner name: host, process id, start time);
     /// null for results stored before workers were recorded.
     worker: Option<String>,
+    /// The hash of the point whose periodic state the run started from (a warm start); null for
+    /// a start from rest.
+    warm_start_from: Option<String>,
 }
 
 /// The numeric outputs of a result by name: what results can be filtered and sorted on.
@@ -387,9 +395,9 @@ mod tests {
     #[test]
     fn the_insert_numbers_every_column_once() {
         let n = VALUE_COLUMNS.len();
-        assert_eq!(n, 22);
+        assert_eq!(n, 23);
         assert!(
-            INSERT.contains("$24, CASE WHEN $27 = 1 THEN $25 END, $26)"),
+            INSERT.contains("$25, CASE WHEN $28 = 1 THEN $26 END, $27)"),
             "{}",
             *INSERT
         );
@@ -397,7 +405,7 @@ mod tests {
             "INSERT INTO results (point_hash, solver_version, mean_thrust_gf, mean_roll_nmm,"
         ));
         assert!(
-            SELECT_LIST.ends_with("r.solve_s, r.warnings, r.worker"),
+            SELECT_LIST.ends_with("r.solve_s, r.warnings, r.worker, r.warm_start_from"),
             "{}",
             *SELECT_LIST
         );

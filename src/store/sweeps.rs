@@ -346,8 +346,8 @@ pub(super) async fn insert_point(
     };
     let row = sqlx::query(
         "INSERT INTO points (sweep_id, idx, point_hash, params_json, design_json, status, \
-         priority, solver_version, finished_at, refined) \
-         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, CASE WHEN $6 = 'done' THEN $9 END, $10) \
+         priority, solver_version, finished_at, refined, warm_start) \
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, CASE WHEN $6 = 'done' THEN $9 END, $10, $11) \
          ON CONFLICT (sweep_id, point_hash) DO NOTHING RETURNING id",
     )
     .bind(at.sweep_id)
@@ -360,6 +360,7 @@ pub(super) async fn insert_point(
     .bind(at.solver_version)
     .bind(now)
     .bind(i64::from(at.refined))
+    .bind(i64::from(p.warm_start))
     .fetch_optional(&mut **tx)
     .await?;
     let Some(row) = row else { return Ok(None) };

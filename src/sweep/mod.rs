@@ -27,7 +27,7 @@ use crate::vehicle::VehicleError;
 
 /// The version results are cached under, with the point hash. Bump `SOLVER_REVISION` whenever a
 /// change alters what a design computes, so stale results are not reused.
-pub const SOLVER_REVISION: &str = "2026-12-17.trapeze-of-the-veins";
+pub const SOLVER_REVISION: &str = "2026-12-17.interpolated-mid-stroke";
 
 /// The largest seed: every JSON client (JavaScript's numbers are doubles) reads it exactly.
 pub const MAX_SEED: u64 = (1 << 53) - 1;
@@ -147,6 +147,10 @@ pub struct SweepRequest {
     /// Threshold refinement along one varied parameter (full factorial only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub refine: Option<refine::Refine>,
+    /// Start each point from the periodic state of the nearest solved point of the sweep instead
+    /// of from rest (a warm start); its results are cached apart from cold ones.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub warm_start: bool,
 }
 
 /// One design point of a sweep.
@@ -281,7 +285,22 @@ pub fn canonical_design(design: &Design) -> String {
 
 /// SHA-256 (hex) of the canonical design: with the solver version, the key of a cached result.
 pub fn point_hash(design: &Design) -> String {
-    let digest = Sha256::digest(canonical_design(design).as_bytes());
+    hex_digest(&canonical_design(design))
+}
+
+/// The hash of a point of `request`: [`point_hash`] for a cold start; for a warm-start sweep the
+/// hash of the design marked as warm-started, so that a warm result is never taken for a cold one
+/// (and a cold sweep's results stay reproducible bit for bit).
+pub fn request_point_hash(request: &SweepRequest, design: &Design) -> String {
+    if request.warm_start {
+        hex_digest(&format!("{}|warm_start", canonical_design(design)))
+    } else {
+        point_hash(design)
+    }
+}
+
+fn hex_digest(text: &str) -> String {
+    let digest = Sha256::digest(text.as_bytes());
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
@@ -370,7 +389,7 @@ pub fn expand(
                 format!("{} (at {at})", e.message),
             )
         })?;
-        let hash = point_hash(&design);
+        let hash = request_point_hash(request, &design);
         if seen.insert(hash.clone()) {
             points.push(Point {
                 params,
@@ -394,7 +413,7 @@ pub fn point_at(
         .with_overrides(&request.overrides)
         .and_then(|b| b.with_overrides(&overrides))
         .map_err(|e| SweepError::from_design("refine", e))?;
-    let hash = point_hash(&design);
+    let hash = request_point_hash(request, &design);
     Ok(Point {
         params,
         design,

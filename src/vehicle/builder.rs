@@ -262,7 +262,7 @@ fn revolute(
 }
 
 /// The control twist of each wing (right, left) as a motion, radians.
-fn control_motions(d: &Design) -> [Motion; 2] {
+fn control_motions(d: &Design, ramp_s: f64) -> [Motion; 2] {
     let twist = |deg: f64| {
         let c_root = d.root_chord_m();
         (1e-3 * d.control_rod_radius_mm * deg.to_radians().sin() / c_root).atan()
@@ -272,7 +272,6 @@ fn control_motions(d: &Design) -> [Motion; 2] {
         twist(d.control_yaw_deg),
         twist(d.control_roll_deg),
     );
-    let period = d.period_s();
     // Each control revolute turns about its own wing's span axis, ±y. The mirror image of a turn
     // β about +y (right wing) is the same turn about +y, i.e. −β about the left wing's −y: so a
     // symmetric input (pitch) takes opposite signs on the two wings and an antisymmetric one
@@ -285,22 +284,33 @@ fn control_motions(d: &Design) -> [Motion; 2] {
             phase_rad: std::f64::consts::FRAC_PI_2,
             offset_rad: side * pitch + yaw,
         },
-        ramp_s: FADE_IN_CYCLES * period,
+        ramp_s,
     })
 }
 
 /// Builds the model of a validated design: per wing a hub on its prescribed flapping revolute, the connecting
 /// rod carrying the control twist, and the rod and main wing (beams on pitch hinges, or one rigid
-/// body) on an elastic-stop root attachment, with one lifting surface per wing.
+/// body) on an elastic-stop root attachment, with one lifting surface per wing. The motions fade in
+/// over `FADE_IN_CYCLES`, for a start from rest.
 pub fn build(d: &Design) -> Result<VehicleModel, VehicleError> {
+    build_with_ramp(d, FADE_IN_CYCLES * d.period_s())
+}
+
+/// The model of [`build`] with the motions at full amplitude from t = 0, for a start from another
+/// run's periodic state.
+pub fn build_in_motion(d: &Design) -> Result<VehicleModel, VehicleError> {
+    build_with_ramp(d, 0.0)
+}
+
+fn build_with_ramp(d: &Design, ramp_s: f64) -> Result<VehicleModel, VehicleError> {
     let mut model = Model::default();
-    let controls = control_motions(d);
+    let controls = control_motions(d, ramp_s);
     let mut wing_mass = 0.0;
     let mut handles = Vec::new();
     let mut surfaces = Vec::new();
     for (side_index, side) in [1.0f64, -1.0].into_iter().enumerate() {
         let frame = WingFrame::new(d, side);
-        let hub = add_hub(&mut model, d, &frame);
+        let hub = add_hub(&mut model, d, &frame, ramp_s);
         let conrod = add_connecting_rod(&mut model, &frame, hub, &controls[side_index]);
         let (rod_inertia, wing_inertia) = wing_inertias(d, &frame);
         wing_mass = rod_inertia.mass + wing_inertia.mass;
@@ -376,8 +386,8 @@ impl WingFrame {
     }
 }
 
-/// The hub on its prescribed flapping revolute about z, faded in over `FADE_IN_CYCLES`.
-fn add_hub(model: &mut Model, d: &Design, f: &WingFrame) -> usize {
+/// The hub on its prescribed flapping revolute about z, faded in over `ramp_s`.
+fn add_hub(model: &mut Model, d: &Design, f: &WingFrame, ramp_s: f64) -> usize {
     let stroke = Motion {
         kind: MotionKind::Sinusoid {
             amplitude_rad: f.side * d.stroke_amplitude_deg.to_radians(),
@@ -385,7 +395,7 @@ fn add_hub(model: &mut Model, d: &Design, f: &WingFrame) -> usize {
             phase_rad: 0.0,
             offset_rad: 0.0,
         },
-        ramp_s: FADE_IN_CYCLES * d.period_s(),
+        ramp_s,
     };
     let names = [format!("{} hub", f.tag), format!("{} flapping", f.tag)];
     add_driven_body(

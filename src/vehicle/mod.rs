@@ -1,12 +1,14 @@
 //! The flapping-wing vehicle: its design parameters (`design`), the thin-section analysis that
 //! turns the vein layout into beam sections (`thin_section`), the model builder that turns a design
 //! into the paper's multibody model with lifting surfaces (`builder`), the hover simulation to
-//! periodic steady state with its cycle-averaged outputs (`simulate`), and the paper's validation
+//! periodic steady state with its cycle-averaged outputs (`simulate`), the end state a neighbouring
+//! design can start from (`periodic`), and the paper's validation
 //! cases and numbers (`validation`). Pure like the solver: no I/O; progress and cancellation go
 //! through a callback, parallelism through the pool the caller passes.
 
 pub mod builder;
 pub mod design;
+pub mod periodic;
 pub mod simulate;
 pub mod thin_section;
 pub mod validation;

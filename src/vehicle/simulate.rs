@@ -15,8 +15,9 @@
 //!   alone would put it (in the hub's frame), mm;
 //! - passive pitch at 75 % span: half the peak-to-peak rotation of the main-wing chord about the
 //!   span axis in the hub's frame, deg;
-//! - mid-stroke angle of attack: the 75 %-span station's |α| where the stroke angle crosses zero,
-//!   averaged over the cycle's two crossings, deg; the effective one (with the induced inflow and
+//! - mid-stroke angle of attack: the 75 %-span station's |α| where the stroke angle crosses zero
+//!   (interpolated between the steps on either side), averaged over the cycle's two crossings,
+//!   deg; the effective one (with the induced inflow and
 //!   the elastic motion) and the geometric one, between the 75 %-span chord and the velocity the
 //!   stroke alone gives that point;
 //! - tip bending velocity: the largest speed of the rod tip relative to the hub, i.e. the elastic
@@ -28,8 +29,9 @@ use serde::Serialize;
 use crate::aero::surface::{LiftingSurface, StationOutput};
 use crate::solver::analysis::{DynamicSettings, Integrator, NewtonSettings};
 use crate::solver::system::{LoadProvider, State, System};
-use crate::vehicle::builder::{build, VehicleModel};
+use crate::vehicle::builder::{build, build_in_motion, VehicleModel};
 use crate::vehicle::design::Design;
+use crate::vehicle::periodic::PeriodicState;
 use crate::vehicle::VehicleError;
 
 /// Grams-force per newton.
@@ -91,6 +93,9 @@ pub struct Diagnostics {
     pub chord_iterations: usize,
     /// Whether the periodicity test passed within `max_cycles`.
     pub periodic: bool,
+    /// Whether the run started from another run's periodic state (a warm start) rather than from
+    /// rest.
+    pub warm_started: bool,
     /// Relative change of the cycle-mean thrust over the last cycle.
     pub last_change: f64,
     /// Nodal unknowns, 6 per node (the multipliers not counted).
@@ -145,6 +150,9 @@ pub struct VehicleResult {
     pub diagnostics: Diagnostics,
     /// The whole run (every step), for plots and `--history`.
     pub history: History,
+    /// The state the run ended in, for warm starts of other designs.
+    #[serde(skip)]
+    pub end_state: PeriodicState,
 }
 
 /// Progress of a run, reported once per cycle.
@@ -271,6 +279,9 @@ pub fn dynamic_settings(design: &Design) -> DynamicSettings {
     }
 }
 
+/// A run ready to step: the built vehicle, its system and state, and the integrator.
+type Started = (VehicleModel, System, State, Integrator);
+
 /// A run in progress: the built vehicle, its system and state, the integrator, and what has been
 /// recorded so far.
 struct Run<'a> {
@@ -284,16 +295,35 @@ struct Run<'a> {
 }
 
 impl<'a> Run<'a> {
-    fn start(design: &'a Design) -> Result<Self, VehicleError> {
+    /// From `warm`'s state when given and of the same structure, else from rest (with a warning
+    /// saying why when a warm start was refused).
+    fn start(design: &'a Design, warm: Option<&PeriodicState>) -> Result<Self, VehicleError> {
         design.validate()?;
-        let mut vm = build(design)?;
-        let mut system = system_of(&mut vm);
-        let mut state = State::reference(&system.model);
-        let integrator = Integrator::new(&mut system, &mut state, &dynamic_settings(design))?;
-        let diag = Diagnostics {
-            degrees_of_freedom: 6 * system.model.nodes.len(),
-            ..Diagnostics::default()
+        let mut diag = Diagnostics::default();
+        let warm_start = match warm {
+            Some(from) => match Self::warm(design, from)? {
+                Ok(started) => Some(started),
+                Err(why) => {
+                    diag.warnings
+                        .push(format!("warm start refused ({why}); ran from rest"));
+                    None
+                }
+            },
+            None => None,
         };
+        diag.warm_started = warm_start.is_some();
+        let (vm, system, state, integrator) = match warm_start {
+            Some(started) => started,
+            None => {
+                let mut vm = build(design)?;
+                let mut system = system_of(&mut vm);
+                let mut state = State::reference(&system.model);
+                let integrator =
+                    Integrator::new(&mut system, &mut state, &dynamic_settings(design))?;
+                (vm, system, state, integrator)
+            }
+        };
+        diag.degrees_of_freedom = 6 * system.model.nodes.len();
         Ok(Self {
             design,
             vm,
@@ -303,6 +333,24 @@ impl<'a> Run<'a> {
             diag,
             history: History::default(),
         })
+    }
+
+    /// The design's model in motion from `from`'s state, or why it cannot start from it.
+    fn warm(
+        design: &Design,
+        from: &PeriodicState,
+    ) -> Result<Result<Started, String>, VehicleError> {
+        let mut vm = build_in_motion(design)?;
+        let mut system = system_of(&mut vm);
+        let mut state = State::reference(&system.model);
+        // The providers' states are set for the new state first, so that whatever a provider
+        // does not restore is consistent with it.
+        system.initialize_providers(0.0, &state);
+        if let Err(why) = from.apply(design.frequency_hz, &mut system, &mut state) {
+            return Ok(Err(why));
+        }
+        let integrator = Integrator::resume(&system, &state, &dynamic_settings(design));
+        Ok(Ok((vm, system, state, integrator)))
     }
 
     /// One cycle of steps, recorded; its range in the histories.
@@ -360,22 +408,16 @@ impl<'a> Run<'a> {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
                 (l.min(v), h.max(v))
             });
-        // Mid-stroke: where the stroke angle changes sign.
         let stroke = &history.stroke_deg[range.clone()];
         let aoa = &history.aoa_75_deg[range.clone()];
-        let crossing_steps: Vec<usize> = (1..stroke.len())
-            .filter(|&i| stroke[i - 1].signum() != stroke[i].signum())
-            .collect();
+        let crossings = stroke_crossings(stroke);
         let at_crossings = |angle: &[f64]| {
-            if crossing_steps.is_empty() {
+            if crossings.is_empty() {
                 return f64::NAN;
             }
-            mean(
-                &crossing_steps
-                    .iter()
-                    .map(|&i| angle[i].abs())
-                    .collect::<Vec<_>>(),
-            )
+            let at =
+                |&(i, j, w): &(usize, usize, f64)| (1.0 - w) * angle[i].abs() + w * angle[j].abs();
+            mean(&crossings.iter().map(at).collect::<Vec<_>>())
         };
         let geometric = &history.geometric_aoa_75_deg[range.clone()];
         let body_g = self.design.body_mass_g();
@@ -424,7 +466,26 @@ pub fn simulate(
     progress: &mut dyn FnMut(Progress) -> bool,
     cancel: &dyn Fn() -> bool,
 ) -> Result<VehicleResult, VehicleError> {
-    let mut run = Run::start(design)?;
+    simulate_from(design, None, progress, cancel)
+}
+
+/// [`simulate`], started from `warm`'s state when given (a warm start). A warm start needs the same
+/// structure (nodes, elements, constraints, inflow states: [`PeriodicState::apply`]); otherwise
+/// the run starts from rest and says why in a warning. A warm-started run may stop after two
+/// cycles when the periodicity test holds between them; from rest it keeps `min_cycles`, since its
+/// first cycle carries the fade-in.
+pub fn simulate_from(
+    design: &Design,
+    warm: Option<&PeriodicState>,
+    progress: &mut dyn FnMut(Progress) -> bool,
+    cancel: &dyn Fn() -> bool,
+) -> Result<VehicleResult, VehicleError> {
+    let mut run = Run::start(design, warm)?;
+    let (min_cycles, min_means) = if run.diag.warm_started {
+        (2, 2)
+    } else {
+        (design.min_cycles, 3)
+    };
     let mut cycle_means: Vec<f64> = Vec::new();
     let mut last_cycle = 0..0;
     for cycle in 1..=design.max_cycles {
@@ -447,9 +508,8 @@ pub fn simulate(
                 steps: run.diag.steps,
             });
         }
-        // The first cycle carries the fade-in; periodicity is judged from the second on.
-        if cycle >= design.min_cycles
-            && cycle_means.len() >= 3
+        if cycle >= min_cycles
+            && cycle_means.len() >= min_means
             && run.diag.last_change < design.periodic_tolerance
         {
             run.diag.periodic = true;
@@ -465,12 +525,36 @@ pub fn simulate(
         run.diag.warnings.push(warning);
     }
     let summary = run.summary(last_cycle);
+    let end_state = PeriodicState::capture(design.frequency_hz, &run.system, &run.state);
     Ok(VehicleResult {
         design: design.clone(),
         summary,
         diagnostics: run.diag,
         history: run.history,
+        end_state,
     })
+}
+
+/// Where the stroke angle of one periodic cycle changes sign (mid-stroke), as (sample before,
+/// sample after, weight of the one after) for linear interpolation between them. The cycle is
+/// periodic, so its last sample also precedes its first. The stroke is zero exactly at the steps
+/// at whole and half periods, where rounding puts ±1e-16 of either sign: interpolating gives the
+/// value at the crossing whichever side rounding chose, where picking a sample would take one
+/// step or the next by the sign of the rounding error.
+fn stroke_crossings(stroke: &[f64]) -> Vec<(usize, usize, f64)> {
+    let n = stroke.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    (0..n)
+        .map(|j| ((j + n - 1) % n, j))
+        .filter(|&(i, j)| (stroke[i] < 0.0) != (stroke[j] < 0.0))
+        .map(|(i, j)| {
+            let (a, b) = (stroke[i], stroke[j]);
+            let w = if a == b { 0.0 } else { a / (a - b) };
+            (i, j, w.clamp(0.0, 1.0))
+        })
+        .collect()
 }
 
 fn mean(v: &[f64]) -> f64 {

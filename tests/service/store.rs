@@ -25,6 +25,7 @@ fn sweep(version: &str, hashes: &[&str]) -> NewSweep {
                 hash: h.to_string(),
                 params: BTreeMap::from([("frequency_hz".to_string(), Value::from(10.0))]),
                 design_json: "{}".into(),
+                warm_start: false,
             })
             .collect(),
         refining: false,
