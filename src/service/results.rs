@@ -350,8 +350,9 @@ pub fn page(points: &[PointRecord], offset: usize, limit: usize) -> &[PointRecor
 }
 
 /// The CSV export: a header `point_id,index,hash,status`, one column per varied parameter of
-/// the sweep (`params`), one per output, then `worker` (who solved it) and `error`; a row per
-/// point, empty where a value is missing.
+/// the sweep (`params`), one per output, then `worker` (who solved it), `warm_start_from` (the
+/// hash of the point a warm start began from) and `error`; a row per point, empty where a value
+/// is missing.
 pub fn csv(points: &[PointRecord], params: &BTreeSet<String>) -> String {
     let mut out = String::from("point_id,index,hash,status");
     for name in params {
@@ -362,7 +363,7 @@ pub fn csv(points: &[PointRecord], params: &BTreeSet<String>) -> String {
         out.push(',');
         out.push_str(name);
     }
-    out.push_str(",worker,error\n");
+    out.push_str(",worker,warm_start_from,error\n");
     for p in points {
         csv_row(&mut out, p, params);
     }
@@ -401,6 +402,9 @@ fn csv_row(out: &mut String, p: &PointRecord, params: &BTreeSet<String>) {
     out.push(',');
     let worker = p.result.as_ref().and_then(|r| r.worker.as_deref());
     out.push_str(&csv_field(worker.unwrap_or("")));
+    out.push(',');
+    let source = p.result.as_ref().and_then(|r| r.warm_start_from.as_deref());
+    out.push_str(&csv_field(source.unwrap_or("")));
     out.push(',');
     out.push_str(&csv_field(p.error.as_deref().unwrap_or("")));
     out.push('\n');
@@ -600,20 +604,20 @@ pub(crate) mod tests {
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), 3, "{text}");
         let header = format!(
-            "point_id,index,hash,status,frequency_hz,rigid_wing,{},worker,error",
+            "point_id,index,hash,status,frequency_hz,rigid_wing,{},worker,warm_start_from,error",
             OUTPUT_FIELDS.join(",")
         );
         assert_eq!(lines[0], header);
         // 10 Hz: thrust 10.0, zeros elsewhere, no geometric angle or bending velocity (the
-        // record's None), solve_s 0.0, cycles 3.0, no worker recorded, no error.
+        // record's None), solve_s 0.0, cycles 3.0, no worker recorded, a cold start, no error.
         let outputs = "10.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,0.0,,,0.0,0.0,0.0,3.0";
-        assert_eq!(lines[1], format!("101,1,h1,done,10.0,true,{outputs},,"));
+        assert_eq!(lines[1], format!("101,1,h1,done,10.0,true,{outputs},,,"));
         // The failed point: no outputs, its error quoted with quotes doubled.
         assert_eq!(
             lines[2],
             format!(
                 "102,2,h2,failed,11.0,false{},\"diverged, \"\"badly\"\"\"",
-                ",".repeat(18)
+                ",".repeat(19)
             )
         );
     }

@@ -10,6 +10,7 @@ mod page;
 mod refine;
 mod requests;
 mod store;
+mod warm;
 mod workers;
 
 use std::collections::BTreeSet;

@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use serde_json::{json, Value};
 
-use crate::common::{cheap, databases, frequency_sweep, start};
+use crate::common::{cheap, databases, frequency_sweep, start, Server};
 
 const GRID_HZ: [f64; 7] = [12.5, 13.0, 13.5, 14.0, 14.5, 15.0, 15.5];
 
@@ -83,28 +83,75 @@ async fn a_refined_sweep_closes_in_on_the_threshold_and_agrees_with_a_fine_grid(
             .map(|r| r["hash"].as_str().unwrap())
             .collect();
         assert_eq!(hashes.len() as u64, 7 + added, "a design stored twice");
-        // A fine grid at the tolerance's step around the value: its crossing is within the
-        // tolerance of the refined value.
-        let fine: Vec<f64> = (-4..=4)
-            .map(|k| ((value + 0.01 * f64::from(k)) * 1e4).round() / 1e4)
-            .collect();
-        let fine_id = server.submit(&frequency_sweep("fine", &fine)).await;
-        server.wait(fine_id, Duration::from_secs(120)).await;
-        let (_, fine_rows) = server
-            .get(&format!("/api/sweeps/{fine_id}/results?sort=frequency_hz"))
-            .await;
-        let fine_rows = thrusts(&fine_rows);
-        let crossing = fine_rows
-            .windows(2)
-            .find(|w| (w[0].1 - weight_g) * (w[1].1 - weight_g) <= 0.0)
-            .map(|w| 0.5 * (w[0].0 + w[1].0))
-            .expect("the fine grid crosses the weight");
+        let crossing =
+            fine_grid_crossing(&server, frequency_sweep("fine", &[]), value, weight_g).await;
         assert!(
             (crossing - value).abs() <= 0.01,
             "fine grid {crossing}, refined {value}"
         );
         server.stop().await;
     }
+}
+
+/// The crossing of `weight_g` on a fine grid of whole hundredths of a hertz around `value`
+/// (±0.04 Hz): the sweep `body` (its `vary` replaced) solved, and the weight interpolated linearly
+/// between the two neighbours that straddle it.
+async fn fine_grid_crossing(server: &Server, mut body: Value, value: f64, weight_g: f64) -> f64 {
+    let centre = (value * 100.0).round();
+    let fine: Vec<f64> = (-4..=4).map(|k| (centre + f64::from(k)) / 100.0).collect();
+    body["vary"] = json!({"frequency_hz": fine});
+    let fine_id = server.submit(&body).await;
+    server.wait(fine_id, Duration::from_secs(300)).await;
+    let (_, fine_rows) = server
+        .get(&format!("/api/sweeps/{fine_id}/results?sort=frequency_hz"))
+        .await;
+    thrusts(&fine_rows)
+        .windows(2)
+        .find(|w| (w[0].1 - weight_g) * (w[1].1 - weight_g) <= 0.0)
+        .map(|w| w[0].0 + (weight_g - w[0].1) * (w[1].0 - w[0].0) / (w[1].1 - w[0].1))
+        .expect("the fine grid crosses the weight")
+}
+
+/// The anchor, with the seed's own numerics (no cheap settings): from the paper's 7-point
+/// climb grid (12.5–15.5 Hz), the 23.2 g threshold to 0.01 Hz in at most 15 solves in all (a
+/// fresh store, so none comes from the cache), agreeing with a fine grid at 0.01 Hz to the
+/// tolerance. SQLite only: the backends' part is the test above.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_seed_climb_threshold_to_a_hundredth_of_a_hertz_takes_at_most_15_solves() {
+    let db = databases("refine_seed").await.swap_remove(0);
+    let server = start(&db.url, |c| c.workers = Some(2)).await;
+    let seed_sweep =
+        |name: &str| json!({"name": name, "base": "seed", "vary": {"frequency_hz": GRID_HZ}});
+    let mut body = seed_sweep("climb, refined");
+    body["refine"] = json!({"output": "margin_gf", "weight_g": 23.2, "parameter": "frequency_hz",
+                            "tolerance": 0.01, "max_points": 40});
+    let (status, submitted) = server.post("/api/sweeps", &body).await;
+    assert_eq!(
+        (status, &submitted["cached"]),
+        (201, &json!(0)),
+        "{submitted}"
+    );
+    let id = submitted["id"].as_i64().expect("id");
+    let done = server.wait(id, Duration::from_secs(600)).await;
+    let solves = done["points"].as_u64().expect("points");
+    let (_, report) = server.get(&format!("/api/sweeps/{id}/feasibility")).await;
+    let t = &report["refined"][0];
+    let value = t["value"].as_f64().expect("value");
+    let (lo, hi) = (
+        t["bracket"][0].as_f64().expect("lo"),
+        t["bracket"][1].as_f64().expect("hi"),
+    );
+    eprintln!("seed: {solves} solves, threshold {value} Hz in [{lo}, {hi}]");
+    assert!(solves <= 15, "{solves} solves: {report}");
+    assert_eq!(t["converged"], true, "{t}");
+    assert!(hi - lo < 0.01 && lo <= value && value <= hi, "{t}");
+    let crossing = fine_grid_crossing(&server, seed_sweep("fine"), value, 23.2).await;
+    eprintln!("seed: fine grid crossing {crossing} Hz");
+    assert!(
+        (crossing - value).abs() <= 0.01,
+        "fine grid {crossing}, refined {value}"
+    );
+    server.stop().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
