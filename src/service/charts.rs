@@ -24,7 +24,8 @@ pub struct Chart {
     /// One line per value of the series parameter (or per combination of the other varied
     /// parameters), sorted by x, then the weight.
     pub series: Series,
-    /// Every finished point, as markers.
+    /// Every finished point, as markers: the grid's as `points`, those threshold refinement
+    /// added as `refined points`.
     pub markers: Series,
 }
 
@@ -75,10 +76,18 @@ pub fn chart(
     if lines.is_empty() {
         return Err(ResultsError::NothingFinished(sweep_id));
     }
-    let markers = vec![(
-        "points".to_string(),
-        lines.iter().flat_map(|(_, p)| p.iter().copied()).collect(),
-    )];
+    let marked = |refined: bool| -> Vec<(f64, f64)> {
+        points
+            .iter()
+            .filter(|p| p.refined == refined)
+            .filter_map(|p| Some((field_value(p, &x)?, p.result.as_ref()?.output(y)?)))
+            .collect()
+    };
+    let mut markers = vec![("points".to_string(), marked(false))];
+    let refined = marked(true);
+    if !refined.is_empty() {
+        markers.push(("refined points".to_string(), refined));
+    }
     if let Some(w) = weight_g {
         lines.push(weight_line(&lines, w));
     }
@@ -488,8 +497,22 @@ mod tests {
             ]
         );
         assert_eq!(
-            drawn.markers[0].1,
-            vec![(9.0, 8.1), (10.0, 10.0), (12.0, 14.4)]
+            drawn.markers,
+            vec![(
+                "points".to_string(),
+                vec![(9.0, 8.1), (10.0, 10.0), (12.0, 14.4)]
+            )]
+        );
+        // A point refinement added is a marker series of its own.
+        let mut with_refined = points();
+        with_refined[3].refined = true;
+        let drawn = chart(7, &with_refined, None, None, None, None).expect("chart");
+        assert_eq!(
+            drawn.markers,
+            vec![
+                ("points".to_string(), vec![(9.0, 8.1), (10.0, 10.0)]),
+                ("refined points".to_string(), vec![(12.0, 14.4)]),
+            ]
         );
         let e = chart_err(chart_of(Some("rigid_wing"), None));
         assert_eq!(

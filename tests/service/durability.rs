@@ -191,3 +191,121 @@ async fn open_event_stream_does_not_block_shutdown() {
     assert_eq!(sweep.counts.running, 0, "{sweep:?}");
     store.close().await;
 }
+
+/// Threshold refinement survives its server too: kill -9 while a refined point runs, start again,
+/// and the refinement completes, converged, with every design stored once and one result each.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn killed_server_resumes_a_refinement_without_adding_a_point_twice() {
+    for db in databases("kill_refine").await {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let config = dir.path().join("server.toml");
+        std::fs::write(&config, "lease_s = 1.0\npoll_s = 0.1\nmax_attempts = 5\n").expect("config");
+        let client = reqwest::Client::new();
+        let grid = [12.5, 13.0, 13.5, 14.0, 14.5, 15.0, 15.5];
+        let mut first = spawn(&db.url, &config);
+        let post = |body: Value| {
+            let (client, base) = (client.clone(), first.base.clone());
+            async move {
+                let r = client
+                    .post(format!("{base}/api/sweeps"))
+                    .json(&body)
+                    .send()
+                    .await
+                    .expect("POST");
+                assert_eq!(r.status().as_u16(), 201);
+                r.json::<Value>().await.expect("json")["id"]
+                    .as_i64()
+                    .expect("id")
+            }
+        };
+        // The grid first, for a weight between its 13.5 and 14 Hz points; the refined sweep then
+        // finds its grid in the cache and spends its time refining.
+        let plain = post(frequency_sweep("grid", &grid)).await;
+        while sweep(&client, &first.base, plain).await["status"] != "completed" {
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+        let rows: Value = client
+            .get(format!("{}/api/sweeps/{plain}/results", first.base))
+            .send()
+            .await
+            .expect("GET")
+            .json()
+            .await
+            .expect("json");
+        let thrust = |hz: f64| {
+            rows["rows"]
+                .as_array()
+                .expect("rows")
+                .iter()
+                .find(|r| r["params"]["frequency_hz"] == hz)
+                .and_then(|r| r["outputs"]["mean_thrust_gf"].as_f64())
+                .expect("thrust")
+        };
+        let weight_g = 0.5 * (thrust(13.5) + thrust(14.0));
+        let mut body = frequency_sweep("refined", &grid);
+        body["refine"] = serde_json::json!({"output": "margin_gf", "weight_g": weight_g,
+            "parameter": "frequency_hz", "tolerance": 0.001, "max_points": 30});
+        let id = post(body).await;
+        // Kill -9 while a refined point runs, after at least one is done.
+        loop {
+            let v = sweep(&client, &first.base, id).await;
+            assert_ne!(
+                v["status"], "completed",
+                "refinement ended before the kill: {v}"
+            );
+            if v["counts"]["done"].as_i64() >= Some(8) && v["counts"]["running"] == 1 {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        first.child.kill().expect("SIGKILL");
+        let _ = first.child.wait();
+        let mut second = spawn(&db.url, &config);
+        let mut done = Value::Null;
+        for _ in 0..600 {
+            done = sweep(&client, &second.base, id).await;
+            if done["status"] == "completed" {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        let report: Value = client
+            .get(format!("{}/api/sweeps/{id}/feasibility", second.base))
+            .send()
+            .await
+            .expect("GET")
+            .json()
+            .await
+            .expect("json");
+        second.child.kill().expect("stop");
+        let _ = second.child.wait();
+        assert_eq!(done["status"], "completed", "{}: {done}", db.name);
+        assert_eq!(
+            report["refined"][0]["converged"], true,
+            "{}: {report}",
+            db.name
+        );
+        let store = Store::connect(&db.url).await.expect("store");
+        let points = store.points(id).await.expect("points");
+        let added = report["refined"][0]["points"].as_u64().expect("added");
+        assert_eq!(points.len() as u64, 7 + added, "{}: {report}", db.name);
+        let hashes: std::collections::BTreeSet<&str> =
+            points.iter().map(|p| p.hash.as_str()).collect();
+        assert_eq!(
+            hashes.len(),
+            points.len(),
+            "{}: a design stored twice",
+            db.name
+        );
+        for p in &points {
+            assert_eq!(p.status, "done", "{}", db.name);
+            assert_eq!(
+                store.result_rows(&p.hash).await.expect("count"),
+                1,
+                "{}",
+                p.hash
+            );
+        }
+        store.close().await;
+    }
+}
