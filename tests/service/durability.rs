@@ -44,15 +44,19 @@ fn spawn(database: &str, config: &std::path::Path) -> Process {
     Process { child, base }
 }
 
-async fn sweep(client: &reqwest::Client, base: &str, id: i64) -> Value {
+async fn get_json(client: &reqwest::Client, url: String) -> Value {
     client
-        .get(format!("{base}/api/sweeps/{id}"))
+        .get(url)
         .send()
         .await
         .expect("GET")
         .json()
         .await
         .expect("json")
+}
+
+async fn sweep(client: &reqwest::Client, base: &str, id: i64) -> Value {
+    get_json(client, format!("{base}/api/sweeps/{id}")).await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -224,14 +228,11 @@ async fn killed_server_resumes_a_refinement_without_adding_a_point_twice() {
         while sweep(&client, &first.base, plain).await["status"] != "completed" {
             tokio::time::sleep(Duration::from_millis(50)).await;
         }
-        let rows: Value = client
-            .get(format!("{}/api/sweeps/{plain}/results", first.base))
-            .send()
-            .await
-            .expect("GET")
-            .json()
-            .await
-            .expect("json");
+        let rows = get_json(
+            &client,
+            format!("{}/api/sweeps/{plain}/results", first.base),
+        )
+        .await;
         let thrust = |hz: f64| {
             rows["rows"]
                 .as_array()
@@ -269,14 +270,11 @@ async fn killed_server_resumes_a_refinement_without_adding_a_point_twice() {
             }
             tokio::time::sleep(Duration::from_millis(100)).await;
         }
-        let report: Value = client
-            .get(format!("{}/api/sweeps/{id}/feasibility", second.base))
-            .send()
-            .await
-            .expect("GET")
-            .json()
-            .await
-            .expect("json");
+        let report = get_json(
+            &client,
+            format!("{}/api/sweeps/{id}/feasibility", second.base),
+        )
+        .await;
         second.child.kill().expect("stop");
         let _ = second.child.wait();
         assert_eq!(done["status"], "completed", "{}: {done}", db.name);
