@@ -188,3 +188,27 @@ fn the_byte_form_round_trips_and_damage_is_refused() {
         );
     }
 }
+
+/// A warm start that goes wrong is run again from rest: a state of the right structure whose
+/// velocities are fifty times too large either fails the first steps or never becomes periodic,
+/// and the design's result is then its cold one, bit for bit, with a warning saying so.
+#[test]
+fn a_warm_start_that_fails_runs_again_from_rest() {
+    let design = at(14.0, &[]);
+    let reference = cold(&design);
+    let mut bytes = reference.end_state.to_bytes();
+    let s = &reference.end_state.structure;
+    // The byte form's layout: the magic, the counts, the frequency, positions, rotations, then the
+    // velocities.
+    let velocities = 8 + 8 * (4 + s.provider_states.len()) + 8 * (1 + 7 * s.nodes);
+    for word in bytes[velocities..velocities + 8 * 6 * s.nodes].chunks_exact_mut(8) {
+        let v = 50.0 * f64::from_le_bytes(word.try_into().expect("word"));
+        word.copy_from_slice(&v.to_le_bytes());
+    }
+    let damaged = PeriodicState::from_bytes(&bytes).expect("still well formed");
+    let result = warm(&design, &damaged);
+    assert!(!result.diagnostics.warm_started);
+    let warning = result.diagnostics.warnings.join("; ");
+    assert!(warning.starts_with("warm start failed"), "{warning}");
+    assert_eq!(result.summary, reference.summary);
+}

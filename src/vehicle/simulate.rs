@@ -17,9 +17,8 @@
 //!   span axis in the hub's frame, deg;
 //! - mid-stroke angle of attack: the 75 %-span station's |α| where the stroke angle crosses zero
 //!   (interpolated between the steps on either side), averaged over the cycle's two crossings,
-//!   deg; the effective one (with the induced inflow and
-//!   the elastic motion) and the geometric one, between the 75 %-span chord and the velocity the
-//!   stroke alone gives that point;
+//!   deg; the effective one (with the induced inflow and the elastic motion) and the geometric
+//!   one, between the 75 %-span chord and the velocity the stroke alone gives that point;
 //! - tip bending velocity: the largest speed of the rod tip relative to the hub, i.e. the elastic
 //!   part of its velocity (0 for the rigid wing), m/s.
 
@@ -473,8 +472,29 @@ pub fn simulate(
 /// structure (nodes, elements, constraints, inflow states: [`PeriodicState::apply`]); otherwise
 /// the run starts from rest and says why in a warning. A warm-started run may stop after two
 /// cycles when the periodicity test holds between them; from rest it keeps `min_cycles`, since its
-/// first cycle carries the fade-in.
+/// first cycle carries the fade-in. A warm start that fails (a neighbour too far away for the
+/// first step's Newton iteration, say) or does not become periodic within `max_cycles` is run
+/// again from rest, with a warning: a warm start never fails a design that runs from rest.
 pub fn simulate_from(
+    design: &Design,
+    warm: Option<&PeriodicState>,
+    progress: &mut dyn FnMut(Progress) -> bool,
+    cancel: &dyn Fn() -> bool,
+) -> Result<VehicleResult, VehicleError> {
+    let failure = match run_to_periodic(design, warm, progress, cancel) {
+        Err(e) if warm.is_some() && !matches!(e, VehicleError::Cancelled { .. }) => e.to_string(),
+        Ok(r) if r.diagnostics.warm_started && !r.diagnostics.periodic => {
+            format!("not periodic after {} cycles", r.diagnostics.cycles)
+        }
+        other => return other,
+    };
+    let mut cold = run_to_periodic(design, None, progress, cancel)?;
+    let warning = format!("warm start failed ({failure}); ran from rest");
+    cold.diagnostics.warnings.insert(0, warning);
+    Ok(cold)
+}
+
+fn run_to_periodic(
     design: &Design,
     warm: Option<&PeriodicState>,
     progress: &mut dyn FnMut(Progress) -> bool,

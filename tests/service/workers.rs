@@ -327,19 +327,35 @@ async fn a_worker_refuses_stores_it_cannot_work_on() {
             .execute(&mut conn)
             .await
             .expect("an older schema");
+        conn.close().await.expect("closed");
         // Out of WAL mode, so that the file's bytes are all of its content and a later reader's
         // checkpoint cannot change them. That needs the file to itself, which the closed pool's
-        // connections may still hold for a moment on a loaded machine: a few tries.
+        // connections may still hold for a while on a loaded machine: each try on a fresh
+        // connection that waits for the lock itself.
         let mut tries = 0;
-        while let Err(e) = sqlx::query("PRAGMA journal_mode = DELETE")
-            .execute(&mut conn)
-            .await
-        {
-            tries += 1;
-            assert!(tries < 20, "rollback journal: {e}");
-            tokio::time::sleep(Duration::from_millis(250)).await;
+        loop {
+            let mut conn = sqlx::SqliteConnection::connect(&format!("{older_url}?mode=rw"))
+                .await
+                .expect("the older file");
+            let switched = async {
+                sqlx::query("PRAGMA busy_timeout = 2000")
+                    .execute(&mut conn)
+                    .await?;
+                sqlx::query("PRAGMA journal_mode = DELETE")
+                    .execute(&mut conn)
+                    .await
+            }
+            .await;
+            conn.close().await.expect("closed");
+            match switched {
+                Ok(_) => break,
+                Err(e) => {
+                    tries += 1;
+                    assert!(tries < 10, "rollback journal: {e}");
+                    tokio::time::sleep(Duration::from_millis(500)).await;
+                }
+            }
         }
-        conn.close().await.expect("closed");
     }
     let before = |p: &std::path::Path| std::fs::read(p).expect("bytes");
     let (empty_bytes, older_bytes) = (before(&empty), before(&older));
