@@ -59,6 +59,19 @@ async fn sweep(client: &reqwest::Client, base: &str, id: i64) -> Value {
     get_json(client, format!("{base}/api/sweeps/{id}")).await
 }
 
+/// The sweep once completed, or as it is after a minute.
+async fn until_completed(client: &reqwest::Client, base: &str, id: i64) -> Value {
+    let mut done = Value::Null;
+    for _ in 0..600 {
+        done = sweep(client, base, id).await;
+        if done["status"] == "completed" {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    done
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn killed_server_resumes_without_loss_or_duplicates() {
     for db in databases("kill").await {
@@ -104,14 +117,7 @@ async fn killed_server_resumes_without_loss_or_duplicates() {
             "{before:?}"
         );
         let mut second = spawn(&db.url, &config);
-        let mut done = Value::Null;
-        for _ in 0..600 {
-            done = sweep(&client, &second.base, id).await;
-            if done["status"] == "completed" {
-                break;
-            }
-            tokio::time::sleep(Duration::from_millis(100)).await;
-        }
+        let done = until_completed(&client, &second.base, id).await;
         second.child.kill().expect("stop");
         let _ = second.child.wait();
         assert_eq!(done["status"], "completed", "{}: {done}", db.name);
@@ -262,14 +268,7 @@ async fn killed_server_resumes_a_refinement_without_adding_a_point_twice() {
         first.child.kill().expect("SIGKILL");
         let _ = first.child.wait();
         let mut second = spawn(&db.url, &config);
-        let mut done = Value::Null;
-        for _ in 0..600 {
-            done = sweep(&client, &second.base, id).await;
-            if done["status"] == "completed" {
-                break;
-            }
-            tokio::time::sleep(Duration::from_millis(100)).await;
-        }
+        let done = until_completed(&client, &second.base, id).await;
         let report = get_json(
             &client,
             format!("{}/api/sweeps/{id}/feasibility", second.base),
