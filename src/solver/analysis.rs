@@ -891,6 +891,60 @@ fn symmetric_generalized_eigen(
 }
 
 #[cfg(test)]
+impl Integrator {
+    /// Starts a step, takes its first full iteration, and returns the iteration matrix at the
+    /// iterate it reaches together with central differences (step `h`) of the step's residual
+    /// there, by columns of the correction: the residual after `apply_correction` of ±h eⱼ,
+    /// each evaluated in full as a Newton iteration sees it. The providers' auxiliary rates are
+    /// reset by the restores, so the run is not to be continued.
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn iteration_matrix_against_differences(
+        &mut self,
+        system: &mut System,
+        state: &mut State,
+        h: f64,
+    ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        let step_parameters = self.predict(system, state);
+        let mut residuals = Vec::new();
+        self.solve_correction(system, state, &step_parameters, true, &mut residuals)
+            .expect("first iteration");
+        self.apply_correction(system, state);
+        let n = system.size();
+        let evaluate = |me: &mut Self, system: &mut System, state: &mut State| {
+            me.solve_correction(system, state, &step_parameters, true, &mut Vec::new())
+                .expect("evaluation");
+            system.residual.clone()
+        };
+        evaluate(self, system, state);
+        let matrix = system.dense_matrix();
+        let (increments, saved, providers) = (
+            self.increments.clone(),
+            state.clone(),
+            system.provider_states(),
+        );
+        let mut differences = vec![vec![0.0; n]; n];
+        for col in 0..n {
+            let mut sides = Vec::new();
+            for sign in [1.0, -1.0] {
+                // Re-linearise at the iterate, which `correct` reads.
+                evaluate(self, system, state);
+                self.rhs.fill(0.0);
+                self.rhs[col] = sign * h;
+                self.apply_correction(system, state);
+                sides.push(evaluate(self, system, state));
+                self.increments.clone_from(&increments);
+                *state = saved.clone();
+                system.restore_provider_states(&providers, 1.0);
+            }
+            for row in 0..n {
+                differences[row][col] = (sides[0][row] - sides[1][row]) / (2.0 * h);
+            }
+        }
+        (matrix, differences)
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use super::remaining_error;
 

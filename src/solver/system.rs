@@ -829,6 +829,26 @@ pub fn inertia(
 }
 
 #[cfg(test)]
+impl System {
+    /// The assembled iteration matrix as dense rows.
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn dense_matrix(&self) -> Vec<Vec<f64>> {
+        let n = self.size();
+        let mut m = vec![vec![0.0; n]; n];
+        for col in 0..n {
+            for (row, v) in self
+                .pattern
+                .column(col)
+                .zip(self.pattern.column_values(col, &self.values))
+            {
+                m[row][col] += v;
+            }
+        }
+        m
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use super::*;
     use crate::solver::functions::{Motion, MotionKind, TimeFunction};
@@ -1014,18 +1034,7 @@ mod tests {
 
     #[allow(clippy::needless_range_loop)]
     fn dense(system: &System) -> Vec<Vec<f64>> {
-        let n = system.size();
-        let mut m = vec![vec![0.0; n]; n];
-        for col in 0..n {
-            for (row, v) in system
-                .pattern
-                .column(col)
-                .zip(system.pattern.column_values(col, &system.values))
-            {
-                m[row][col] += v;
-            }
-        }
-        m
+        system.dense_matrix()
     }
 
     /// The assembled iteration matrix is the derivative of the residual: node columns against

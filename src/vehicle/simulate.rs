@@ -644,4 +644,53 @@ mod tests {
         let high = amplitude(&low_pass(&sine(1000.0), 100.0, dt));
         assert!(high < 1e-2, "{high}");
     }
+
+    /// The seed vehicle's iteration matrix, with every part of the real model in it (beams with
+    /// the veins' trapeze terms, the pitch hinges and the root attachment's stops, the prescribed
+    /// drives, both lifting surfaces with their condensed inflow states), is the derivative of
+    /// the step's residual: against central differences (h = 1e-7) of the residual after a
+    /// correction, each evaluated as a Newton iteration sees it, at the first iterate of step 801
+    /// (early in the third cycle). Worst error 1e-6 of its row's largest entry; measured 3e-9.
+    ///
+    /// The beams' structural damping and the hinge dampers are off here: their tangents leave out
+    /// the configuration dependence of the damping forces (`solver::beam`, `HingeSpring`), and
+    /// with the seed's values on the same comparison finds those terms at up to 5e-3 (beams) and
+    /// 1.5e-4 (hinges) of the row scale, the linear part of the step iterations' contraction
+    /// (docs/performance.md, "Where the floor is").
+    #[test]
+    fn the_seed_iteration_matrix_is_the_derivative_of_its_step_residual() {
+        let mut design =
+            Design::from_toml(include_str!("../../configs/vehicles/seed.toml")).expect("seed");
+        design.structural_damping_s = 0.0;
+        design.pitch_damping_nmms_per_rad = 0.0;
+        let mut vm = build(&design).expect("seed builds");
+        let mut system = system_of(&mut vm);
+        let mut state = State::reference(&system.model);
+        let mut integrator = Integrator::new(&mut system, &mut state, &dynamic_settings(&design))
+            .expect("seed starts");
+        for _ in 0..800 {
+            integrator.step(&mut system, &mut state).expect("step");
+        }
+        let (matrix, differences) =
+            integrator.iteration_matrix_against_differences(&mut system, &mut state, 1e-7);
+        let mut worst = (0.0f64, 0, 0);
+        for (r, (row, fd_row)) in matrix.iter().zip(&differences).enumerate() {
+            let scale = row.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (c, (m, fd)) in row.iter().zip(fd_row).enumerate() {
+                let error = (m - fd).abs() / scale;
+                if error > worst.0 {
+                    worst = (error, r, c);
+                }
+            }
+        }
+        let (error, r, c) = worst;
+        assert!(
+            error < 1e-6,
+            "row {r} ({}), column {c} ({}): matrix {}, differences {}, {error:.2e} of the row",
+            system.describe_dof(r),
+            system.describe_dof(c),
+            matrix[r][c],
+            differences[r][c]
+        );
+    }
 }
