@@ -1032,7 +1032,6 @@ mod tests {
         st
     }
 
-    #[allow(clippy::needless_range_loop)]
     fn dense(system: &System) -> Vec<Vec<f64>> {
         system.dense_matrix()
     }

@@ -653,8 +653,8 @@ mod tests {
     /// (early in the third cycle). Worst error 1e-6 of its row's largest entry; measured 3e-9.
     ///
     /// The beams' structural damping and the hinge dampers are off here: their tangents leave out
-    /// the configuration dependence of the damping forces (`solver::beam`, `HingeSpring`), and
-    /// with the seed's values on the same comparison finds those terms at up to 5e-3 (beams) and
+    /// the configuration dependence of the damping forces (`solver::beam`, `HingeSpring`); with
+    /// the seed's values on, the same comparison finds those terms at up to 5e-3 (beams) and
     /// 1.5e-4 (hinges) of the row scale, the linear part of the step iterations' contraction
     /// (docs/performance.md, "Where the floor is").
     #[test]
