@@ -4,19 +4,14 @@
 # does not move. Per step = (run to t = 0.04 s − run to t = 0.02 s) / 85 steps, so start-up drops
 # out. docs/performance.md quotes the figures. Needs valgrind (apt-get install valgrind).
 # Usage: bash benches/instructions.sh [path/to/flapsweep]   (default: target/release/flapsweep)
-set -euo pipefail
-cd "$(dirname "$0")/.."
-bin=${1:-target/release/flapsweep}
-[ -x "$bin" ] || cargo build --release --quiet
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "$0")/common.sh"
 # The structure alone: the deck without its [[aero]] and [[aero_probe]] blocks.
 awk '/^\[\[aero(_probe)?\]\]/ {skip = 1; next} /^\[/ {skip = 0} !skip' \
   configs/decks/flapping-wing.toml > "$work/structure.toml"
 cp configs/decks/flapping-wing.toml "$work/surface.toml"
 count() {
   valgrind --tool=callgrind --callgrind-out-file=/dev/null "$bin" solve "$1" --quiet \
-    --out "$work/out.json" 2>&1 | awk '/refs:/ {gsub(",", "", $4); print $4}'
+    --out "$work/out.json" 2>&1 | refs
 }
 declare -A per_step
 for deck in structure surface; do

@@ -5,15 +5,10 @@
 # ("Where the floor is") rests on: the lifting surfaces, the beam elements, the rest of the
 # assembly, the sparse LU factorisation and its solves. Needs valgrind (apt-get install valgrind).
 # Usage: bash benches/seed_point.sh [path/to/flapsweep]   (default: target/release/flapsweep)
-set -euo pipefail
-cd "$(dirname "$0")/.."
-bin=${1:-target/release/flapsweep}
-[ -x "$bin" ] || cargo build --release --quiet
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "$0")/common.sh"
 valgrind --tool=callgrind --callgrind-out-file="$work/out" "$bin" simulate \
   configs/vehicles/seed.toml --json --quiet > "$work/result.json" 2> "$work/log"
-total=$(awk '/refs:/ {gsub(",", "", $4); print $4}' "$work/log")
+total=$(refs < "$work/log")
 python3 - "$work/result.json" "$total" <<'PY'
 import json, sys
 g = json.load(open(sys.argv[1]))["diagnostics"]

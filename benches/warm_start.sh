@@ -6,12 +6,7 @@
 # then the instructions of one pair (14 Hz cold, and warm from 13.8 Hz) counted by callgrind, which
 # timing noise does not move. docs/performance.md quotes the figures. Needs valgrind.
 # Usage: bash benches/warm_start.sh [path/to/flapsweep]   (default: target/release/flapsweep)
-set -euo pipefail
-cd "$(dirname "$0")/.."
-bin=${1:-target/release/flapsweep}
-[ -x "$bin" ] || cargo build --release --quiet
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "$0")/common.sh"
 seed=configs/vehicles/seed.toml
 run() { # frequency, extra args...; prints wall_s newton chord cycles
   local f=$1
@@ -41,8 +36,7 @@ done
 awk -v c="$cold_s" -v w="$warm_s" -v ci="$cold_it" -v wi="$warm_it" 'BEGIN {
   printf "30 warm-started points: wall %.1f s against %.1f s cold (%.3f); Newton + chord iterations %d against %d (%.3f)\n", w, c, w / c, wi, ci, wi / ci }'
 count() {
-  valgrind --tool=callgrind --callgrind-out-file=/dev/null "$bin" simulate "$seed" --quiet "$@" 2>&1 |
-    awk '/refs:/ {gsub(",", "", $4); print $4}'
+  valgrind --tool=callgrind --callgrind-out-file=/dev/null "$bin" simulate "$seed" --quiet "$@" 2>&1 | refs
 }
 "$bin" simulate "$seed" --set frequency_hz=13.8 --quiet --save-state "$work/13.8" > /dev/null
 cold=$(count --set frequency_hz=14)

@@ -645,28 +645,15 @@ mod tests {
         assert!(high < 1e-2, "{high}");
     }
 
-    /// The seed vehicle's iteration matrix, with every part of the real model in it (beams with
-    /// the veins' trapeze terms, the pitch hinges and the root attachment's stops, the prescribed
-    /// drives, both lifting surfaces with their condensed inflow states), is the derivative of
-    /// the step's residual: against central differences (h = 1e-7) of the residual after a
-    /// correction, each evaluated as a Newton iteration sees it, at the first iterate of step 801
-    /// (early in the third cycle). Worst error 1e-6 of its row's largest entry; measured 3e-9.
-    ///
-    /// The beams' structural damping and the hinge dampers are off here: their tangents leave out
-    /// the configuration dependence of the damping forces (`solver::beam`, `HingeSpring`); with
-    /// the seed's values on, the same comparison finds those terms at up to 5e-3 (beams) and
-    /// 1.5e-4 (hinges) of the row scale, the linear part of the step iterations' contraction
-    /// (docs/performance.md, "Where the floor is").
-    #[test]
-    fn the_seed_iteration_matrix_is_the_derivative_of_its_step_residual() {
-        let mut design =
-            Design::from_toml(include_str!("../../configs/vehicles/seed.toml")).expect("seed");
-        design.structural_damping_s = 0.0;
-        design.pitch_damping_nmms_per_rad = 0.0;
-        let mut vm = build(&design).expect("seed builds");
+    /// The worst difference between the iteration matrix of `design` and central differences
+    /// (h = 1e-7) of its step residual after a correction, each evaluated as a Newton iteration
+    /// sees it, at the first iterate of step 801 (early in the third cycle), relative to its
+    /// row's largest entry; and where it is.
+    fn worst_matrix_error(design: &Design) -> (f64, String) {
+        let mut vm = build(design).expect("seed builds");
         let mut system = system_of(&mut vm);
         let mut state = State::reference(&system.model);
-        let mut integrator = Integrator::new(&mut system, &mut state, &dynamic_settings(&design))
+        let mut integrator = Integrator::new(&mut system, &mut state, &dynamic_settings(design))
             .expect("seed starts");
         for _ in 0..800 {
             integrator.step(&mut system, &mut state).expect("step");
@@ -684,13 +671,44 @@ mod tests {
             }
         }
         let (error, r, c) = worst;
-        assert!(
-            error < 1e-6,
-            "row {r} ({}), column {c} ({}): matrix {}, differences {}, {error:.2e} of the row",
+        let place = format!(
+            "row {r} ({}), column {c} ({}): matrix {}, differences {}",
             system.describe_dof(r),
             system.describe_dof(c),
             matrix[r][c],
             differences[r][c]
         );
+        (error, place)
+    }
+
+    /// The seed vehicle's iteration matrix, with every part of the real model in it (beams with
+    /// the veins' trapeze terms, the pitch hinges and the root attachment's stops, the prescribed
+    /// drives, both lifting surfaces with their condensed inflow states), is the derivative of
+    /// the step's residual (`worst_matrix_error`): 1e-6 of a row's largest entry with the beams'
+    /// structural damping and the hinge dampers off (measured 3e-9).
+    ///
+    /// Their tangents leave out the configuration dependence of the damping forces
+    /// (`solver::beam`, `HingeSpring`): with the beams' damping on the same comparison finds up
+    /// to 5e-3 of the row, with the hinge dampers alone 1.5e-4, the linear part of the step
+    /// iterations' contraction (docs/performance.md, "Where the floor is"). Those stay below 1e-2,
+    /// the tangent's accuracy with the terms left out. `--nocapture` prints the three figures.
+    #[test]
+    fn the_seed_iteration_matrix_is_the_derivative_of_its_step_residual() {
+        let seed =
+            Design::from_toml(include_str!("../../configs/vehicles/seed.toml")).expect("seed");
+        let mut undamped = seed.clone();
+        undamped.structural_damping_s = 0.0;
+        undamped.pitch_damping_nmms_per_rad = 0.0;
+        let mut hinges_only = seed.clone();
+        hinges_only.structural_damping_s = 0.0;
+        for (name, design, bound) in [
+            ("no damping", &undamped, 1e-6),
+            ("hinge dampers only", &hinges_only, 1e-2),
+            ("the seed's damping", &seed, 1e-2),
+        ] {
+            let (error, place) = worst_matrix_error(design);
+            eprintln!("{name}: worst {error:.2e} of the row at {place}");
+            assert!(error < bound, "{name}: {error:.2e} of the row at {place}");
+        }
     }
 }
