@@ -28,11 +28,11 @@ use faer::sparse::linalg::cholesky::{
     SymmetricOrdering,
 };
 use faer::sparse::linalg::SupernodalThreshold;
-use faer::{Conj, Mat, Par, Side};
+use faer::{Conj, Mat, MatMut, MatRef, Par, Side};
 use nalgebra::{Matrix2, Matrix4, Matrix6, SMatrix, Vector6};
 
 use super::material::{material_axes, rotate_stiffness, Material};
-use super::mesh::{bounding_box, Mesh};
+use super::mesh::{bounding_box, Mesh, MAX_ELEMENTS};
 use super::SectionError;
 
 /// The six beam strains and resultants in VABS's order.
@@ -196,55 +196,103 @@ fn element_points(mesh: &Mesh, length: f64) -> Result<Vec<[Point; 7]>, SectionEr
 
 type Element18 = SMatrix<f64, 18, 1>;
 
-/// B: the strains (Voigt 11, 22, 33, 23, 13, 12) of the element's nodal warping through the
-/// in-plane derivatives: ε₂₂ = ∂₂s₂, ε₃₃ = ∂₃s₃, γ₂₃ = ∂₃s₂ + ∂₂s₃, γ₁₃ = ∂₃s₁, γ₁₂ = ∂₂s₁.
-/// Each of its 18 columns has two entries, kept as (strain row, value) pairs: the products
-/// below skip its zeros.
-struct BMatrix([[(usize, f64); 2]; 18]);
+/// The strain rows (Voigt 11, 22, 33, 23, 13, 12) that the derivatives of the warping
+/// components (s₁, s₂, s₃) enter. By x₂ and x₃ (B): ε₂₂ = ∂₂s₂, ε₃₃ = ∂₃s₃,
+/// γ₂₃ = ∂₃s₂ + ∂₂s₃, γ₁₃ = ∂₃s₁, γ₁₂ = ∂₂s₁. Each entry of B is a shape function's derivative
+/// in one of these rows, so the products below are written with these rows instead of a mostly
+/// zero 6×18 matrix.
+const D2_ROW: [usize; 3] = [5, 1, 3];
+const D3_ROW: [usize; 3] = [4, 3, 2];
 
-impl BMatrix {
-    fn at(p: &Point) -> Self {
-        let mut cols = [[(0, 0.0); 2]; 18];
-        for a in 0..6 {
-            let (d2, d3) = (p.dn2[a], p.dn3[a]);
-            cols[3 * a] = [(4, d3), (5, d2)];
-            cols[3 * a + 1] = [(1, d2), (3, d3)];
-            cols[3 * a + 2] = [(2, d3), (3, d2)];
+/// B w: the strains of an element's nodal warping w through its in-plane derivatives.
+fn b_strains(p: &Point, w: &Element18) -> Vector6<f64> {
+    let mut e = Vector6::zeros();
+    for a in 0..6 {
+        for c in 0..3 {
+            e[D2_ROW[c]] += p.dn2[a] * w[3 * a + c];
+            e[D3_ROW[c]] += p.dn3[a] * w[3 * a + c];
         }
-        Self(cols)
     }
+    e
+}
 
-    /// X B for a 6-row X.
-    fn right_of<const R: usize>(&self, x: &SMatrix<f64, R, 6>) -> SMatrix<f64, R, 18> {
-        let mut out = SMatrix::<f64, R, 18>::zeros();
-        for (k, [(r1, v1), (r2, v2)]) in self.0.iter().enumerate() {
-            for i in 0..R {
-                out[(i, k)] = x[(i, *r1)] * v1 + x[(i, *r2)] * v2;
-            }
-        }
-        out
-    }
-
-    /// Bᵀ X for a 6-row X.
-    fn transpose_times<const C: usize>(&self, x: &SMatrix<f64, 6, C>) -> SMatrix<f64, 18, C> {
-        let mut out = SMatrix::<f64, 18, C>::zeros();
-        for (k, [(r1, v1), (r2, v2)]) in self.0.iter().enumerate() {
+/// Bᵀ X for a 6-row X.
+fn b_transpose_times<const C: usize>(p: &Point, x: &SMatrix<f64, 6, C>) -> SMatrix<f64, 18, C> {
+    let mut out = SMatrix::<f64, 18, C>::zeros();
+    for a in 0..6 {
+        for c in 0..3 {
             for j in 0..C {
-                out[(k, j)] = x[(*r1, j)] * v1 + x[(*r2, j)] * v2;
+                out[(3 * a + c, j)] = p.dn2[a] * x[(D2_ROW[c], j)] + p.dn3[a] * x[(D3_ROW[c], j)];
             }
         }
-        out
     }
+    out
+}
 
-    /// B w: the strains of an element's warping w.
-    fn strains(&self, w: &Element18) -> Vector6<f64> {
-        let mut e = Vector6::zeros();
-        for (k, [(r1, v1), (r2, v2)]) in self.0.iter().enumerate() {
-            e[*r1] += v1 * w[k];
-            e[*r2] += v2 * w[k];
-        }
-        e
+/// The element's parts of E = ∫BᵀQB, R = ∫BᵀQ SZ and A = ∫SZᵀQ SZ. Q is constant over an
+/// element and SZ linear in x, so both reduce to moments of the shape functions' derivatives:
+/// the 3×3 block of E between nodes a and b is the sum over the derivative pairs (c, d) of
+/// ∫∂_cN_a ∂_dN_b dA times a 3×3 block of Q, and R's rows of node a are ∫∂_cN_a (1, x₂, x₃) dA
+/// times rows of Q SZ's three parts. That takes a sixth of the products of forming BᵀQB and
+/// BᵀQ SZ at each point.
+fn element_matrices(
+    pts: &[Point; 7],
+    q: &Matrix6<f64>,
+) -> (SMatrix<f64, 18, 18>, SMatrix<f64, 18, 6>, Matrix6<f64>) {
+    // Q SZ(x) = Q S₀ + x₂ Q S₂ + x₃ Q S₃.
+    let q_s0 = q * sz_matrix([0.0, 0.0]);
+    let q_s = [
+        q_s0,
+        q * sz_matrix([1.0, 0.0]) - q_s0,
+        q * sz_matrix([0.0, 1.0]) - q_s0,
+    ];
+    // g: ∫∂₂N_a∂₂N_b, ∫∂₂N_a∂₃N_b, ∫∂₃N_a∂₃N_b; h: ∫∂_cN_a (1, x₂, x₃).
+    let (mut g22, mut g23, mut g33) = (Matrix6::zeros(), Matrix6::zeros(), Matrix6::zeros());
+    let (mut h2, mut h3) = (SMatrix::<f64, 6, 3>::zeros(), SMatrix::<f64, 6, 3>::zeros());
+    let mut a = Matrix6::zeros();
+    for p in pts {
+        let (d2, d3) = (Vector6::from(p.dn2), Vector6::from(p.dn3));
+        let (w2, w3) = (d2 * p.weight, d3 * p.weight);
+        let xs = nalgebra::RowVector3::new(1.0, p.x[0], p.x[1]);
+        g22 += w2 * d2.transpose();
+        g23 += w2 * d3.transpose();
+        g33 += w3 * d3.transpose();
+        h2 += w2 * xs;
+        h3 += w3 * xs;
+        // SZ has rows only in ε₁₁, γ₁₃ and γ₁₂.
+        let sz = sz_matrix(p.x);
+        let q_sz = (q_s[0] + q_s[1] * p.x[0] + q_s[2] * p.x[1]) * p.weight;
+        let rows = |m: &Matrix6<f64>| SMatrix::<f64, 3, 6>::from_fn(|i, j| m[([0, 4, 5][i], j)]);
+        a += rows(&sz).transpose() * rows(&q_sz);
     }
+    let block = |rows: [usize; 3], cols: [usize; 3]| {
+        nalgebra::Matrix3::from_fn(|i, j| q[(rows[i], cols[j])])
+    };
+    let (q22, q23, q33) = (
+        block(D2_ROW, D2_ROW),
+        block(D2_ROW, D3_ROW),
+        block(D3_ROW, D3_ROW),
+    );
+    let q32 = q23.transpose();
+    let mut e = SMatrix::<f64, 18, 18>::zeros();
+    let mut r = SMatrix::<f64, 18, 6>::zeros();
+    for i in 0..6 {
+        for j in 0..6 {
+            let part =
+                q22 * g22[(i, j)] + q23 * g23[(i, j)] + q32 * g23[(j, i)] + q33 * g33[(i, j)];
+            e.fixed_view_mut::<3, 3>(3 * i, 3 * j).copy_from(&part);
+        }
+        for c in 0..3 {
+            for j in 0..6 {
+                r[(3 * i + c, j)] = (0..3)
+                    .map(|k| {
+                        h2[(i, k)] * q_s[k][(D2_ROW[c], j)] + h3[(i, k)] * q_s[k][(D3_ROW[c], j)]
+                    })
+                    .sum();
+            }
+        }
+    }
+    (e, r, a)
 }
 
 /// The strain row each warping component's x₁-derivative enters: ε₁₁ = s₁′, γ₁₂ = s₂′,
@@ -253,16 +301,28 @@ const SN_ROW: [usize; 3] = [0, 5, 4];
 
 /// SN w: the strains of the x₁-derivative w of an element's warping.
 fn sn_strains(p: &Point, w: &Element18) -> Vector6<f64> {
+    let mut rate = [0.0; 3];
+    for a in 0..6 {
+        for (c, r) in rate.iter_mut().enumerate() {
+            *r += p.n[a] * w[3 * a + c];
+        }
+    }
     let mut e = Vector6::zeros();
-    for k in 0..18 {
-        e[SN_ROW[k % 3]] += p.n[k / 3] * w[k];
+    for (c, r) in rate.into_iter().enumerate() {
+        e[SN_ROW[c]] = r;
     }
     e
 }
 
 /// SNᵀ σ: the nodal forces of the stresses σ through the x₁-derivative.
 fn sn_transpose(p: &Point, stress: &Vector6<f64>) -> Element18 {
-    Element18::from_fn(|k, _| p.n[k / 3] * stress[SN_ROW[k % 3]])
+    let mut out = Element18::zeros();
+    for a in 0..6 {
+        for c in 0..3 {
+            out[3 * a + c] = p.n[a] * stress[SN_ROW[c]];
+        }
+    }
+    out
 }
 
 /// SZ: the strains of the beam strains ψ at (x₂, x₃): ε₁₁ = ψ₁ + x₃ψ₅ − x₂ψ₆,
@@ -299,7 +359,7 @@ pub fn analyse(
     materials: &[Material],
     par: Par,
 ) -> Result<SectionProperties, SectionError> {
-    check_connected(mesh)?;
+    check_mesh(mesh)?;
     let stiffness = element_stiffness(mesh, materials)?;
     let length = extent(mesh);
     let modulus = stiffness
@@ -310,7 +370,7 @@ pub fn analyse(
     let points = element_points(mesh, length)?;
     let system = assemble(mesh, &points, &q_scaled, par)?;
     let solution = solve(mesh, &points, &q_scaled, &system)?;
-    let f_scaled = compliance(mesh, &points, &q_scaled, &solution);
+    let f_scaled = compliance(mesh, &points, &q_scaled, &system.reduced, &solution);
     let compliance = Matrix6::from_fn(|i, j| {
         f_scaled[(i, j)] / (modulus * length.powi(2 + LENGTH_POWER[i] + LENGTH_POWER[j]))
     });
@@ -319,7 +379,7 @@ pub fn analyse(
         .try_inverse()
         .filter(|k| k.iter().all(|v| v.is_finite()))
         .ok_or_else(|| SectionError::Numerical("the compliance is singular".into()))?;
-    let torsion_warping_m2 = torsion_warping(mesh, &points, &solution, length);
+    let torsion_warping_m2 = torsion_warping(mesh, &points, &system.reduced, &solution, length);
     let mass = mass_matrix(mesh, &points, materials, length);
     let m = mass[(0, 0)];
     let mass_centre_m = if m > 0.0 {
@@ -377,10 +437,16 @@ fn element_stiffness(
 
 /// The axial warping of the torsion solution per unit twist rate, with its rigid part (a uniform
 /// shift and a tilt, which the pins chose) removed: ∫ω dA = ∫ω x₂ dA = ∫ω x₃ dA = 0.
-fn torsion_warping(mesh: &Mesh, points: &[[Point; 7]], s: &Solution, length: f64) -> Vec<f64> {
+fn torsion_warping(
+    mesh: &Mesh,
+    points: &[[Point; 7]],
+    reduced: &[Option<usize>],
+    s: &Solution,
+    length: f64,
+) -> Vec<f64> {
     let twist_rate = s.strains0[3][3] / length;
     let nodal: Vec<f64> = (0..mesh.nodes.len())
-        .map(|a| s.warping0[3][3 * a] * length / twist_rate)
+        .map(|a| reduced[3 * a].map_or(0.0, |i| s.warping0[(i, 3)]) * length / twist_rate)
         .collect();
     // Least squares fit of c₀ + c₂x₂ + c₃x₃ over the section, then removed.
     let mut normal = nalgebra::Matrix3::<f64>::zeros();
@@ -408,11 +474,36 @@ fn extent(mesh: &Mesh) -> f64 {
     (b[2] - b[0]).max(b[3] - b[1])
 }
 
-/// Refuses a mesh whose elements fall into pieces that share no node: each piece would move
-/// rigidly on its own, which no beam section does.
-fn check_connected(mesh: &Mesh) -> Result<(), SectionError> {
+/// Refuses a mesh the analysis cannot take: more elements than [`MAX_ELEMENTS`], an element
+/// naming a node that does not exist, a node no element uses (its warping would be free), or
+/// elements that fall into pieces sharing no node (each piece would move rigidly on its own,
+/// which no beam section does).
+fn check_mesh(mesh: &Mesh) -> Result<(), SectionError> {
     if mesh.elements.is_empty() {
         return Err(SectionError::Input("the mesh has no elements".into()));
+    }
+    if mesh.elements.len() > MAX_ELEMENTS {
+        return Err(SectionError::TooManyElements {
+            estimate: mesh.elements.len(),
+            limit: MAX_ELEMENTS,
+        });
+    }
+    let mut used = vec![false; mesh.nodes.len()];
+    for (index, e) in mesh.elements.iter().enumerate() {
+        for &k in &e.nodes {
+            let slot = used.get_mut(k).ok_or_else(|| {
+                SectionError::Input(format!(
+                    "element {index} names node {k}, but the mesh has {} nodes",
+                    mesh.nodes.len()
+                ))
+            })?;
+            *slot = true;
+        }
+    }
+    if let Some(k) = used.iter().position(|u| !u) {
+        return Err(SectionError::Input(format!(
+            "node {k} belongs to no element"
+        )));
     }
     let mut parent: Vec<usize> = (0..mesh.nodes.len()).collect();
     fn root(parent: &mut [usize], mut i: usize) -> usize {
@@ -453,18 +544,40 @@ fn check_connected(mesh: &Mesh) -> Result<(), SectionError> {
 /// exactly those six; the strains, the energy and so the compliance do not depend on the choice.
 /// (The multipliers of D = ∫NᵀZ would do the same, but their six dense rows make the
 /// fill-reducing order of the LU useless; the pins keep E sparse and positive definite.)
+///
+/// Warping vectors are kept on the free unknowns only, six columns at a time (free × 6): the
+/// pinned ones are zero, and R's rows there never meet a non-zero.
 struct System {
-    cholesky: SymbolicCholesky<usize>,
+    cholesky: SymbolicCholesky<Index>,
     factor: Vec<f64>,
-    /// Reduced index of each warping unknown, `None` where pinned.
+    /// Index of each warping unknown among the free ones, in the fill-reducing order; `None`
+    /// where pinned.
     reduced: Vec<Option<usize>>,
-    free: usize,
-    /// R (3n × 6), column by column.
-    r: Vec<Vec<f64>>,
-    /// E⁻¹R on the free unknowns (zero at the pins), column by column.
-    e_inv_r: Vec<Vec<f64>>,
+    /// R on the free unknowns (free × 6).
+    r: Mat<f64>,
+    /// E⁻¹R (free × 6).
+    e_inv_r: Mat<f64>,
     schur_inverse: Matrix6<f64>,
     par: Par,
+}
+
+/// The free index of each of an element's 18 warping unknowns, `None` where pinned.
+fn element_unknowns(reduced: &[Option<usize>], nodes: &[usize; 6]) -> [Option<usize>; 18] {
+    std::array::from_fn(|k| reduced[3 * nodes[k / 3] + k % 3])
+}
+
+/// Column `j` of the free-unknown vectors `w` at an element's unknowns, zero where pinned.
+fn gather(unknowns: &[Option<usize>; 18], w: MatRef<'_, f64>, j: usize) -> Element18 {
+    Element18::from_fn(|k, _| unknowns[k].map_or(0.0, |i| w[(i, j)]))
+}
+
+/// Adds an element's 18 values into column `j` of `w`, skipping the pinned unknowns.
+fn scatter(unknowns: &[Option<usize>; 18], values: &Element18, mut w: MatMut<'_, f64>, j: usize) {
+    for (k, v) in values.iter().enumerate() {
+        if let Some(i) = unknowns[k] {
+            w[(i, j)] += v;
+        }
+    }
 }
 
 /// The six pinned warping unknowns: axial at three nodes spanning the section, in-plane at the
@@ -509,44 +622,55 @@ fn node_graph(mesh: &Mesh) -> Vec<Vec<usize>> {
     neighbours
 }
 
-/// The lower triangle's pattern of the free warping unknowns: column by column, the rows of the
-/// nodes sharing an element with the column's node, in increasing order.
-fn lower_pattern(
+/// The sparse matrices' index type. `MAX_ELEMENTS` bounds a mesh's unknowns and E's entries
+/// far below its range, and half the width of `usize` is half the index memory to fill.
+type Index = u32;
+
+/// Which triangle of the matrix a pattern holds.
+#[derive(Clone, Copy, PartialEq)]
+enum Triangle {
+    Lower,
+    Upper,
+}
+
+/// The pattern of one triangle of E on the free warping unknowns: column by column, the rows of
+/// the nodes sharing an element with the column's node. `graph` lists each node's neighbours in
+/// the order of their unknowns, so the rows come out increasing.
+fn pattern(
     graph: &[Vec<usize>],
+    order: &[usize],
     reduced: &[Option<usize>],
     free: usize,
-) -> (Vec<usize>, Vec<usize>) {
+    triangle: Triangle,
+) -> (Vec<Index>, Vec<Index>) {
     let mut col_ptr = Vec::with_capacity(free + 1);
     let mut row_idx = Vec::new();
     col_ptr.push(0);
-    for (a, list) in graph.iter().enumerate() {
+    for &a in order {
         for c in 0..3 {
             let Some(col) = reduced[3 * a + c] else {
                 continue;
             };
-            for &b in list {
+            for &b in &graph[a] {
                 for d in 0..3 {
                     if let Some(row) = reduced[3 * b + d] {
-                        if row >= col {
-                            row_idx.push(row);
+                        if (row >= col) == (triangle == Triangle::Lower) || row == col {
+                            row_idx.push(row as Index);
                         }
                     }
                 }
             }
-            col_ptr.push(row_idx.len());
+            col_ptr.push(row_idx.len() as Index);
         }
     }
     (col_ptr, row_idx)
 }
 
-/// A fill-reducing order of the free unknowns: minimum degree on the node graph, a third the
-/// size of the unknowns' and with the same structure, each node's unknowns kept together so
-/// that they form dense blocks of the factor.
-fn node_order(
-    graph: &[Vec<usize>],
-    reduced: &[Option<usize>],
-    free: usize,
-) -> Result<(Vec<usize>, Vec<usize>), SectionError> {
+/// A fill-reducing order of the nodes: minimum degree on the node graph, a third the size of
+/// the unknowns' and with the same structure. Numbering each node's unknowns together in this
+/// order makes them dense blocks of the factor, and the matrix is assembled already ordered,
+/// so the factorisation does not permute it.
+fn node_order(graph: &[Vec<usize>]) -> Result<Vec<usize>, SectionError> {
     let n = graph.len();
     let mut col_ptr = Vec::with_capacity(n + 1);
     col_ptr.push(0);
@@ -567,15 +691,42 @@ fn node_order(
         MemStack::new(&mut buffer),
     )
     .map_err(|_| SectionError::Numerical("the mesh could not be ordered".into()))?;
-    let mut forward = Vec::with_capacity(free);
-    for &node in &perm {
-        forward.extend((0..3).filter_map(|c| reduced[3 * node + c]));
+    Ok(perm)
+}
+
+/// Adds an element's E into the lower triangle's values. A node's free unknowns are numbered
+/// consecutively, so the rows of one node in a column are consecutive slots: one search per
+/// column and node.
+fn scatter_lower(
+    values: &mut [f64],
+    (col_ptr, row_idx): (&[Index], &[Index]),
+    reduced: &[Option<usize>],
+    nodes: &[usize; 6],
+    e_el: &SMatrix<f64, 18, 18>,
+) {
+    for (a, &node_a) in nodes.iter().enumerate() {
+        for c in 0..3 {
+            let Some(j) = reduced[3 * node_a + c] else {
+                continue;
+            };
+            let start = col_ptr[j] as usize;
+            let rows = &row_idx[start..col_ptr[j + 1] as usize];
+            for (b, &node_b) in nodes.iter().enumerate() {
+                let mut slot = None;
+                for d in 0..3 {
+                    let Some(i) = reduced[3 * node_b + d] else {
+                        continue;
+                    };
+                    if i < j {
+                        continue;
+                    }
+                    let k = slot.unwrap_or_else(|| rows.partition_point(|&r| (r as usize) < i));
+                    values[start + k] += e_el[(3 * b + d, 3 * a + c)];
+                    slot = Some(k + 1);
+                }
+            }
+        }
     }
-    let mut inverse = vec![0usize; free];
-    for (position, &unknown) in forward.iter().enumerate() {
-        inverse[unknown] = position;
-    }
-    Ok((forward, inverse))
 }
 
 fn assemble(
@@ -587,60 +738,48 @@ fn assemble(
     let n = mesh.nodes.len();
     let numerical = |what: &str| SectionError::Numerical(format!("the warping system {what}"));
     let pinned = pins(mesh);
+    let mut graph = node_graph(mesh);
+    let order = node_order(&graph)?;
     let mut reduced = vec![None; 3 * n];
+    let mut rank = vec![0usize; n];
     let mut free = 0;
-    for (k, slot) in reduced.iter_mut().enumerate() {
-        if !pinned.contains(&k) {
-            *slot = Some(free);
-            free += 1;
+    for (position, &node) in order.iter().enumerate() {
+        rank[node] = position;
+        for (k, slot) in reduced.iter_mut().enumerate().skip(3 * node).take(3) {
+            if !pinned.contains(&k) {
+                *slot = Some(free);
+                free += 1;
+            }
         }
     }
-    let graph = node_graph(mesh);
-    let (col_ptr, row_idx) = lower_pattern(&graph, &reduced, free);
-    let (forward, inverse) = node_order(&graph, &reduced, free)?;
+    for list in graph.iter_mut() {
+        list.sort_unstable_by_key(|&b| rank[b]);
+    }
+    let (col_ptr, row_idx) = pattern(&graph, &order, &reduced, free, Triangle::Lower);
     let mut values = vec![0.0; row_idx.len()];
-    let mut r = vec![vec![0.0; 3 * n]; 6];
+    let mut r = Mat::<f64>::zeros(free, 6);
     let mut a = Matrix6::<f64>::zeros();
     for ((e, pts), qe) in mesh.elements.iter().zip(points).zip(q) {
-        let mut e_el = SMatrix::<f64, 18, 18>::zeros();
-        let mut r_el = SMatrix::<f64, 18, 6>::zeros();
-        for p in pts {
-            let b = BMatrix::at(p);
-            let sz = sz_matrix(p.x);
-            let q_sz = qe * sz * p.weight;
-            e_el += b.transpose_times(&b.right_of(&(qe * p.weight)));
-            r_el += b.transpose_times(&q_sz);
-            a += sz.transpose() * q_sz;
+        let (e_el, r_el, a_el) = element_matrices(pts, qe);
+        a += a_el;
+        let unknowns = element_unknowns(&reduced, &e.nodes);
+        for j in 0..6 {
+            scatter(&unknowns, &r_el.column(j).into(), r.as_mut(), j);
         }
-        let dof = |k: usize| 3 * e.nodes[k / 3] + k % 3;
-        for row in 0..18 {
-            for (j, column) in r.iter_mut().enumerate() {
-                column[dof(row)] += r_el[(row, j)];
-            }
-        }
-        for col in 0..18 {
-            let Some(j) = reduced[dof(col)] else { continue };
-            let rows = &row_idx[col_ptr[j]..col_ptr[j + 1]];
-            for row in 0..18 {
-                let Some(i) = reduced[dof(row)] else { continue };
-                if i < j {
-                    continue;
-                }
-                if let Ok(slot) = rows.binary_search(&i) {
-                    values[col_ptr[j] + slot] += e_el[(row, col)];
-                }
-            }
-        }
+        scatter_lower(&mut values, (&col_ptr, &row_idx), &reduced, &e.nodes, &e_el);
     }
-    let symbolic =
-        faer::sparse::SymbolicSparseColMat::new_checked(free, free, col_ptr, None, row_idx);
-    let matrix = faer::sparse::SparseColMatRef::new(symbolic.as_ref(), &values);
+    let lower = faer::sparse::SymbolicSparseColMat::new_checked(free, free, col_ptr, None, row_idx);
+    let matrix = faer::sparse::SparseColMatRef::new(lower.as_ref(), &values);
+    // Unpermuted, faer's symbolic analysis reads the upper triangle whatever side it is told;
+    // the numeric factorisation then takes the lower one.
+    let (col_ptr, row_idx) = pattern(&graph, &order, &reduced, free, Triangle::Upper);
+    let upper = faer::sparse::SymbolicSparseColMat::new_checked(free, free, col_ptr, None, row_idx);
     let cholesky = factorize_symbolic_cholesky(
-        symbolic.as_ref(),
-        Side::Lower,
-        SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&forward, &inverse, free)),
+        upper.as_ref(),
+        Side::Upper,
+        SymmetricOrdering::Identity,
         // The 2D meshes' factors have dense blocks enough for the supernodal kernels to win
-        // below faer's own threshold for choosing them: 78 ms against 96 ms with faer's choice
+        // below faer's own threshold for choosing them: 41 ms against 47 ms with faer's choice
         // on `cargo bench --bench section -- section_analyse`.
         CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
@@ -666,86 +805,61 @@ fn assemble(
         cholesky,
         factor,
         reduced,
-        free,
         r,
-        e_inv_r: Vec::new(),
+        e_inv_r: Mat::zeros(0, 0),
         schur_inverse: Matrix6::zeros(),
         par,
     };
-    system.e_inv_r = system.solve_warping(&system.r);
-    let schur = a - Matrix6::from_fn(|i, j| dot(&system.r[i], &system.e_inv_r[j]));
+    system.e_inv_r = system.solve_warping(system.r.clone());
+    let r_e_inv_r = system.r.transpose() * &system.e_inv_r;
+    let schur = a - Matrix6::from_fn(|i, j| r_e_inv_r[(i, j)]);
     system.schur_inverse = schur
         .try_inverse()
         .ok_or_else(|| numerical("has a singular beam-strain block"))?;
     Ok(system)
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
 impl System {
-    /// E⁻¹ applied to each of `columns` (full warping vectors; pinned entries ignored, and zero
-    /// in the result).
-    fn solve_warping(&self, columns: &[Vec<f64>]) -> Vec<Vec<f64>> {
-        let mut rhs = Mat::<f64>::zeros(self.free, columns.len());
-        for (j, column) in columns.iter().enumerate() {
-            for (k, v) in column.iter().enumerate() {
-                if let Some(i) = self.reduced[k] {
-                    rhs[(i, j)] = *v;
-                }
-            }
-        }
+    /// E⁻¹ applied to each column of `rhs` (free unknowns).
+    fn solve_warping(&self, mut rhs: Mat<f64>) -> Mat<f64> {
         let llt = LltRef::new(&self.cholesky, &self.factor);
         let mut buffer = MemBuffer::new(
             self.cholesky
-                .solve_in_place_scratch::<f64>(columns.len(), self.par),
+                .solve_in_place_scratch::<f64>(rhs.ncols(), self.par),
         );
         llt.solve_in_place_with_conj(Conj::No, rhs.as_mut(), self.par, MemStack::new(&mut buffer));
-        columns
-            .iter()
-            .enumerate()
-            .map(|(j, column)| {
-                (0..column.len())
-                    .map(|k| self.reduced[k].map_or(0.0, |i| rhs[(i, j)]))
-                    .collect()
-            })
-            .collect()
+        rhs
     }
 
-    /// The solution (w, ψ) of [[E, R], [Rᵀ, A]] (w, ψ) = (b_w, b_ψ) for each right-hand side, by
-    /// blocks: ψ = S⁻¹(b_ψ − RᵀE⁻¹b_w), w = E⁻¹b_w − E⁻¹R ψ.
+    /// The solution (w, ψ) of [[E, R], [Rᵀ, A]] (w, ψ) = (b_w, b_ψ) for six right-hand sides,
+    /// by blocks: ψ = S⁻¹(b_ψ − RᵀE⁻¹b_w), w = E⁻¹b_w − E⁻¹R ψ. No `b_w` stands for zero, which
+    /// needs no solve.
     fn solve(
         &self,
-        b_w: &[Vec<f64>],
-        b_psi: &[Vector6<f64>],
-    ) -> (Vec<Vec<f64>>, Vec<Vector6<f64>>) {
-        // System 1 has no warping load: E⁻¹0 needs no solve.
-        let z = if b_w.iter().flatten().all(|v| *v == 0.0) {
-            b_w.to_vec()
-        } else {
-            self.solve_warping(b_w)
+        b_w: Option<Mat<f64>>,
+        b_psi: &[Vector6<f64>; 6],
+    ) -> (Mat<f64>, [Vector6<f64>; 6]) {
+        let z = match b_w {
+            Some(b) => self.solve_warping(b),
+            None => Mat::zeros(self.r.nrows(), 6),
         };
-        let mut w_out = Vec::with_capacity(z.len());
-        let mut psi_out = Vec::with_capacity(z.len());
-        for (mut w, b) in z.into_iter().zip(b_psi) {
-            let psi = self.schur_inverse * (b - Vector6::from_fn(|i, _| dot(&self.r[i], &w)));
-            for (k, v) in w.iter_mut().enumerate() {
-                *v -= (0..6).map(|i| self.e_inv_r[i][k] * psi[i]).sum::<f64>();
-            }
-            w_out.push(w);
-            psi_out.push(psi);
-        }
-        (w_out, psi_out)
+        let r_z = self.r.transpose() * &z;
+        let psi: [Vector6<f64>; 6] = std::array::from_fn(|j| {
+            self.schur_inverse * (b_psi[j] - Vector6::from_fn(|i, _| r_z[(i, j)]))
+        });
+        let psi_mat = Mat::<f64>::from_fn(6, 6, |i, j| psi[j][i]);
+        (z - &self.e_inv_r * &psi_mat, psi)
     }
 }
 
-/// Both systems' solutions per unit resultant: the warping (3 per node) and the beam strains of
-/// the constant part (0) and of the x₁-derivative (1), one per resultant.
+/// Both systems' solutions per unit resultant: the warping on the free unknowns (free × 6) and
+/// the beam strains of the constant part (0) and of the x₁-derivative (1), one per resultant.
 struct Solution {
-    warping0: Vec<Vec<f64>>,
-    strains0: Vec<Vector6<f64>>,
-    warping1: Vec<Vec<f64>>,
+    warping0: Mat<f64>,
+    strains0: [Vector6<f64>; 6],
+    warping1: Mat<f64>,
+    /// The columns of `warping1` that are not zero.
+    rate_columns: Vec<usize>,
 }
 
 fn solve(
@@ -754,40 +868,38 @@ fn solve(
     q: &[Matrix6<f64>],
     system: &System,
 ) -> Result<Solution, SectionError> {
-    let n = mesh.nodes.len();
     // θ′ = Tᵀθ: a shear force V₂ makes M₃ fall along the beam, V₃ makes M₂ rise.
-    let mut theta_rate = vec![Vector6::zeros(); 6];
+    let mut theta_rate = [Vector6::zeros(); 6];
     theta_rate[1][5] = -1.0;
     theta_rate[2][4] = 1.0;
-    let (warping1, strains1) = system.solve(&vec![vec![0.0; 3 * n]; 6], &theta_rate);
-    let mut b_w = vec![vec![0.0; 3 * n]; 6];
-    let mut b_psi: Vec<Vector6<f64>> = (0..6)
-        .map(|j| Vector6::from_fn(|i, _| if i == j { 1.0 } else { 0.0 }))
+    let (warping1, strains1) = system.solve(None, &theta_rate);
+    let reduced = &system.reduced;
+    let mut b_w = Mat::<f64>::zeros(warping1.nrows(), 6);
+    let mut b_psi: [Vector6<f64>; 6] =
+        std::array::from_fn(|j| Vector6::from_fn(|i, _| if i == j { 1.0 } else { 0.0 }));
+    // w₁ = −E⁻¹Rψ₁ is zero where ψ₁ is: only the shear forces' columns are not.
+    let rate_columns: Vec<usize> = (0..6)
+        .filter(|&j| strains1[j].iter().any(|v| *v != 0.0))
         .collect();
     for ((e, pts), qe) in mesh.elements.iter().zip(points).zip(q) {
-        let dof = |k: usize| 3 * e.nodes[k / 3] + k % 3;
-        for j in 0..6 {
-            let w1 = Element18::from_fn(|k, _| warping1[j][dof(k)]);
-            if w1.iter().all(|v| *v == 0.0) && strains1[j].iter().all(|v| *v == 0.0) {
-                continue;
-            }
+        let unknowns = element_unknowns(reduced, &e.nodes);
+        for &j in &rate_columns {
+            let w1 = gather(&unknowns, warping1.as_ref(), j);
             let mut f_w = Element18::zeros();
             let mut f_psi = Vector6::<f64>::zeros();
             for p in pts {
-                let (b, sz) = (BMatrix::at(p), sz_matrix(p.x));
+                let sz = sz_matrix(p.x);
                 let stress_a = qe * sn_strains(p, &w1) * p.weight;
-                let stress_b = qe * (b.strains(&w1) + sz * strains1[j]) * p.weight;
-                f_w += sn_transpose(p, &stress_b) - b.transpose_times(&stress_a);
+                let stress_b = qe * (b_strains(p, &w1) + sz * strains1[j]) * p.weight;
+                f_w += sn_transpose(p, &stress_b) - b_transpose_times(p, &stress_a);
                 f_psi -= sz.transpose() * stress_a;
             }
-            for k in 0..18 {
-                b_w[j][dof(k)] += f_w[k];
-            }
+            scatter(&unknowns, &f_w, b_w.as_mut(), j);
             b_psi[j] += f_psi;
         }
     }
-    let (warping0, strains0) = system.solve(&b_w, &b_psi);
-    let finite = |w: &[Vec<f64>]| w.iter().flatten().all(|v| v.is_finite());
+    let (warping0, strains0) = system.solve(Some(b_w), &b_psi);
+    let finite = |w: &Mat<f64>| (0..6).all(|j| w.col(j).iter().all(|v| v.is_finite()));
     if !(finite(&warping0) && finite(&warping1)) {
         return Err(SectionError::Numerical(
             "the warping system gave non-finite warping".into(),
@@ -797,6 +909,7 @@ fn solve(
         warping0,
         strains0,
         warping1,
+        rate_columns,
     })
 }
 
@@ -805,23 +918,27 @@ fn compliance(
     mesh: &Mesh,
     points: &[[Point; 7]],
     q: &[Matrix6<f64>],
+    reduced: &[Option<usize>],
     s: &Solution,
 ) -> Matrix6<f64> {
     let mut f = Matrix6::zeros();
     for ((e, pts), qe) in mesh.elements.iter().zip(points).zip(q) {
-        let dof = |k: usize| 3 * e.nodes[k / 3] + k % 3;
-        let w0: Vec<Element18> = (0..6)
-            .map(|j| Element18::from_fn(|k, _| s.warping0[j][dof(k)]))
-            .collect();
-        let w1: Vec<Element18> = (0..6)
-            .map(|j| Element18::from_fn(|k, _| s.warping1[j][dof(k)]))
+        let unknowns = element_unknowns(reduced, &e.nodes);
+        let w0: [Element18; 6] = std::array::from_fn(|j| gather(&unknowns, s.warping0.as_ref(), j));
+        let w1: Vec<(usize, Element18)> = s
+            .rate_columns
+            .iter()
+            .map(|&j| (j, gather(&unknowns, s.warping1.as_ref(), j)))
             .collect();
         for p in pts {
-            let (b, sz) = (BMatrix::at(p), sz_matrix(p.x));
-            let mut strains = Matrix6::zeros();
-            for j in 0..6 {
-                let e = sz * s.strains0[j] + b.strains(&w0[j]) + sn_strains(p, &w1[j]);
-                strains.set_column(j, &e);
+            let sz = sz_matrix(p.x);
+            let mut strains = sz * Matrix6::from_columns(&s.strains0);
+            for (mut column, w) in strains.column_iter_mut().zip(&w0) {
+                column += b_strains(p, w);
+            }
+            for (j, w) in &w1 {
+                let mut column = strains.column_mut(*j);
+                column += sn_strains(p, w);
             }
             f += strains.transpose() * qe * strains * p.weight;
         }

@@ -302,6 +302,18 @@ fn bad_sections_are_refused_by_name() {
         }
         other => panic!("{other:?}"),
     }
+    // Meshes read from files reach the analysis unchecked by the mesher.
+    let e0 = &mut m.elements[7];
+    e0.nodes.swap(1, 2);
+    e0.nodes.swap(3, 5);
+    let mut stray = m.clone();
+    stray.nodes.push([1.0, 1.0]);
+    let e = analyse(&stray, &steel, Par::Seq).unwrap_err().to_string();
+    assert!(e.contains(&format!("node {}", m.nodes.len())), "{e}");
+    let mut missing = m.clone();
+    missing.elements[3].nodes[4] = m.nodes.len();
+    let e = analyse(&missing, &steel, Par::Seq).unwrap_err().to_string();
+    assert!(e.contains("element 3") && e.contains("node"), "{e}");
     let thick = path_regions(
         "wall",
         &PathLine::Points {
