@@ -87,14 +87,34 @@ struct SectionArgs {
 
 #[derive(Args)]
 struct SectionPropsArgs {
-    /// The section input (TOML, or JSON).
+    /// The section: shapes and materials (TOML or JSON), a VABS input file, or a mesh in
+    /// flapsweep's own format (docs/sections.md).
     input: PathBuf,
+    /// What the input is; by default from its extension: .toml and .json are shapes, .fsmesh is
+    /// flapsweep's mesh format, anything else a VABS input file.
+    #[arg(long, value_enum)]
+    format: Option<SectionFormat>,
+    /// Also write the mesh and materials as a VABS input file here, to analyse the same mesh
+    /// with VABS.
+    #[arg(long)]
+    write_vabs: Option<PathBuf>,
     /// Write the JSON report here instead of standard output.
     #[arg(long)]
     out: Option<PathBuf>,
     /// Also draw the mesh, the centres and the warping of torsion as SVG here.
     #[arg(long)]
     plot: Option<PathBuf>,
+}
+
+/// The kinds of `section-props` input.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum SectionFormat {
+    /// Shapes and materials, TOML or JSON.
+    Shapes,
+    /// A VABS input file (new format).
+    Vabs,
+    /// flapsweep's own mesh format.
+    Mesh,
 }
 
 #[derive(Args)]
@@ -908,13 +928,43 @@ fn section(args: &SectionArgs) -> Result<()> {
 }
 
 fn section_props(args: &SectionPropsArgs) -> Result<()> {
+    use flapsweep::section::mesh_file::{read_mesh, read_vabs, write_vabs, FileSection};
     use flapsweep::section::{analyse, input::SectionInput, input::SectionReport, mesh::mesh};
     let path = &args.input;
     let text = read_deck(path)?;
     let context = || format!("in {}", path.display());
-    let input = SectionInput::parse(&text).with_context(context)?;
-    let (materials, regions) = input.build().with_context(context)?;
-    let mesh = mesh(&regions).with_context(context)?;
+    let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let format = args.format.unwrap_or(match extension {
+        "toml" | "json" => SectionFormat::Shapes,
+        "fsmesh" => SectionFormat::Mesh,
+        _ => SectionFormat::Vabs,
+    });
+    let file_title = || {
+        path.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    let (title, mesh_size_m, mesh, materials) = match format {
+        SectionFormat::Shapes => {
+            let input = SectionInput::parse(&text).with_context(context)?;
+            let (materials, regions) = input.build().with_context(context)?;
+            let mesh = mesh(&regions).with_context(context)?;
+            (input.title, Some(input.mesh_size_m), mesh, materials)
+        }
+        SectionFormat::Vabs | SectionFormat::Mesh => {
+            let read = if format == SectionFormat::Vabs {
+                read_vabs(&text)
+            } else {
+                read_mesh(&text)
+            };
+            let FileSection { mesh, materials } = read.with_context(context)?;
+            (file_title(), None, mesh, materials)
+        }
+    };
+    if let Some(out) = &args.write_vabs {
+        std::fs::write(out, write_vabs(&mesh, &materials))
+            .with_context(|| format!("cannot write {}", out.display()))?;
+    }
     let properties = analyse(&mesh, &materials, faer::Par::Seq).with_context(context)?;
     if let Some(p) = &args.plot {
         let triangles: Vec<[(f64, f64); 3]> = mesh
@@ -942,11 +992,7 @@ fn section_props(args: &SectionPropsArgs) -> Result<()> {
         ];
         let title = format!(
             "{}: torsion warping (mm² per unit twist), {} elements",
-            if input.title.is_empty() {
-                "section"
-            } else {
-                &input.title
-            },
+            if title.is_empty() { "section" } else { &title },
             mesh.elements.len()
         );
         write_plot(
@@ -954,7 +1000,7 @@ fn section_props(args: &SectionPropsArgs) -> Result<()> {
             flapsweep::plot::render_section_mesh(&title, &triangles, &warping, &centres),
         )?;
     }
-    let report = SectionReport::of(&input, &mesh, &properties);
+    let report = SectionReport::of(&title, mesh_size_m, &mesh, &properties);
     write_results(
         args.out.as_deref(),
         serde_json::to_string_pretty(&report).context("serialising the report")?,

@@ -154,3 +154,74 @@ fn bad_inputs_are_refused_naming_the_key() {
     let e = refused("typo.toml", &typo);
     assert!(e.contains("widht_m"), "{e}");
 }
+
+/// configs/cross-sections/plate.vabs and plate.fsmesh, the same 2 × 1 m aluminium plate in
+/// VABS's format (a 9-node quadrilateral, a 6-node and a 3-node triangle) and in flapsweep's
+/// own (a 4-node quadrilateral and two 3-node triangles). Closed forms, exact for these
+/// quadratic elements and so checked to 1e-12: EA = E·2, the bending stiffnesses about the
+/// tension centre E·8/12 and E·2/12, the tension and mass centres at (1, 0.5) m, the mass
+/// ρ·2.
+#[test]
+fn plate_from_a_vabs_file_and_a_mesh_file() {
+    for file in ["plate.vabs", "plate.fsmesh"] {
+        let input = format!(
+            "{}/configs/cross-sections/{file}",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let out = flapsweep()
+            .args(["section-props", &input])
+            .output()
+            .expect("run flapsweep");
+        assert!(
+            out.status.success(),
+            "{file}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let e = 70e9;
+        let close = |value: &serde_json::Value, expected: f64| {
+            let v = value.as_f64().expect("number");
+            assert!(
+                (v / expected - 1.0).abs() < 1e-12,
+                "{file}: {v} against {expected}"
+            );
+        };
+        close(&report["stiffness"][0][0], 2.0 * e);
+        close(
+            &report["principal_bending_stiffness_n_m2"][0],
+            e * 8.0 / 12.0,
+        );
+        close(
+            &report["principal_bending_stiffness_n_m2"][1],
+            e * 2.0 / 12.0,
+        );
+        close(&report["mass_per_length_kg_m"], 2.0 * 2700.0);
+        for centre in ["tension_centre_m", "mass_centre_m"] {
+            close(&report[centre][0], 1.0);
+            close(&report[centre][1], 0.5);
+        }
+        assert!(report["mesh"]["mesh_size_m"].is_null());
+    }
+    // The shear and torsion stiffnesses are not exact on these coarse meshes, and the two
+    // meshes differ, so they are not compared here.
+}
+
+/// Malformed VABS and mesh files exit non-zero with a message naming the line.
+#[test]
+fn malformed_mesh_files_are_refused_naming_the_line() {
+    let vabs = std::fs::read_to_string(format!(
+        "{}/configs/cross-sections/plate.vabs",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .expect("plate.vabs");
+    let bad_vabs = vabs.replace("13 3 1 ", "13 4 1 ");
+    let message = refused("bad.vabs", &bad_vabs);
+    assert!(message.contains("line 28"), "{message}");
+    let bad_node = "material steel isotropic 200e9 0.3 7850\nnode 1 0 0\nnode 2 1 0\n\
+                    element 1 steel 0 0 1 2 3\n";
+    let message = refused("bad.fsmesh", bad_node);
+    assert!(
+        message.contains("line 4") && message.contains("node 3"),
+        "{message}"
+    );
+}

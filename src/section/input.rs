@@ -475,8 +475,8 @@ pub struct MeshStatistics {
     pub elements: usize,
     /// The element limit.
     pub element_limit: usize,
-    /// The requested mesh size, m.
-    pub mesh_size_m: f64,
+    /// The requested mesh size, m; none for a mesh read from a file.
+    pub mesh_size_m: Option<f64>,
     /// The smallest corner angle, degrees.
     pub min_angle_deg: f64,
     /// Area, m².
@@ -490,8 +490,9 @@ fn rows<const N: usize>(m: impl Fn(usize, usize) -> f64) -> [[f64; N]; N] {
 }
 
 impl SectionReport {
-    /// The report of properties `p` on mesh `mesh` of input `input`.
-    pub fn of(input: &SectionInput, mesh: &Mesh, p: &SectionProperties) -> Self {
+    /// The report of properties `p` on mesh `mesh`, titled `title`, meshed at `mesh_size_m`
+    /// (none for a mesh read from a file).
+    pub fn of(title: &str, mesh_size_m: Option<f64>, mesh: &Mesh, p: &SectionProperties) -> Self {
         let areas = element_areas(mesh);
         let regions = mesh
             .region_names
@@ -508,7 +509,7 @@ impl SectionReport {
             })
             .collect();
         Self {
-            title: input.title.clone(),
+            title: title.to_string(),
             order: ORDER,
             stiffness: rows(|i, j| p.stiffness[(i, j)]),
             compliance: rows(|i, j| p.compliance[(i, j)]),
@@ -525,7 +526,7 @@ impl SectionReport {
                 nodes: mesh.nodes.len(),
                 elements: mesh.elements.len(),
                 element_limit: MAX_ELEMENTS,
-                mesh_size_m: input.mesh_size_m,
+                mesh_size_m,
                 min_angle_deg: mesh.min_angle_deg(),
                 area_m2: areas.iter().sum(),
                 regions,

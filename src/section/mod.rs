@@ -2,7 +2,8 @@
 //! its shapes and materials, by a finite-element warping analysis of the class of VABS, BECAS
 //! and ANBA. Pure: shapes and materials in, properties out.
 //!
-//! [`input`] reads the `section-props` input and shapes its report, [`geometry`] turns shapes
+//! [`input`] reads the `section-props` input and shapes its report, [`mesh_file`] reads meshes
+//! from VABS input files and flapsweep's own mesh format (and writes VABS files), [`geometry`] turns shapes
 //! and thin-walled paths into regions, [`mesh`] triangulates them into
 //! one conforming mesh of 6-node triangles, [`material`] turns each element's material into the
 //! beam's axes, and [`analysis`] solves the warping and integrates the properties. docs/sections.md
@@ -13,6 +14,7 @@ pub mod geometry;
 pub mod input;
 pub mod material;
 pub mod mesh;
+pub mod mesh_file;
 
 pub use analysis::{analyse, SectionProperties, ORDER};
 
@@ -65,6 +67,14 @@ pub enum SectionError {
         region: String,
         /// Its first corner.
         at_m: [f64; 2],
+    },
+    /// A line of a mesh file.
+    #[error("line {line}: {problem}")]
+    File {
+        /// Its number, from 1.
+        line: usize,
+        /// What is wrong.
+        problem: String,
     },
     /// The numbers failed.
     #[error("{0}")]

@@ -8,6 +8,7 @@ use faer::Par;
 use super::geometry::{path_regions, solid_region, Layer, PathLine, Shape, Side};
 use super::material::{Elasticity, Material};
 use super::mesh::{mesh, Region};
+use super::mesh_file::{read_vabs, write_vabs};
 use super::{analyse, SectionError, SectionProperties};
 
 fn isotropic(name: &str, e: f64, nu: f64, density: f64) -> Material {
@@ -343,7 +344,9 @@ fn bad_sections_are_refused_by_name() {
 /// each of two 0.1 in layers of E₁ = 20.59 Msi, E₂ = E₃ = 1.42 Msi, G = 0.87 Msi, ν = 0.42;
 /// the walls [0°, 90°] and the half circles [−45°, 45°] from the outside in, the layup angle
 /// measured about the outward normal of a clockwise contour. Units lb and in. Mesh: element
-/// size 0.025 in, four elements through each layer.
+/// size 0.025 in, four elements through each layer. The same mesh is also written as a VABS
+/// input file, read back by `read_vabs` and analysed: the file carries VABS's θ₁ and θ₃, so a
+/// reader that took them otherwise would miss the table's couplings.
 #[test]
 fn composite_pipe_matches_vabs() {
     let pipe = Material {
@@ -384,8 +387,13 @@ fn composite_pipe_matches_vabs() {
     regions.extend(wall("bottom", [1.0, -0.5], [-1.0, -0.5]));
     regions.extend(arc("left", -1.0, -PI / 2.0));
     let m = mesh(&regions).unwrap();
-    let p = analyse(&m, &[pipe], Par::Seq).unwrap();
-    assert!(symmetric_positive_definite(&p.stiffness));
+    // The same mesh through a VABS input file: written, read back and analysed again.
+    let vabs = write_vabs(&m, std::slice::from_ref(&pipe));
+    let file = read_vabs(&vabs).unwrap();
+    assert_eq!(
+        (file.mesh.nodes.len(), file.mesh.elements.len()),
+        (m.nodes.len(), m.elements.len())
+    );
     let reference = [
         ((0, 0), 1.03890e7),
         ((1, 1), 7.84299e5),
@@ -398,16 +406,26 @@ fn composite_pipe_matches_vabs() {
         ((5, 5), 5.38972e6),
     ];
     eprintln!("{} elements", m.elements.len());
-    for ((i, j), value) in reference {
-        let error = p.stiffness[(i, j)] / value - 1.0;
-        eprintln!(
-            "K{}{} = {:.5e}, VABS {value:.5e}: {error:+.2e}",
-            i + 1,
-            j + 1,
-            p.stiffness[(i, j)]
-        );
-        // Halving the element size moves no entry by more than 0.12 % (docs/sections.md).
-        assert!(error.abs() < 5e-3, "K{}{}: {error:e}", i + 1, j + 1);
+    for (how, (mesh, materials)) in [
+        ("meshed", (&m, std::slice::from_ref(&pipe))),
+        (
+            "through a VABS file",
+            (&file.mesh, file.materials.as_slice()),
+        ),
+    ] {
+        let p = analyse(mesh, materials, Par::Seq).unwrap();
+        assert!(symmetric_positive_definite(&p.stiffness));
+        for ((i, j), value) in reference {
+            let error = p.stiffness[(i, j)] / value - 1.0;
+            eprintln!(
+                "{how}: K{}{} = {:.5e}, VABS {value:.5e}: {error:+.2e}",
+                i + 1,
+                j + 1,
+                p.stiffness[(i, j)]
+            );
+            // Halving the element size moves no entry by more than 0.12 % (docs/sections.md).
+            assert!(error.abs() < 5e-3, "{how}: K{}{}: {error:e}", i + 1, j + 1);
+        }
     }
 }
 
