@@ -233,8 +233,8 @@ fn b_transpose_times<const C: usize>(p: &Point, x: &SMatrix<f64, 6, C>) -> SMatr
 /// element and SZ linear in x, so both reduce to moments of the shape functions' derivatives:
 /// the 3×3 block of E between nodes a and b is the sum over the derivative pairs (c, d) of
 /// ∫∂_cN_a ∂_dN_b dA times a 3×3 block of Q, and R's rows of node a are ∫∂_cN_a (1, x₂, x₃) dA
-/// times rows of Q SZ's three parts. That takes a sixth of the products of forming BᵀQB and
-/// BᵀQ SZ at each point.
+/// times rows of Q SZ's three parts: about 3,600 products per element against 9,000 for forming
+/// BᵀQB and BᵀQ SZ at each of the seven points.
 fn element_matrices(
     pts: &[Point; 7],
     q: &Matrix6<f64>,

@@ -300,13 +300,28 @@ pub fn read_vabs(text: &str) -> Result<FileSection, SectionError> {
             .map(|v| integer(line, v, "node number"))
             .collect::<Result<_, _>>()?;
         // Triangles leave the fourth node 0; unused midside and centre nodes are 0.
-        let (corners, rest) = if ids[3] == 0 {
-            (&ids[..3], &ids[4..7])
+        let all =
+            |range: std::ops::Range<usize>, set: bool| ids[range].iter().all(|&k| (k != 0) == set);
+        let triangle = ids[3] == 0;
+        let (corners, midsides) = if triangle { (3, 4..7) } else { (4, 4..8) };
+        let centre = ids[8] != 0;
+        let consistent = if triangle {
+            all(7..9, false) && (all(midsides.clone(), true) || all(midsides.clone(), false))
         } else {
-            (&ids[..4], &ids[4..])
+            all(midsides.clone(), true) || (all(midsides.clone(), false) && !centre)
         };
-        let mut used: Vec<i64> = corners.to_vec();
-        used.extend(rest.iter().copied().filter(|&k| k != 0));
+        if !consistent {
+            return Err(at(
+                line,
+                "an element takes all its midside nodes or none: a triangle 3 or 6 nodes, \
+                 a quadrilateral 4, 8 or 9",
+            ));
+        }
+        let mut used: Vec<i64> = ids[..corners].to_vec();
+        used.extend(ids[midsides].iter().copied().filter(|&k| k != 0));
+        if centre && !triangle {
+            used.push(ids[8]);
+        }
         if connectivity.insert(id, (line, used)).is_some() {
             return Err(at(line, format!("element {id} is defined twice")));
         }
@@ -699,7 +714,7 @@ mod tests {
     /// Each malformed VABS file is refused at the line that is wrong, with words saying what.
     #[test]
     fn malformed_vabs_files_are_refused_by_line() {
-        let cases: [(&str, &str, usize, &str); 11] = [
+        let cases: [(&str, &str, usize, &str); 12] = [
             ("1 1                 !", "0 1 !", 5, "new format"),
             ("0 0 0 0  ", "1 0 0 0  ", 7, "curve_flag"),
             ("1 0 0   ", "1 0 1   ", 6, "thermal"),
@@ -714,6 +729,7 @@ mod tests {
             ("12  1.5  0.0", "11  1.5  0.0", 21, "twice"),
             ("3  1  0.0\n", "3  2  0.0\n", 30, "layer 2"),
             ("2  1  0.0", "2  1  540", 29, "540"),
+            ("12 13 6 0 0", "12 0 6 0 0", 25, "all its midside nodes"),
             ("70e9 0.33", "70e9 0.7", 34, "material 1"),
             ("2700\n", "", 36, "ends"),
         ];
