@@ -44,6 +44,7 @@ use crate::solver::model::{
     ReferenceLine, Section, WagnerTerms,
 };
 use crate::vehicle::design::{Design, TrapezeEffect};
+use crate::vehicle::fe_section::{Membrane, VeinCut, WingSection};
 use crate::vehicle::thin_section::{Material, SectionProperties, Sleeve, Strip};
 use crate::vehicle::VehicleError;
 
@@ -220,6 +221,33 @@ pub fn wing_section_properties(d: &Design, x: f64, normal_side: f64) -> SectionP
     props.gj *= d.twist_stiffness_scale;
     scale_bending(&mut props, d.bending_stiffness_scale);
     props
+}
+
+/// The main wing's section at span fraction x as the parts the finite-element analysis meshes
+/// (`fe_section`): the membrane and sleeve, and the veins of `vein_strips` where they cross it.
+pub fn fe_wing_section(d: &Design, x: f64, normal_side: f64) -> WingSection {
+    WingSection {
+        chord_m: d.chord_m(x),
+        rod_radius_m: 0.5e-3 * d.rod_diameter_mm,
+        membrane: Membrane {
+            thickness_m: 1e-6 * d.membrane_thickness_um,
+            modulus_pa: d.membrane_modulus_gpa * 1e9,
+            poisson_ratio: d.membrane_poisson,
+            density_kg_m3: d.membrane_density_kg_m3,
+        },
+        veins: vein_strips(d, x, normal_side)
+            .iter()
+            .map(|v| VeinCut {
+                y_m: v.y_m,
+                side: v.z_m.signum(),
+                width_m: v.width_m,
+                thickness_m: v.thickness_m,
+                modulus_pa: v.material.modulus_pa,
+                shear_modulus_pa: v.material.shear_modulus_pa,
+                density_kg_m3: v.material.density_kg_m3,
+            })
+            .collect(),
+    }
 }
 
 /// Mass properties, about a node, of a straight span of sections by the midpoint rule: the span

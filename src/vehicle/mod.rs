@@ -8,6 +8,7 @@
 
 pub mod builder;
 pub mod design;
+pub mod fe_section;
 pub mod periodic;
 pub mod simulate;
 pub mod thin_section;
