@@ -1,5 +1,6 @@
 //! The cross-sectional analysis (`flapsweep::section`): meshing and analysing a section of
-//! about 2,000 six-node triangles, the size the performance target names (docs/performance.md).
+//! about 2,000 six-node triangles, the size the performance target names (docs/performance.md),
+//! and one of the wing's sections as `vehicle::fe_section` meshes it.
 #![allow(missing_docs)]
 // criterion_main! defines a public `main` that cannot carry a doc comment.
 
@@ -9,6 +10,9 @@ use flapsweep::section::analyse;
 use flapsweep::section::geometry::{solid_region, Shape};
 use flapsweep::section::material::{Elasticity, Material};
 use flapsweep::section::mesh::{mesh, Region};
+use flapsweep::vehicle::builder::fe_wing_section;
+use flapsweep::vehicle::design::Design;
+use flapsweep::vehicle::fe_section::wing_mesh;
 
 /// A 20 × 10 mm rectangle at 0.6 mm elements: about 2,000 triangles (the count is printed).
 fn rectangle() -> (Vec<Region>, Vec<Material>) {
@@ -44,6 +48,17 @@ fn section(c: &mut Criterion) {
     });
     c.bench_function("section_analyse/2000", |b| {
         b.iter(|| analyse(&m, &materials, Par::Seq).expect("analysis"))
+    });
+    // The seed's wing section near the root (three veins), meshed and analysed: the cost one
+    // wing station adds with the finite-element sections.
+    let root = fe_wing_section(&Design::default(), 0.1, 1.0);
+    let (wing, _) = wing_mesh(&root).expect("wing mesh");
+    eprintln!("wing section bench mesh: {} elements", wing.elements.len());
+    c.bench_function("wing_section/seed_root", |b| {
+        b.iter(|| {
+            let (mesh, materials) = wing_mesh(&root).expect("wing mesh");
+            analyse(&mesh, &materials, Par::Seq).expect("analysis")
+        })
     });
 }
 

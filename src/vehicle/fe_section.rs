@@ -23,6 +23,7 @@ use std::collections::HashMap;
 
 use crate::section::material::{Elasticity, Material};
 use crate::section::mesh::{Element, Mesh};
+use crate::section::SectionError;
 
 /// The membrane and the sleeve around the rod.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -189,18 +190,18 @@ fn materials(s: &WingSection, veins: &[(VeinCut, f64, f64)]) -> Vec<Material> {
 }
 
 /// The conforming mesh of the section and its materials (0 the membrane, 1 + k vein k), or why
-/// it cannot be meshed.
-pub fn wing_mesh(s: &WingSection) -> Result<(Mesh, Vec<Material>), String> {
+/// it cannot be meshed: no membrane behind the sleeve (or a part without thickness).
+pub fn wing_mesh(s: &WingSection) -> Result<(Mesh, Vec<Material>), SectionError> {
     let t = s.membrane.thickness_m;
     let r_in = s.rod_radius_m;
     let r_out = r_in + t;
     let half_angle = (0.5 * t / r_out).asin();
     let y0 = r_out * half_angle.cos();
     if !(t > 0.0 && r_in > 0.0 && s.chord_m > y0 + t) {
-        return Err(format!(
+        return Err(SectionError::Input(format!(
             "the chord {} m leaves no membrane behind the sleeve (outer radius {r_out} m)",
             s.chord_m
-        ));
+        )));
     }
     let veins = vein_extents(s, y0);
     let tolerance = 1e-9 * s.chord_m;
@@ -251,10 +252,10 @@ pub fn wing_mesh(s: &WingSection) -> Result<(Mesh, Vec<Material>), String> {
         let first = columns.iter().position(|y| (y - a).abs() <= tolerance);
         let last = columns.iter().position(|y| (y - b).abs() <= tolerance);
         let (Some(first), Some(last)) = (first, last) else {
-            return Err(format!(
+            return Err(SectionError::Input(format!(
                 "the vein at y = {} m did not fall on the grid",
                 v.y_m
-            ));
+            )));
         };
         let rows = 2 * VEIN_THROUGH;
         let (base, membrane_level) = if v.side > 0.0 {

@@ -1,5 +1,6 @@
 //! The flapping-wing vehicle: its design parameters (`design`), the thin-section analysis that
-//! turns the vein layout into beam sections (`thin_section`), the model builder that turns a design
+//! turns the vein layout into beam sections (`thin_section`), the same section as a mesh for the
+//! finite-element section analysis (`fe_section`), the model builder that turns a design
 //! into the paper's multibody model with lifting surfaces (`builder`), the hover simulation to
 //! periodic steady state with its cycle-averaged outputs (`simulate`), the end state a neighbouring
 //! design can start from (`periodic`), and the paper's validation
