@@ -4,20 +4,22 @@
 //! axis (x₂ = y chordwise, x₃ = z normal, as in `thin_section`).
 //!
 //! The parts are thin, so the mesh is structured instead of Delaunay: the membrane and the sleeve
-//! one quadratic element through their thickness (which holds a thin wall's linear through-
-//! thickness bending and torsion strains exactly), elements along them a few times longer than
-//! thick; a vein two elements through its thickness and at least four across its width, its
-//! base sharing the membrane's surface nodes. The membrane starts at the sleeve's outer surface,
-//! its first nodes on the sleeve's arc, so the two meet conformingly; a vein that reaches over
-//! the sleeve is cut at the membrane's start.
+//! one quadratic element through their thickness (which holds a thin wall's linear
+//! through-thickness bending and torsion strains exactly), at least 48 elements along the chord
+//! (some twenty times longer than thick in the seed) and 32 around the sleeve; a vein four
+//! elements through its thickness and at least eight across its width (its torsion within 2.5e-3
+//! of Saint-Venant's), its base sharing the membrane's surface nodes. The membrane starts at the
+//! sleeve's outer surface, its first nodes on the sleeve's arc, so the two meet conformingly; a
+//! vein that reaches over the sleeve is cut at the membrane's start.
 //!
 //! Choices the thin sums make too, kept so that the two models differ only in the section
-//! analysis: a vein crossing the section obliquely is cut over w/cos θ and carries E cos⁴θ along
-//! the span with its own shear modulus; its material is orthotropic in the beam's axes with that
-//! spanwise modulus, the vein's shear modulus G₁₂ = G₁₃, and in the section's plane the
-//! membrane's isotropic constants scaled to the vein's shear modulus (E₂ = E₃ = 2(1 + ν)G,
-//! G₂₃ = G, and the membrane's ν for all three Poisson ratios). The in-plane constants only set
-//! the Poisson and in-plane warping terms, which a design does not give.
+//! analysis, except where veins cross (`vein_extents`: one sheet thickness, not two): a vein
+//! crossing the section obliquely is cut over w/cos θ and carries E cos⁴θ along the span with its
+//! own shear modulus; its material is orthotropic in the beam's axes with that spanwise modulus,
+//! the vein's shear modulus G₁₂ = G₁₃, and in the section's plane the membrane's isotropic
+//! constants scaled to the vein's shear modulus (E₂ = E₃ = 2(1 + ν)G, G₂₃ = G, and the
+//! membrane's ν for all three Poisson ratios). The in-plane constants only set the Poisson and
+//! in-plane warping terms, which a design does not give.
 
 use std::collections::HashMap;
 
@@ -334,7 +336,7 @@ mod tests {
     /// the thin sums: EA and the two bending stiffnesses about the rod (the Euler–Bernoulli
     /// stiffness, no shear force) within 2 %, at x = 0.1, 0.6 and 0.85 of the span (three, two
     /// and one veins, none overlapping), both wings. Mesh: this module's (48 membrane elements along the chord,
-    /// 32 around the sleeve, veins 4 × 2). The thin sums count the 30 µm where the membrane
+    /// 32 around the sleeve, veins 8 × 4). The thin sums count the 30 µm where the membrane
     /// strip and the sleeve overlap twice, and the sleeve's EI without its (t/r)²/4.
     #[test]
     fn seed_sections_agree_with_the_thin_sums() {
