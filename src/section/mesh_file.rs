@@ -295,33 +295,7 @@ pub fn read_vabs(text: &str) -> Result<FileSection, SectionError> {
     for _ in 0..element_count {
         let (line, f) = r.next(10, "an element: its number and nine node numbers")?;
         let id = integer(line, f[0], "element number")?;
-        let ids: Vec<i64> = f[1..10]
-            .iter()
-            .map(|v| integer(line, v, "node number"))
-            .collect::<Result<_, _>>()?;
-        // Triangles leave the fourth node 0; unused midside and centre nodes are 0.
-        let all =
-            |range: std::ops::Range<usize>, set: bool| ids[range].iter().all(|&k| (k != 0) == set);
-        let triangle = ids[3] == 0;
-        let (corners, midsides) = if triangle { (3, 4..7) } else { (4, 4..8) };
-        let centre = ids[8] != 0;
-        let consistent = if triangle {
-            all(7..9, false) && (all(midsides.clone(), true) || all(midsides.clone(), false))
-        } else {
-            all(midsides.clone(), true) || (all(midsides.clone(), false) && !centre)
-        };
-        if !consistent {
-            return Err(at(
-                line,
-                "an element takes all its midside nodes or none: a triangle 3 or 6 nodes, \
-                 a quadrilateral 4, 8 or 9",
-            ));
-        }
-        let mut used: Vec<i64> = ids[..corners].to_vec();
-        used.extend(ids[midsides].iter().copied().filter(|&k| k != 0));
-        if centre && !triangle {
-            used.push(ids[8]);
-        }
+        let used = vabs_element_nodes(line, &f[1..10])?;
         if connectivity.insert(id, (line, used)).is_some() {
             return Err(at(line, format!("element {id} is defined twice")));
         }
@@ -397,6 +371,39 @@ pub fn read_vabs(text: &str) -> Result<FileSection, SectionError> {
         mesh: assemble(&nodes, &elements, names)?,
         materials,
     })
+}
+
+/// The nodes a VABS element line uses, from its nine node columns: corners, the midside nodes
+/// and a quadrilateral's centre, in that order. Triangles leave the fourth column 0, and unused
+/// midside and centre columns are 0; an element with some midside nodes but not all is refused.
+fn vabs_element_nodes(line: usize, columns: &[&str]) -> Result<Vec<i64>, SectionError> {
+    let ids: Vec<i64> = columns
+        .iter()
+        .map(|v| integer(line, v, "node number"))
+        .collect::<Result<_, _>>()?;
+    let all =
+        |range: std::ops::Range<usize>, set: bool| ids[range].iter().all(|&k| (k != 0) == set);
+    let triangle = ids[3] == 0;
+    let (corners, midsides) = if triangle { (3, 4..7) } else { (4, 4..8) };
+    let centre = ids[8] != 0;
+    let consistent = if triangle {
+        all(7..9, false) && (all(midsides.clone(), true) || all(midsides.clone(), false))
+    } else {
+        all(midsides.clone(), true) || (all(midsides.clone(), false) && !centre)
+    };
+    if !consistent {
+        return Err(at(
+            line,
+            "an element takes all its midside nodes or none: a triangle 3 or 6 nodes, \
+             a quadrilateral 4, 8 or 9",
+        ));
+    }
+    let mut used: Vec<i64> = ids[..corners].to_vec();
+    used.extend(ids[midsides].iter().copied().filter(|&k| k != 0));
+    if centre && !triangle {
+        used.push(ids[8]);
+    }
+    Ok(used)
 }
 
 /// VABS's material blocks: `mat_id orth`, the constants (one line isotropic, three orthotropic)
@@ -541,6 +548,15 @@ pub fn read_mesh(text: &str) -> Result<FileSection, SectionError> {
                 need(4, "a node")?;
                 if f.len() > 4 {
                     return Err(at(line, "a node has an id, x₂ and x₃ only"));
+                }
+                if nodes.len() >= 9 * MAX_ELEMENTS {
+                    return Err(at(
+                        line,
+                        format!(
+                            "more than {} nodes, nine per element of the limit",
+                            9 * MAX_ELEMENTS
+                        ),
+                    ));
                 }
                 let id = integer(line, f[1], "node id")?;
                 nodes.push((

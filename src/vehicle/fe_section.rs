@@ -191,6 +191,57 @@ fn materials(s: &WingSection, veins: &[(VeinCut, f64, f64)]) -> Vec<Material> {
     materials
 }
 
+/// Adds an element pair's two triangles of `material`.
+fn push(tris: [[usize; 6]; 2], material: usize, elements: &mut Vec<Element>) {
+    for tri in tris {
+        elements.push(Element {
+            nodes: tri,
+            region: material,
+            material,
+            orientation_rad: 0.0,
+            ply_angle_rad: 0.0,
+        });
+    }
+}
+
+/// The sleeve: `SLEEVE_ELEMENTS` curved sectors one quadratic element thick from `r_in` to
+/// `r_in + t`, nodes keyed (usize::MAX, half sector, radial level 0..=2). Sector 0 spans the
+/// membrane's end, ±`half_angle`, and shares its outer nodes with the membrane's first column
+/// (`membrane_point(0, level)`); the rest share the circle evenly.
+fn add_sleeve(
+    nodes: &mut Nodes,
+    elements: &mut Vec<Element>,
+    (r_in, t, half_angle): (f64, f64, f64),
+    membrane_point: &dyn Fn(usize, usize) -> [f64; 2],
+) {
+    let step = (2.0 * std::f64::consts::PI - 2.0 * half_angle) / (SLEEVE_ELEMENTS - 1) as f64;
+    let angle = |j: usize| -> f64 {
+        // j counts half sectors from −half_angle.
+        if j <= 2 {
+            -half_angle + half_angle * j as f64
+        } else {
+            half_angle + 0.5 * step * (j - 2) as f64
+        }
+    };
+    let last_j = 2 * SLEEVE_ELEMENTS;
+    for sector in 0..SLEEVE_ELEMENTS {
+        let mut node = |j: usize, level: usize| {
+            // The sleeve's end meets its start; its outer nodes in sector 0 are the membrane's.
+            let j = if j == last_j { 0 } else { j };
+            if level == 2 && j <= 2 {
+                return nodes.at((0, 0, j), membrane_point(0, j));
+            }
+            let radius = r_in + 0.5 * t * level as f64;
+            let (sin, cos) = angle(j).sin_cos();
+            nodes.at((usize::MAX, j, level), [radius * cos, radius * sin])
+        };
+        let (a, m, b) = (2 * sector, 2 * sector + 1, 2 * sector + 2);
+        let c = [node(a, 0), node(a, 2), node(b, 2), node(b, 0)];
+        let mids = [node(a, 1), node(m, 2), node(b, 1), node(m, 0)];
+        push(split(c, mids, node(m, 1)), 0, elements);
+    }
+}
+
 /// The conforming mesh of the section and its materials (0 the membrane, 1 + k vein k), or why
 /// it cannot be meshed: no membrane behind the sleeve (or a part without thickness).
 pub fn wing_mesh(s: &WingSection) -> Result<(Mesh, Vec<Material>), SectionError> {
@@ -213,17 +264,6 @@ pub fn wing_mesh(s: &WingSection) -> Result<(Mesh, Vec<Material>), SectionError>
         keys: HashMap::new(),
     };
     let mut elements = Vec::new();
-    let push = |tris: [[usize; 6]; 2], material: usize, elements: &mut Vec<Element>| {
-        for tri in tris {
-            elements.push(Element {
-                nodes: tri,
-                region: material,
-                material,
-                orientation_rad: 0.0,
-                ply_angle_rad: 0.0,
-            });
-        }
-    };
     // Membrane: key (0, fine column, level 0..=2 from z = −t/2 to t/2). The first column lies on
     // the sleeve's outer arc.
     let fine_y = |j: usize| {
@@ -284,34 +324,12 @@ pub fn wing_mesh(s: &WingSection) -> Result<(Mesh, Vec<Material>), SectionError>
             }
         }
     }
-    // Sleeve: key (usize::MAX, sector boundary or middle, radial level 0..=2). Sector 0 spans
-    // the membrane's end, ±half_angle; the rest share the circle evenly.
-    let step = (2.0 * std::f64::consts::PI - 2.0 * half_angle) / (SLEEVE_ELEMENTS - 1) as f64;
-    let angle = |j: usize| -> f64 {
-        // j counts half sectors from −half_angle.
-        if j <= 2 {
-            -half_angle + half_angle * j as f64
-        } else {
-            half_angle + 0.5 * step * (j - 2) as f64
-        }
-    };
-    let last_j = 2 * SLEEVE_ELEMENTS;
-    for sector in 0..SLEEVE_ELEMENTS {
-        let mut node = |j: usize, level: usize| {
-            // The sleeve's end meets its start; its outer nodes in sector 0 are the membrane's.
-            let j = if j == last_j { 0 } else { j };
-            if level == 2 && j <= 2 {
-                return nodes.at((0, 0, j), membrane_point(0, j));
-            }
-            let radius = r_in + 0.5 * t * level as f64;
-            let (sin, cos) = angle(j).sin_cos();
-            nodes.at((usize::MAX, j, level), [radius * cos, radius * sin])
-        };
-        let (a, m, b) = (2 * sector, 2 * sector + 1, 2 * sector + 2);
-        let c = [node(a, 0), node(a, 2), node(b, 2), node(b, 0)];
-        let mids = [node(a, 1), node(m, 2), node(b, 1), node(m, 0)];
-        push(split(c, mids, node(m, 1)), 0, &mut elements);
-    }
+    add_sleeve(
+        &mut nodes,
+        &mut elements,
+        (r_in, t, half_angle),
+        &membrane_point,
+    );
     let materials = materials(s, &veins);
     let mut region_names = vec!["membrane and sleeve".to_string()];
     region_names.extend((1..materials.len()).map(|k| format!("vein {k}")));
