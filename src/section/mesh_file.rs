@@ -469,6 +469,51 @@ fn vabs_materials<'a, I: Iterator<Item = (usize, Vec<&'a str>)>>(
     Ok((ids, materials))
 }
 
+/// A `material NAME KIND constants… ρ` record of the mesh format, checked stable.
+fn mesh_material(line: usize, f: &[&str]) -> Result<Material, SectionError> {
+    let numbers: Vec<f64> = f[3..]
+        .iter()
+        .map(|v| number(line, v, "a material constant"))
+        .collect::<Result<_, _>>()?;
+    let (elasticity, density) = match (f[2], numbers.as_slice()) {
+        ("isotropic", [e, nu, rho]) => (
+            Elasticity::Isotropic {
+                youngs_modulus_pa: *e,
+                poisson_ratio: *nu,
+            },
+            *rho,
+        ),
+        ("orthotropic", [e1, e2, e3, g12, g13, g23, n12, n13, n23, rho]) => (
+            Elasticity::Orthotropic {
+                moduli_pa: [*e1, *e2, *e3],
+                shear_moduli_pa: [*g12, *g13, *g23],
+                poisson_ratios: [*n12, *n13, *n23],
+            },
+            *rho,
+        ),
+        ("isotropic", _) => return Err(at(line, "an isotropic material needs E, ν and ρ")),
+        ("orthotropic", _) => {
+            return Err(at(
+                line,
+                "an orthotropic material needs E₁ E₂ E₃ G₁₂ G₁₃ G₂₃ ν₁₂ ν₁₃ ν₂₃ and ρ",
+            ))
+        }
+        (kind, _) => {
+            return Err(at(
+                line,
+                format!("material kind \"{kind}\" is not isotropic or orthotropic"),
+            ))
+        }
+    };
+    let material = Material {
+        name: f[1].to_string(),
+        elasticity,
+        density_kg_m3: density,
+    };
+    material.stiffness().map_err(|e| at(line, e.to_string()))?;
+    Ok(material)
+}
+
 /// Reads flapsweep's own mesh format: one record per line, in any order,
 ///
 /// ```text
@@ -498,47 +543,7 @@ pub fn read_mesh(text: &str) -> Result<FileSection, SectionError> {
         match f[0] {
             "material" => {
                 need(3, "a material")?;
-                let numbers: Vec<f64> = f[3..]
-                    .iter()
-                    .map(|v| number(line, v, "a material constant"))
-                    .collect::<Result<_, _>>()?;
-                let (elasticity, density) =
-                    match (f[2], numbers.as_slice()) {
-                        ("isotropic", [e, nu, rho]) => (
-                            Elasticity::Isotropic {
-                                youngs_modulus_pa: *e,
-                                poisson_ratio: *nu,
-                            },
-                            *rho,
-                        ),
-                        ("orthotropic", [e1, e2, e3, g12, g13, g23, n12, n13, n23, rho]) => (
-                            Elasticity::Orthotropic {
-                                moduli_pa: [*e1, *e2, *e3],
-                                shear_moduli_pa: [*g12, *g13, *g23],
-                                poisson_ratios: [*n12, *n13, *n23],
-                            },
-                            *rho,
-                        ),
-                        ("isotropic", _) => {
-                            return Err(at(line, "an isotropic material needs E, ν and ρ"))
-                        }
-                        ("orthotropic", _) => return Err(at(
-                            line,
-                            "an orthotropic material needs E₁ E₂ E₃ G₁₂ G₁₃ G₂₃ ν₁₂ ν₁₃ ν₂₃ and ρ",
-                        )),
-                        (kind, _) => {
-                            return Err(at(
-                                line,
-                                format!("material kind \"{kind}\" is not isotropic or orthotropic"),
-                            ))
-                        }
-                    };
-                let material = Material {
-                    name: f[1].to_string(),
-                    elasticity,
-                    density_kg_m3: density,
-                };
-                material.stiffness().map_err(|e| at(line, e.to_string()))?;
+                let material = mesh_material(line, &f)?;
                 if material_ids.insert(f[1], materials.len()).is_some() {
                     return Err(at(line, format!("material \"{}\" is defined twice", f[1])));
                 }
