@@ -314,48 +314,22 @@ async fn a_worker_refuses_stores_it_cannot_work_on() {
     let older = dir.path().join("older.db");
     let older_url = format!("sqlite://{}", older.display());
     {
-        let store = flapsweep::store::Store::connect(&older_url)
-            .await
-            .expect("store");
-        store.close().await;
-        // One connection: leaving WAL mode needs the file to itself.
+        // Built without the store, which puts its files in WAL mode: in the default rollback
+        // journal mode the file's bytes are all of its content, so no later reader's checkpoint
+        // can change them, and no closed pool's connection has to let go of the file first.
         use sqlx::Connection;
-        let mut conn = sqlx::SqliteConnection::connect(&format!("{older_url}?mode=rw"))
+        let mut conn = sqlx::SqliteConnection::connect(&format!("{older_url}?mode=rwc"))
             .await
             .expect("the older file");
+        sqlx::migrate!("./migrations/sqlite")
+            .run(&mut conn)
+            .await
+            .expect("the current schema");
         sqlx::query("DELETE FROM _sqlx_migrations WHERE version = (SELECT MAX(version) FROM _sqlx_migrations)")
             .execute(&mut conn)
             .await
             .expect("an older schema");
         conn.close().await.expect("closed");
-        // Out of WAL mode, so that the file's bytes are all of its content and a later reader's
-        // checkpoint cannot change them. That needs the file to itself, which the closed pool's
-        // connections may still hold for a while on a loaded machine: each try on a fresh
-        // connection that waits for the lock itself.
-        let mut tries = 0;
-        loop {
-            let mut conn = sqlx::SqliteConnection::connect(&format!("{older_url}?mode=rw"))
-                .await
-                .expect("the older file");
-            let switched = async {
-                sqlx::query("PRAGMA busy_timeout = 2000")
-                    .execute(&mut conn)
-                    .await?;
-                sqlx::query("PRAGMA journal_mode = DELETE")
-                    .execute(&mut conn)
-                    .await
-            }
-            .await;
-            conn.close().await.expect("closed");
-            match switched {
-                Ok(_) => break,
-                Err(e) => {
-                    tries += 1;
-                    assert!(tries < 10, "rollback journal: {e}");
-                    tokio::time::sleep(Duration::from_millis(500)).await;
-                }
-            }
-        }
     }
     let before = |p: &std::path::Path| std::fs::read(p).expect("bytes");
     let (empty_bytes, older_bytes) = (before(&empty), before(&older));
