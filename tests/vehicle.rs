@@ -6,10 +6,12 @@ use std::process::Command;
 use nalgebra::{Matrix3, Vector3};
 
 use flapsweep::aero::surface::LiftingSurface;
+use flapsweep::section::analyse;
 use flapsweep::solver::model::{Model, NodeInertia};
 use flapsweep::solver::system::State;
-use flapsweep::vehicle::builder::{build, span_inertia, wing_section_properties};
-use flapsweep::vehicle::design::Design;
+use flapsweep::vehicle::builder::{build, fe_wing_section, span_inertia, wing_section_properties};
+use flapsweep::vehicle::design::{Design, SectionModel};
+use flapsweep::vehicle::fe_section::wing_mesh;
 use flapsweep::vehicle::simulate::simulate;
 use flapsweep::vehicle::thin_section::{Material, SectionProperties, Strip};
 use flapsweep::vehicle::VehicleError;
@@ -440,18 +442,116 @@ fn rigid_wing_is_rigid_bodies_with_the_flexible_wings_geometry_and_mass() {
 
 /// A symmetric design at zero control input: both wings mirror each other, so the mean roll and
 /// yaw moments vanish up to the Newton tolerance (1e-6 of the peak pitch moment), and the run
-/// produces lift.
+/// produces lift. With the finite-element sections the left wing's stiffness is the mirror image
+/// of the right's, whose couplings (shear and bending with twist) change sign under the mirror: a
+/// sign wrong there makes the wings differ, and the moments with them.
 #[test]
 fn symmetric_hover_has_no_roll_or_yaw() {
-    let d = coarse();
-    let result = simulate(&d, &mut |_| true, &|| false).expect("run");
-    let s = &result.summary;
-    let scale = s.peak_moment_nmm.pitch;
-    assert!(scale > 0.0);
-    assert!(s.mean_moment_nmm.roll.abs() < 1e-6 * scale, "{s:?}");
-    assert!(s.mean_moment_nmm.yaw.abs() < 1e-6 * scale, "{s:?}");
-    assert!(s.mean_thrust_gf > 1.0, "{s:?}");
-    assert_eq!(result.diagnostics.steps, 400);
+    for section_model in [SectionModel::Thin, SectionModel::Fe] {
+        let d = Design {
+            section_model,
+            ..coarse()
+        };
+        let result = simulate(&d, &mut |_| true, &|| false).expect("run");
+        let s = &result.summary;
+        let scale = s.peak_moment_nmm.pitch;
+        assert!(scale > 0.0);
+        assert!(
+            s.mean_moment_nmm.roll.abs() < 1e-6 * scale,
+            "{section_model:?}: {s:?}"
+        );
+        assert!(
+            s.mean_moment_nmm.yaw.abs() < 1e-6 * scale,
+            "{section_model:?}: {s:?}"
+        );
+        assert!(s.mean_thrust_gf > 1.0, "{s:?}");
+        assert_eq!(result.diagnostics.steps, 400);
+    }
+}
+
+/// With `section_model = "fe"` each main-wing element carries the finite-element stiffness of
+/// its midpoint's section, analysed here directly on each wing's own side (so the builder's
+/// mirroring of the right wing's sections for the left is checked against the left wing's own
+/// mesh), each entry to 1e-4 of its diagonal's geometric mean; the rod, every node's mass and the trapeze term are the
+/// thin model's. The design's stiffness scales act on the 6×6 as D K D, D = diag(√b, √b, √b, √t,
+/// √b, √b): the entries off the twist by b, the twist by t, their couplings by √(bt) (a
+/// consistency check of that rule).
+#[test]
+fn fe_sections_give_the_main_wing_its_stiffness_and_keep_the_mass() {
+    let base = Design {
+        elements: 6,
+        ..Design::default()
+    };
+    let thin = build(&base).expect("thin model");
+    let fe_design = Design {
+        section_model: SectionModel::Fe,
+        ..base.clone()
+    };
+    let fe = build(&fe_design).expect("fe model");
+    let (b, t) = (2.0, 3.0);
+    let scaled = build(&Design {
+        bending_stiffness_scale: b,
+        twist_stiffness_scale: t,
+        ..fe_design.clone()
+    })
+    .expect("scaled fe model");
+    for (a, z) in thin.model.nodes.iter().zip(&fe.model.nodes) {
+        assert_eq!(a.inertia, z.inertia);
+    }
+    for (side, name) in [(1.0, "right"), (-1.0, "left")] {
+        let beam = |m: &Model, part: &str| {
+            m.beams
+                .iter()
+                .find(|b| b.name == format!("{name} {part}"))
+                .expect("beam")
+                .elements
+                .clone()
+        };
+        for &e in &beam(&fe.model, "rod") {
+            assert_eq!(fe.model.elements[e], thin.model.elements[e]);
+        }
+        for (i, &e) in beam(&fe.model, "wing").iter().enumerate() {
+            let x = (i as f64 + 0.5) / 6.0;
+            let section = fe_wing_section(&base, x, side);
+            let (mesh, materials) = wing_mesh(&section).expect("mesh");
+            let k = analyse(&mesh, &materials, faer::Par::Seq)
+                .expect("analysis")
+                .stiffness;
+            // Each entry against its diagonal's geometric mean: the couplings the mirror turns
+            // over (ES_z, the chordwise shear with the twist) are 0.3 to 0.96 of that. The left
+            // wing's mesh is not the right's mirror image to the last element (a rectangle splits
+            // along the diagonal its node order gives), which moves the shear and twist block,
+            // nearly singular, by 1.4e-5.
+            let built = &fe.model.elements[e];
+            let normal = |m: &nalgebra::Matrix6<f64>| {
+                nalgebra::Matrix6::from_fn(|r, c| m[(r, c)] / (k[(r, r)] * k[(c, c)]).sqrt())
+            };
+            let error = (normal(&built.stiffness) - normal(&k)).abs().max();
+            assert!(error < 1e-4, "{name} wing element {i}: {error:e}");
+            let flipped = normal(&k);
+            if !section.veins.is_empty() {
+                assert!(flipped[(0, 4)].abs() > 1e-3 && flipped[(1, 3)].abs() > 1e-3, "{k}");
+            }
+            assert_eq!(built.wagner, thin.model.elements[e].wagner);
+            // The shear centre lies behind the rod: the normal shear couples to the twist.
+            assert!(k[(2, 3)].abs() > 1e-2 * (k[(2, 2)] * k[(3, 3)]).sqrt());
+            let s = &scaled.model.elements[e].stiffness;
+            for (row, col, factor) in [
+                (0, 0, b),
+                (2, 2, b),
+                (4, 4, b),
+                (0, 5, b),
+                (3, 3, t),
+                (2, 3, (b * t).sqrt()),
+            ] {
+                let ratio = s[(row, col)] / built.stiffness[(row, col)];
+                assert!(
+                    (ratio / factor - 1.0).abs() < 1e-12,
+                    "({row}, {col}): {ratio}"
+                );
+            }
+        }
+    }
 }
 
 #[test]

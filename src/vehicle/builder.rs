@@ -8,7 +8,9 @@
 //! - the leading-edge rod, a beam along ±y from the root (r₀ from the flapping axis) to the tip,
 //!   rigidly fixed to the hub;
 //! - the main wing (membrane and veins), a second beam on the same line with nodes at the same
-//!   places, its sections from `thin_section` element by element; each of its nodes but the root
+//!   places, its sections from `thin_section` element by element, or with `section_model = "fe"`
+//!   their stiffness from the finite-element analysis of the meshed section (`fe_section`, the
+//!   left wing's the mirror image of the right's); each of its nodes but the root
 //!   is joined to the rod node at the same place by a revolute about the rod axis (the passive
 //!   pitch; damped by `pitch_damping_nmms_per_rad`);
 //! - the connecting-rod body at the root, on a revolute about the rod axis driven through the
@@ -32,19 +34,20 @@
 //! (the trailing edge tightens in both half strokes on one side and loosens on the other), which
 //! changes the two wings' thrust in opposite senses.
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 
 use crate::aero::coefficients::Dickinson;
 use crate::aero::surface::{
     body_strips, strips, Air, LiftingSurface, Station, StripLayout, SurfaceSpec,
 };
+use crate::section::analyse;
 use crate::solver::functions::{Motion, MotionKind, TimeFunction};
 use crate::solver::model::{
     frame_with_axis, BeamSpec, Endpoint, HingeStop, Joint, JointKind, Model, NodeInertia,
     ReferenceLine, Section, WagnerTerms,
 };
-use crate::vehicle::design::{Design, TrapezeEffect};
-use crate::vehicle::fe_section::{Membrane, VeinCut, WingSection};
+use crate::vehicle::design::{Design, SectionModel, TrapezeEffect};
+use crate::vehicle::fe_section::{wing_mesh, Membrane, VeinCut, WingSection};
 use crate::vehicle::thin_section::{Material, SectionProperties, Sleeve, Strip};
 use crate::vehicle::VehicleError;
 
@@ -336,6 +339,11 @@ fn build_with_ramp(d: &Design, ramp_s: f64) -> Result<VehicleModel, VehicleError
     let mut wing_mass = 0.0;
     let mut handles = Vec::new();
     let mut surfaces = Vec::new();
+    // Analysed once for both wings: the left wing's sections are the right's mirror images.
+    let fe_stiffness = match (d.section_model, d.rigid_wing) {
+        (SectionModel::Fe, false) => Some(fe_wing_stiffness(d)?),
+        _ => None,
+    };
     for (side_index, side) in [1.0f64, -1.0].into_iter().enumerate() {
         let frame = WingFrame::new(d, side);
         let hub = add_hub(&mut model, d, &frame, ramp_s);
@@ -353,7 +361,14 @@ fn build_with_ramp(d: &Design, ramp_s: f64) -> Result<VehicleModel, VehicleError
             model.nodes[hub].inertia.add(&rod_inertia);
             add_rigid_wing(&mut model, d, &frame, conrod, wing_inertia, &layout)?
         } else {
-            add_flexible_wing(&mut model, d, &frame, (hub, conrod), &layout)?
+            add_flexible_wing(
+                &mut model,
+                d,
+                &frame,
+                (hub, conrod),
+                &layout,
+                fe_stiffness.as_deref(),
+            )?
         };
         surfaces.push(lifting_surface(d, &frame, stations)?);
         handles.push(WingHandles {
@@ -579,6 +594,7 @@ fn add_flexible_wing(
     f: &WingFrame,
     (hub, conrod): (usize, usize),
     layout: &StripLayout,
+    fe_stiffness: Option<&[Matrix6<f64>]>,
 ) -> Result<WingParts, VehicleError> {
     let err = |e: crate::solver::error::ModelError| VehicleError::Model(e.to_string());
     let (tag, n) = (f.tag, d.elements);
@@ -595,7 +611,7 @@ fn add_flexible_wing(
             stations: Vec::new(),
         })
         .map_err(err)?;
-    let sections = graded_wing_sections(d, f.side);
+    let sections = graded_wing_sections(d, f.side, fe_stiffness);
     let wing_beam = model
         .add_beam(&BeamSpec {
             graded_sections: sections.clone(),
@@ -644,16 +660,76 @@ fn add_flexible_wing(
 /// The main wing's sections, one per element (at its midpoint), each up to its end as a fraction
 /// of the span. Section axis 3 is −x on the right wing and +x on the left (frames stay
 /// right-handed), so the left wing's veins and upper normal take the opposite sign to mirror the
-/// right wing's.
-fn graded_wing_sections(d: &Design, side: f64) -> Vec<(f64, Section)> {
+/// right wing's. With `fe_stiffness` (the right wing's, per element) the stiffness is the
+/// finite-element one, mirrored for the left wing and scaled; the mass and the trapeze term stay
+/// the thin sums'.
+fn graded_wing_sections(
+    d: &Design,
+    side: f64,
+    fe_stiffness: Option<&[Matrix6<f64>]>,
+) -> Vec<(f64, Section)> {
     let n = d.elements;
     (0..n)
         .map(|e| {
-            let x = (e as f64 + 0.5) / n as f64;
-            let section = wing_section_properties(d, x, side).to_section(d.structural_damping_s);
+            let x = element_midpoint(n, e);
+            let mut section =
+                wing_section_properties(d, x, side).to_section(d.structural_damping_s);
+            if let Some(k) = fe_stiffness.and_then(|k| k.get(e)) {
+                let k = if side > 0.0 { *k } else { mirrored(k) };
+                section.stiffness = scaled(&k, d);
+            }
             ((e as f64 + 1.0) / n as f64, section)
         })
         .collect()
+}
+
+/// Span fraction of element `e`'s midpoint, of `n`.
+fn element_midpoint(n: usize, e: usize) -> f64 {
+    (e as f64 + 0.5) / n as f64
+}
+
+/// The finite-element stiffness (6×6 about the rod axis, unscaled) of the right wing's main-wing
+/// section at each element's midpoint. A section equal to one already analysed (no veins and an
+/// untapered chord, say) reuses its result.
+fn fe_wing_stiffness(d: &Design) -> Result<Vec<Matrix6<f64>>, VehicleError> {
+    let mut analysed: Vec<(WingSection, Matrix6<f64>)> = Vec::new();
+    (0..d.elements)
+        .map(|e| {
+            let x = element_midpoint(d.elements, e);
+            let section = fe_wing_section(d, x, 1.0);
+            if let Some((_, k)) = analysed.iter().find(|(s, _)| *s == section) {
+                return Ok(*k);
+            }
+            let error = |source| VehicleError::Section { x, source };
+            let (mesh, materials) = wing_mesh(&section).map_err(error)?;
+            let k = analyse(&mesh, &materials, faer::Par::Seq)
+                .map_err(error)?
+                .stiffness;
+            analysed.push((section, k));
+            Ok(k)
+        })
+        .collect()
+}
+
+/// The stiffness of the section mirrored in its axis 3 (the left wing's from the right's): S K S
+/// with S = diag(1, 1, −1, −1, −1, 1), the signs the shear along axis 3, the twist and the
+/// bending about axis 2 take under x₃ → −x₃.
+fn mirrored(k: &Matrix6<f64>) -> Matrix6<f64> {
+    let s = Vector6::new(1.0, 1.0, -1.0, -1.0, -1.0, 1.0);
+    Matrix6::from_fn(|i, j| s[i] * s[j] * k[(i, j)])
+}
+
+/// The design's stiffness scales on a full 6×6: D K D with D = diag(√b, √b, √b, √t, √b, √b) for
+/// the bending scale b and the twist scale t, which is `scale_bending` and the twist scale of the
+/// thin sums where the twist is uncoupled, scales a coupling to the twist by √(bt), and keeps K
+/// positive definite.
+fn scaled(k: &Matrix6<f64>, d: &Design) -> Matrix6<f64> {
+    let (b, t) = (
+        d.bending_stiffness_scale.sqrt(),
+        d.twist_stiffness_scale.sqrt(),
+    );
+    let root = Vector6::new(b, b, b, t, b, b);
+    Matrix6::from_fn(|i, j| root[i] * root[j] * k[(i, j)])
 }
 
 /// The wing's lifting surface on its air stations, in still air, with Dickinson's coefficients.

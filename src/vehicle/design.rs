@@ -101,6 +101,19 @@ pub enum TrapezeEffect {
     None,
 }
 
+/// How the main wing's section stiffness is found (docs/validation.md, "The two section models").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum SectionModel {
+    /// Thin-wall sums over the membrane strip, the veins and the sleeve (`thin_section`).
+    #[default]
+    Thin,
+    /// The finite-element cross-sectional analysis of each station's meshed section
+    /// (`fe_section`, `crate::section`): the full 6×6 stiffness with its couplings.
+    Fe,
+}
+
 /// The vein layout: a named preset or the veins themselves.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
@@ -149,6 +162,10 @@ pub struct Design {
     pub vein_layout: VeinLayout,
     /// Which section parts carry the trapeze effect (docs/validation.md says why the veins).
     pub trapeze_effect: TrapezeEffect,
+    /// How the main wing's section stiffness is found: thin-wall sums or the finite-element
+    /// section analysis (the mass is the same in both). The rigid wing has no stiffness, so it
+    /// ignores this.
+    pub section_model: SectionModel,
     /// A vein's rectangle: width in the wing plane and thickness across it.
     pub vein_width_mm: f64,
     /// A vein's thickness across the wing plane.
@@ -254,6 +271,7 @@ impl Default for Design {
             tip_taper_start: 0.8,
             vein_layout: VeinLayout::Preset("three_region".into()),
             trapeze_effect: TrapezeEffect::Veins,
+            section_model: SectionModel::Thin,
             vein_width_mm: 1.0,
             vein_thickness_mm: 0.2,
             vein_modulus_gpa: 70.0,
