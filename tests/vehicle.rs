@@ -530,7 +530,10 @@ fn fe_sections_give_the_main_wing_its_stiffness_and_keep_the_mass() {
             assert!(error < 1e-4, "{name} wing element {i}: {error:e}");
             let flipped = normal(&k);
             if !section.veins.is_empty() {
-                assert!(flipped[(0, 4)].abs() > 1e-3 && flipped[(1, 3)].abs() > 1e-3, "{k}");
+                assert!(
+                    flipped[(0, 4)].abs() > 1e-3 && flipped[(1, 3)].abs() > 1e-3,
+                    "{k}"
+                );
             }
             assert_eq!(built.wagner, thin.model.elements[e].wagner);
             // The shear centre lies behind the rod: the normal shear couples to the twist.

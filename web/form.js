@@ -122,7 +122,7 @@ function formLayout(controls, vary, overrides) {
         field('sweep-tags', 'Tags', controls.tags, 'Comma-separated.'),
         field('sweep-base', 'Base design', controls.base))),
     h('fieldset', {}, h('legend', {}, 'Varied parameters'),
-      h('p', { class: 'hint' }, 'Lists take numbers separated by commas; vein_layout takes preset names, rigid_wing true or false.'),
+      h('p', { class: 'hint' }, 'Lists take numbers separated by commas; vein_layout takes preset names, section_model thin or fe, rigid_wing true or false.'),
       vary.el),
     h('fieldset', {}, h('legend', {}, 'Design of experiments'),
       h('div', { class: 'row' }, field('sweep-doe', 'Design', controls.doe)),

@@ -173,6 +173,65 @@ async fn aspect_ratio_sweeps_at_constant_area() {
     }
 }
 
+/// `section_model` is a sweep parameter like any other, on every backend: a sweep over both
+/// models solves two points, each row and each point's design say which model it ran, and each
+/// stored thrust is the one the library gives for that point's design (so the worker built the
+/// finite-element sections for the fe point, whose thrust differs from the thin one's). The CSV
+/// export carries the model as a column.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn section_model_is_a_sweep_parameter() {
+    for db in databases("section_model").await {
+        let server = start(&db.url, |_| {}).await;
+        let id = server
+            .submit(&json!({
+                "name": "section models",
+                "overrides": common::cheap(),
+                "vary": {"section_model": ["thin", "fe"]},
+            }))
+            .await;
+        let sweep = server.wait(id, MINUTE).await;
+        assert_eq!(sweep["counts"]["done"], 2, "{}: {sweep}", db.name);
+        let (_, results) = server.get(&format!("/api/sweeps/{id}/results")).await;
+        let mut thrust_by_model = std::collections::BTreeMap::new();
+        for row in results["rows"].as_array().expect("rows") {
+            let model = row["params"]["section_model"].as_str().expect("model");
+            let (_, point) = server
+                .get(&format!(
+                    "/api/points/{}",
+                    row["hash"].as_str().expect("hash")
+                ))
+                .await;
+            assert_eq!(point["design"]["section_model"], model, "{}", db.name);
+            let design = flapsweep::vehicle::design::Design::deserialize(&point["design"])
+                .expect("a design");
+            let direct = flapsweep::vehicle::simulate::simulate(&design, &mut |_| true, &|| false)
+                .expect("the point's design runs")
+                .summary
+                .mean_thrust_gf;
+            let stored = row["outputs"]["mean_thrust_gf"].as_f64().expect("thrust");
+            assert!(
+                (stored - direct).abs() <= 1e-9 * direct,
+                "{}: {model}: stored {stored}, library {direct}",
+                db.name
+            );
+            thrust_by_model.insert(model.to_string(), stored);
+        }
+        let (thin, fe) = (thrust_by_model["thin"], thrust_by_model["fe"]);
+        assert!((fe / thin - 1.0).abs() > 1e-3, "{}: {thin} {fe}", db.name);
+        let csv = server
+            .text(&format!("/api/sweeps/{id}/results?format=csv"))
+            .await;
+        assert!(
+            csv.lines()
+                .next()
+                .is_some_and(|h| h.contains(",section_model,")),
+            "{csv}"
+        );
+        assert!(csv.contains(",fe,") && csv.contains(",thin,"), "{csv}");
+        server.stop().await;
+    }
+}
+
 /// A resubmitted or overlapping sweep reuses finished points: the second sweep starts with the
 /// three shared points done, only the two new ones are solved, and no result is stored twice.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

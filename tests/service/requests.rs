@@ -104,6 +104,13 @@ fn cases(valid_id: i64) -> Vec<Case> {
             "not a design field",
         ),
         post(
+            "an unknown section model",
+            sweep_with(|v| v["vary"] = json!({"section_model": ["thin", "vabs"]})),
+            422,
+            "vary.section_model[1]",
+            "unknown variant `vabs`, expected `thin` or `fe`",
+        ),
+        post(
             "out-of-range value",
             sweep_with(|v| v["vary"] = json!({"frequency_hz": [12.0, -5.0]})),
             422,
