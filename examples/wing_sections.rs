@@ -5,7 +5,7 @@
 //!
 //! Run with `cargo run --release --example wing_sections [-- FIELD=VALUE ... [--plot FILE.svg]]`:
 //! each assignment changes a design field of the seed (`vein_layout=none`, say); `--plot` draws
-//! the finite-element stiffnesses as ratios to the thin ones.
+//! the finite-element stiffnesses as ratios to the thin ones, on a log scale.
 
 use flapsweep::section::analyse;
 use flapsweep::vehicle::builder::{fe_wing_section, wing_section_properties};
@@ -111,19 +111,21 @@ fn main() -> Result<(), String> {
         );
     }
     if let Some(path) = plot {
+        // EI₃ follows EA to 3 % (both lose the crossing veins' second sheet); six lines keep
+        // six colours.
         let names = [
-            "EA",
-            "GA₂ (chordwise shear)",
-            "GA₃ (normal shear)",
-            "K₄₄ (twist about the rod)",
-            "EI₂ (flap)",
-            "EI₃ (lag)",
+            ("EA", 0),
+            ("GA₂ (chordwise shear)", 1),
+            ("GA₃ (normal shear)", 2),
+            ("K₄₄ (twist about the rod)", 3),
+            ("EI₂ (flap)", 4),
         ];
         let mut series: Vec<(String, Vec<(f64, f64)>)> = names
             .iter()
-            .enumerate()
-            .map(|(i, name)| {
-                let points = stations.iter().map(|s| (s.x, s.fe[i] / s.thin[i]));
+            .map(|&(name, i)| {
+                let points = stations
+                    .iter()
+                    .map(|s| (s.x, (s.fe[i] / s.thin[i]).log10()));
                 (name.to_string(), points.collect())
             })
             .collect();
@@ -131,15 +133,19 @@ fn main() -> Result<(), String> {
             "GJ, shear free".into(),
             stations
                 .iter()
-                .map(|s| (s.x, s.free_shear_torsion / s.thin[3]))
+                .map(|s| (s.x, (s.free_shear_torsion / s.thin[3]).log10()))
                 .collect(),
         ));
-        let svg = flapsweep::plot::render_chart(
-            "Finite-element section stiffness over the thin sums'",
-            "span fraction x (element midpoints)",
-            "fe / thin",
+        let svg = flapsweep::plot::render_chart_with_legend(
+            (
+                "Finite-element section stiffness over the thin sums'",
+                "span fraction x (element midpoints)",
+                "log₁₀ (fe / thin)",
+            ),
             &series,
             &[],
+            // In the gap between the shear ratios, clear of every line.
+            flapsweep::plot::LegendPosition::Coordinate(240, 240),
         )?;
         std::fs::write(&path, svg).map_err(|e| format!("{path}: {e}"))?;
     }
