@@ -27,6 +27,6 @@ for m in ("thin", "fe"):
     print(f"{m:>4}: {total[m] / 1e9:.2f} G instructions, {d['newton_iterations']} Newton and "
           f"{d['chord_iterations']} chord iterations, {s['mean_thrust_gf']:.3f} gf")
 print(f"fe / thin: {total['fe'] / total['thin']:.3f}")
-print(f"the fe sections (12 stations, meshed and analysed): {sections / 1e9:.3f} G, "
+print(f"the fe sections (12 elements' sections, meshed and analysed): {sections / 1e9:.3f} G, "
       f"{100 * sections / total['thin']:.1f} % of the thin point")
 PY

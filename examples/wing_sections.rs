@@ -5,14 +5,16 @@
 //!
 //! Run with `cargo run --release --example wing_sections [-- FIELD=VALUE ... [--plot FILE.svg]]`:
 //! each assignment changes a design field of the seed (`vein_layout=none`, say); `--plot` draws
-//! the finite-element stiffnesses as ratios to the thin ones, on a log scale.
+//! the finite-element stiffnesses as ratios to the thin ones, on a log scale (with the default
+//! `service` feature, whose plots it uses). The stiffnesses are the builder's, the design's
+//! scales included.
 
-use flapsweep::section::analyse;
-use flapsweep::vehicle::builder::{fe_wing_section, wing_section_properties};
-use flapsweep::vehicle::design::Design;
+use flapsweep::vehicle::builder::{build, fe_wing_section};
+use flapsweep::vehicle::design::{Design, SectionModel};
 use flapsweep::vehicle::fe_section::wing_mesh;
+use nalgebra::Matrix6;
 
-/// One station's stiffnesses, thin and finite-element, in the solver's order.
+/// One element's stiffnesses, thin and finite-element, in the solver's order.
 struct Station {
     x: f64,
     veins: usize,
@@ -23,38 +25,52 @@ struct Station {
     shear_centre_mm: [f64; 2],
 }
 
-fn station(d: &Design, x: f64) -> Result<Station, String> {
-    let thin = wing_section_properties(d, x, 1.0);
-    let section = fe_wing_section(d, x, 1.0);
-    let (mesh, materials) = wing_mesh(&section).map_err(|e| e.to_string())?;
-    let p = analyse(&mesh, &materials, faer::Par::Seq).map_err(|e| e.to_string())?;
-    // The design's stiffness scales, as the builder applies them to either model: the twist's
-    // on the twist, the bending scale on the rest.
-    let (b, t) = (d.bending_stiffness_scale, d.twist_stiffness_scale);
-    let k = p.stiffness;
-    Ok(Station {
-        x,
-        veins: section.veins.len(),
-        elements: mesh.elements.len(),
-        thin: [
-            thin.ea,
-            thin.ga_chord,
-            thin.ga_normal,
-            thin.gj,
-            thin.ei_flap,
-            thin.ei_lag,
-        ],
-        fe: [
-            b * k[(0, 0)],
-            b * k[(1, 1)],
-            b * k[(2, 2)],
-            t * k[(3, 3)],
-            b * k[(4, 4)],
-            b * k[(5, 5)],
-        ],
-        free_shear_torsion: t / p.compliance[(3, 3)],
-        shear_centre_mm: p.shear_centre_m.map(|c| 1e3 * c),
+/// The right main wing's element stiffnesses as the builder gives them with `section_model`.
+fn wing_stiffness(d: &Design, section_model: SectionModel) -> Result<Vec<Matrix6<f64>>, String> {
+    let vehicle = build(&Design {
+        section_model,
+        ..d.clone()
     })
+    .map_err(|e| e.to_string())?;
+    let beam = vehicle
+        .model
+        .beams
+        .iter()
+        .find(|b| b.name == "right wing")
+        .ok_or("the model has no right wing beam (a rigid wing?)")?;
+    Ok(beam
+        .elements
+        .iter()
+        .map(|&e| vehicle.model.elements[e].stiffness)
+        .collect())
+}
+
+fn stations(d: &Design) -> Result<Vec<Station>, String> {
+    let thin = wing_stiffness(d, SectionModel::Thin)?;
+    let fe = wing_stiffness(d, SectionModel::Fe)?;
+    let diagonal = |k: &Matrix6<f64>| std::array::from_fn(|i| k[(i, i)]);
+    (0..d.elements)
+        .map(|e| {
+            let x = (e as f64 + 0.5) / d.elements as f64;
+            let section = fe_wing_section(d, x, 1.0);
+            let (mesh, _) = wing_mesh(&section).map_err(|e| e.to_string())?;
+            let compliance = fe[e].try_inverse().ok_or("a singular fe stiffness")?;
+            // The shear centre as the section analysis defines it, from the compliance.
+            let shear_centre_m = [
+                -compliance[(3, 2)] / compliance[(3, 3)],
+                compliance[(3, 1)] / compliance[(3, 3)],
+            ];
+            Ok(Station {
+                x,
+                veins: section.veins.len(),
+                elements: mesh.elements.len(),
+                thin: diagonal(&thin[e]),
+                fe: diagonal(&fe[e]),
+                free_shear_torsion: 1.0 / compliance[(3, 3)],
+                shear_centre_mm: shear_centre_m.map(|c| 1e3 * c),
+            })
+        })
+        .collect()
 }
 
 fn main() -> Result<(), String> {
@@ -76,9 +92,7 @@ fn main() -> Result<(), String> {
     let d = Design::default()
         .with_overrides(&changes)
         .map_err(|e| e.to_string())?;
-    let stations = (0..d.elements)
-        .map(|e| station(&d, (e as f64 + 0.5) / d.elements as f64))
-        .collect::<Result<Vec<_>, _>>()?;
+    let stations = stations(&d)?;
     println!(
         "| x | veins | elements | EA fe/thin | GA₂ fe/thin | GA₃ fe/thin | K₄₄ at the rod fe/thin | \
          GJ shear free fe/thin | EI₂ fe/thin | EI₃ fe/thin | shear centre (mm) |"
@@ -111,43 +125,55 @@ fn main() -> Result<(), String> {
         );
     }
     if let Some(path) = plot {
-        // EI₃ follows EA to 3 % (both lose the crossing veins' second sheet); six lines keep
-        // six colours.
-        let names = [
-            ("EA", 0),
-            ("GA₂ (chordwise shear)", 1),
-            ("GA₃ (normal shear)", 2),
-            ("K₄₄ (twist about the rod)", 3),
-            ("EI₂ (flap)", 4),
-        ];
-        let mut series: Vec<(String, Vec<(f64, f64)>)> = names
-            .iter()
-            .map(|&(name, i)| {
-                let points = stations
-                    .iter()
-                    .map(|s| (s.x, (s.fe[i] / s.thin[i]).log10()));
-                (name.to_string(), points.collect())
-            })
-            .collect();
-        series.push((
-            "GJ, shear free".into(),
-            stations
-                .iter()
-                .map(|s| (s.x, (s.free_shear_torsion / s.thin[3]).log10()))
-                .collect(),
-        ));
-        let svg = flapsweep::plot::render_chart_with_legend(
-            (
-                "Finite-element section stiffness over the thin sums'",
-                "span fraction x (element midpoints)",
-                "log₁₀ (fe / thin)",
-            ),
-            &series,
-            &[],
-            // In the gap between the shear ratios, clear of every line.
-            flapsweep::plot::LegendPosition::Coordinate(240, 240),
-        )?;
-        std::fs::write(&path, svg).map_err(|e| format!("{path}: {e}"))?;
+        draw(&stations, &path)?;
     }
     Ok(())
+}
+
+/// The finite-element stiffnesses over the thin ones along the span, on a log scale.
+#[cfg(feature = "service")]
+fn draw(stations: &[Station], path: &str) -> Result<(), String> {
+    // EI₃ follows EA to 3 % (both lose the crossing veins' second sheet); six lines keep
+    // six colours.
+    let names = [
+        ("EA", 0),
+        ("GA₂ (chordwise shear)", 1),
+        ("GA₃ (normal shear)", 2),
+        ("K₄₄ (twist about the rod)", 3),
+        ("EI₂ (flap)", 4),
+    ];
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = names
+        .iter()
+        .map(|&(name, i)| {
+            let points = stations
+                .iter()
+                .map(|s| (s.x, (s.fe[i] / s.thin[i]).log10()));
+            (name.to_string(), points.collect())
+        })
+        .collect();
+    series.push((
+        "GJ, shear free".into(),
+        stations
+            .iter()
+            .map(|s| (s.x, (s.free_shear_torsion / s.thin[3]).log10()))
+            .collect(),
+    ));
+    let svg = flapsweep::plot::render_chart_with_legend(
+        (
+            "Finite-element section stiffness over the thin sums'",
+            "span fraction x (element midpoints)",
+            "log₁₀ (fe / thin)",
+        ),
+        &series,
+        &[],
+        // In the gap between the shear ratios, clear of every line.
+        flapsweep::plot::LegendPosition::Coordinate(240, 240),
+    )?;
+    std::fs::write(path, svg).map_err(|e| format!("{path}: {e}"))?;
+    Ok(())
+}
+
+#[cfg(not(feature = "service"))]
+fn draw(_: &[Station], _: &str) -> Result<(), String> {
+    Err("--plot draws with the `service` feature's plots; build with it".into())
 }

@@ -10,7 +10,7 @@ use flapsweep::section::analyse;
 use flapsweep::solver::model::{Model, NodeInertia};
 use flapsweep::solver::system::State;
 use flapsweep::vehicle::builder::{build, fe_wing_section, span_inertia, wing_section_properties};
-use flapsweep::vehicle::design::{Design, SectionModel};
+use flapsweep::vehicle::design::{Design, SectionModel, VeinLayout};
 use flapsweep::vehicle::fe_section::wing_mesh;
 use flapsweep::vehicle::simulate::simulate;
 use flapsweep::vehicle::thin_section::{Material, SectionProperties, Strip};
@@ -443,8 +443,9 @@ fn rigid_wing_is_rigid_bodies_with_the_flexible_wings_geometry_and_mass() {
 /// A symmetric design at zero control input: both wings mirror each other, so the mean roll and
 /// yaw moments vanish up to the Newton tolerance (1e-6 of the peak pitch moment), and the run
 /// produces lift. With the finite-element sections the left wing's stiffness is the mirror image
-/// of the right's, whose couplings (shear and bending with twist) change sign under the mirror: a
-/// sign wrong there makes the wings differ, and the moments with them.
+/// of the right's, whose couplings of extension with flap bending and of chordwise shear with
+/// twist change sign under the mirror: a sign wrong there makes the wings differ, and the moments
+/// with them.
 #[test]
 fn symmetric_hover_has_no_roll_or_yaw() {
     for section_model in [SectionModel::Thin, SectionModel::Fe] {
@@ -470,90 +471,130 @@ fn symmetric_hover_has_no_roll_or_yaw() {
 }
 
 /// With `section_model = "fe"` each main-wing element carries the finite-element stiffness of
-/// its midpoint's section, analysed here directly on each wing's own side (so the builder's
-/// mirroring of the right wing's sections for the left is checked against the left wing's own
-/// mesh), each entry to 1e-4 of its diagonal's geometric mean; the rod, every node's mass and the trapeze term are the
-/// thin model's. The design's stiffness scales act on the 6×6 as D K D, D = diag(√b, √b, √b, √t,
-/// √b, √b): the entries off the twist by b, the twist by t, their couplings by √(bt) (a
-/// consistency check of that rule).
+/// its midpoint's section, analysed here directly on each wing's own side, each entry to 1e-4 of
+/// its diagonal's geometric mean. On the left wing that checks the builder's mirror of the right
+/// wing's sections against the left wing's own mesh (a reference); on the right it is a plumbing
+/// check. The seed and a design without veins, whose untapered sections repeat and are reused.
+/// The rod, every node's mass and the trapeze term are the thin model's.
+///
+/// The design's stiffness scales (b bending, t twist) change how stiff a section is, not its
+/// geometry: the scaled stiffness's shear centre is the unscaled one's, its extension and
+/// bending compliances are 1/b of the unscaled ones and its twist compliance 1/t (a consistency
+/// check of the scale rule, against the compliance, which the builder does not form).
 #[test]
 fn fe_sections_give_the_main_wing_its_stiffness_and_keep_the_mass() {
-    let base = Design {
+    let seed = Design {
         elements: 6,
         ..Design::default()
     };
-    let thin = build(&base).expect("thin model");
-    let fe_design = Design {
-        section_model: SectionModel::Fe,
-        ..base.clone()
+    let veinless = Design {
+        vein_layout: VeinLayout::Preset("none".into()),
+        ..seed.clone()
     };
-    let fe = build(&fe_design).expect("fe model");
-    let (b, t) = (2.0, 3.0);
-    let scaled = build(&Design {
-        bending_stiffness_scale: b,
-        twist_stiffness_scale: t,
-        ..fe_design.clone()
-    })
-    .expect("scaled fe model");
-    for (a, z) in thin.model.nodes.iter().zip(&fe.model.nodes) {
-        assert_eq!(a.inertia, z.inertia);
-    }
-    for (side, name) in [(1.0, "right"), (-1.0, "left")] {
-        let beam = |m: &Model, part: &str| {
-            m.beams
-                .iter()
-                .find(|b| b.name == format!("{name} {part}"))
-                .expect("beam")
-                .elements
-                .clone()
+    for base in [seed, veinless] {
+        let thin = build(&base).expect("thin model");
+        let fe_design = Design {
+            section_model: SectionModel::Fe,
+            ..base.clone()
         };
-        for &e in &beam(&fe.model, "rod") {
-            assert_eq!(fe.model.elements[e], thin.model.elements[e]);
+        let fe = build(&fe_design).expect("fe model");
+        let scaled = build(&Design {
+            bending_stiffness_scale: 2.0,
+            twist_stiffness_scale: 3.0,
+            ..fe_design.clone()
+        })
+        .expect("scaled fe model");
+        for (a, z) in thin.model.nodes.iter().zip(&fe.model.nodes) {
+            assert_eq!(a.inertia, z.inertia);
         }
-        for (i, &e) in beam(&fe.model, "wing").iter().enumerate() {
-            let x = (i as f64 + 0.5) / 6.0;
-            let section = fe_wing_section(&base, x, side);
-            let (mesh, materials) = wing_mesh(&section).expect("mesh");
-            let k = analyse(&mesh, &materials, faer::Par::Seq)
-                .expect("analysis")
-                .stiffness;
-            // Each entry against its diagonal's geometric mean: the couplings the mirror turns
-            // over (ES_z, the chordwise shear with the twist) are 0.3 to 0.96 of that. The left
-            // wing's mesh is not the right's mirror image to the last element (a rectangle splits
-            // along the diagonal its node order gives), which moves the shear and twist block,
-            // nearly singular, by 1.4e-5.
-            let built = &fe.model.elements[e];
-            let normal = |m: &nalgebra::Matrix6<f64>| {
-                nalgebra::Matrix6::from_fn(|r, c| m[(r, c)] / (k[(r, r)] * k[(c, c)]).sqrt())
+        for (side, name) in [(1.0, "right"), (-1.0, "left")] {
+            let beam = |m: &Model, part: &str| {
+                m.beams
+                    .iter()
+                    .find(|b| b.name == format!("{name} {part}"))
+                    .expect("beam")
+                    .elements
+                    .clone()
             };
-            let error = (normal(&built.stiffness) - normal(&k)).abs().max();
-            assert!(error < 1e-4, "{name} wing element {i}: {error:e}");
-            let flipped = normal(&k);
-            if !section.veins.is_empty() {
-                assert!(
-                    flipped[(0, 4)].abs() > 1e-3 && flipped[(1, 3)].abs() > 1e-3,
-                    "{k}"
-                );
+            for &e in &beam(&fe.model, "rod") {
+                assert_eq!(fe.model.elements[e], thin.model.elements[e]);
             }
-            assert_eq!(built.wagner, thin.model.elements[e].wagner);
-            // The shear centre lies behind the rod: the normal shear couples to the twist.
-            assert!(k[(2, 3)].abs() > 1e-2 * (k[(2, 2)] * k[(3, 3)]).sqrt());
-            let s = &scaled.model.elements[e].stiffness;
-            for (row, col, factor) in [
-                (0, 0, b),
-                (2, 2, b),
-                (4, 4, b),
-                (0, 5, b),
-                (3, 3, t),
-                (2, 3, (b * t).sqrt()),
-            ] {
-                let ratio = s[(row, col)] / built.stiffness[(row, col)];
-                assert!(
-                    (ratio / factor - 1.0).abs() < 1e-12,
-                    "({row}, {col}): {ratio}"
+            for (i, &e) in beam(&fe.model, "wing").iter().enumerate() {
+                let section = fe_wing_section(&base, (i as f64 + 0.5) / 6.0, side);
+                let (mesh, materials) = wing_mesh(&section).expect("mesh");
+                let direct = analyse(&mesh, &materials, faer::Par::Seq).expect("analysis");
+                let k = direct.stiffness;
+                let built = &fe.model.elements[e];
+                check_fe_element(&built.stiffness, &k, &format!("{name} wing element {i}"));
+                assert_eq!(built.wagner, thin.model.elements[e].wagner);
+                if !section.veins.is_empty() {
+                    let coupling =
+                        |r: usize, c: usize| k[(r, c)].abs() / (k[(r, r)] * k[(c, c)]).sqrt();
+                    // The couplings the mirror turns over are there, so a wrong sign in it fails
+                    // the left wing.
+                    assert!(coupling(0, 4) > 1e-3 && coupling(1, 3) > 1e-3, "{k}");
+                    // The shear centre lies behind the rod, so the normal shear couples to the
+                    // twist, and the scales have an offset to keep.
+                    assert!(coupling(2, 3) > 1e-2, "{k}");
+                    assert!(direct.shear_centre_m[0].abs() > 1e-3);
+                }
+                check_scales(
+                    &built.stiffness,
+                    &scaled.model.elements[e].stiffness,
+                    (2.0, 3.0),
+                    &format!("{name} wing element {i}"),
                 );
             }
         }
+    }
+}
+
+/// The builder's element stiffness against a direct analysis, entry by entry over the diagonal's
+/// geometric mean. The left wing's mesh is not the right's mirror image to the last element (a
+/// rectangle splits along the diagonal its node order gives), which moves the shear and twist
+/// block, nearly singular, by 1.4e-5.
+fn check_fe_element(built: &nalgebra::Matrix6<f64>, k: &nalgebra::Matrix6<f64>, what: &str) {
+    let normal = |m: &nalgebra::Matrix6<f64>| {
+        nalgebra::Matrix6::from_fn(|r, c| m[(r, c)] / (k[(r, r)] * k[(c, c)]).sqrt())
+    };
+    let error = (normal(built) - normal(k)).abs().max();
+    assert!(error < 1e-4, "{what}: {error:e}");
+}
+
+/// The scaled stiffness's compliance against the unscaled one's: the shear centre
+/// (−F₄₃/F₄₄, F₄₂/F₄₄, as the section analysis defines it) kept to 1e-9 m, the extension and
+/// bending block (rows 1, 5, 6) divided by b and the twist compliance by t, to 1e-9.
+fn check_scales(
+    unscaled: &nalgebra::Matrix6<f64>,
+    scaled: &nalgebra::Matrix6<f64>,
+    (b, t): (f64, f64),
+    what: &str,
+) {
+    let f = unscaled.try_inverse().expect("positive definite");
+    let g = scaled.try_inverse().expect("positive definite");
+    let centre = |f: &nalgebra::Matrix6<f64>| [-f[(3, 2)] / f[(3, 3)], f[(3, 1)] / f[(3, 3)]];
+    let (before, after) = (centre(&f), centre(&g));
+    for axis in 0..2 {
+        assert!(
+            (after[axis] - before[axis]).abs() < 1e-9,
+            "{what}: shear centre {before:?} became {after:?}"
+        );
+    }
+    for (r, c, factor) in [
+        (0, 0, b),
+        (4, 4, b),
+        (5, 5, b),
+        (0, 4, b),
+        (0, 5, b),
+        (3, 3, t),
+    ] {
+        let size = (f[(r, r)] * f[(c, c)]).sqrt();
+        assert!(
+            (g[(r, c)] * factor - f[(r, c)]).abs() < 1e-9 * size,
+            "{what}: compliance ({r}, {c}): {} against {}",
+            g[(r, c)] * factor,
+            f[(r, c)]
+        );
     }
 }
 

@@ -660,9 +660,9 @@ fn add_flexible_wing(
 /// The main wing's sections, one per element (at its midpoint), each up to its end as a fraction
 /// of the span. Section axis 3 is −x on the right wing and +x on the left (frames stay
 /// right-handed), so the left wing's veins and upper normal take the opposite sign to mirror the
-/// right wing's. With `fe_stiffness` (the right wing's, per element) the stiffness is the
-/// finite-element one, mirrored for the left wing and scaled; the mass and the trapeze term stay
-/// the thin sums'.
+/// right wing's. With `fe_stiffness` (the right wing's, per element, scaled) the stiffness is the
+/// finite-element one, mirrored for the left wing (the mirror and the scales commute); the mass
+/// and the trapeze term stay the thin sums'.
 fn graded_wing_sections(
     d: &Design,
     side: f64,
@@ -674,9 +674,10 @@ fn graded_wing_sections(
             let x = element_midpoint(n, e);
             let mut section =
                 wing_section_properties(d, x, side).to_section(d.structural_damping_s);
-            if let Some(k) = fe_stiffness.and_then(|k| k.get(e)) {
-                let k = if side > 0.0 { *k } else { mirrored(k) };
-                section.stiffness = scaled(&k, d);
+            if let Some(stiffness) = fe_stiffness {
+                debug_assert_eq!(stiffness.len(), n, "one fe stiffness per element");
+                let k = stiffness[e];
+                section.stiffness = if side > 0.0 { k } else { mirrored(&k) };
             }
             ((e as f64 + 1.0) / n as f64, section)
         })
@@ -688,9 +689,9 @@ fn element_midpoint(n: usize, e: usize) -> f64 {
     (e as f64 + 0.5) / n as f64
 }
 
-/// The finite-element stiffness (6×6 about the rod axis, unscaled) of the right wing's main-wing
-/// section at each element's midpoint. A section equal to one already analysed (no veins and an
-/// untapered chord, say) reuses its result.
+/// The finite-element stiffness (6×6 about the rod axis, with the design's scales) of the right
+/// wing's main-wing section at each element's midpoint. A section equal to one already analysed
+/// (no veins and an untapered chord, say) reuses its result.
 fn fe_wing_stiffness(d: &Design) -> Result<Vec<Matrix6<f64>>, VehicleError> {
     let mut analysed: Vec<(WingSection, Matrix6<f64>)> = Vec::new();
     (0..d.elements)
@@ -700,11 +701,13 @@ fn fe_wing_stiffness(d: &Design) -> Result<Vec<Matrix6<f64>>, VehicleError> {
             if let Some((_, k)) = analysed.iter().find(|(s, _)| *s == section) {
                 return Ok(*k);
             }
-            let error = |source| VehicleError::Section { x, source };
+            let error = |error| VehicleError::Section {
+                span_fraction: x,
+                error,
+            };
             let (mesh, materials) = wing_mesh(&section).map_err(error)?;
-            let k = analyse(&mesh, &materials, faer::Par::Seq)
-                .map_err(error)?
-                .stiffness;
+            let props = analyse(&mesh, &materials, faer::Par::Seq).map_err(error)?;
+            let k = scaled(&props.stiffness, props.shear_centre_m, d);
             analysed.push((section, k));
             Ok(k)
         })
@@ -719,17 +722,40 @@ fn mirrored(k: &Matrix6<f64>) -> Matrix6<f64> {
     Matrix6::from_fn(|i, j| s[i] * s[j] * k[(i, j)])
 }
 
-/// The design's stiffness scales on a full 6×6: D K D with D = diag(√b, √b, √b, √t, √b, √b) for
-/// the bending scale b and the twist scale t, which is `scale_bending` and the twist scale of the
-/// thin sums where the twist is uncoupled, scales a coupling to the twist by √(bt), and keeps K
-/// positive definite.
-fn scaled(k: &Matrix6<f64>, d: &Design) -> Matrix6<f64> {
-    let (b, t) = (
+/// The design's stiffness scales on a full 6×6 about the rod, applied about the section's shear
+/// centre as D K D with D = diag(√b, √b, √b, √t, √b, √b), for the bending scale b and the twist
+/// scale t. About the shear centre the twist is uncoupled from the shear, so these are the thin
+/// sums' scales (`scale_bending` and the GJ scale). Applied there, they change how stiff the
+/// section is but not where its shear centre lies, which is geometry; about the rod, D K D would
+/// move it by √(t/b). K stays positive definite.
+fn scaled(k: &Matrix6<f64>, shear_centre_m: [f64; 2], d: &Design) -> Matrix6<f64> {
+    let [a2, a3] = shear_centre_m;
+    let about_centre = {
+        let back = shear_and_twist_shift([-a2, -a3]);
+        back.transpose() * k * back
+    };
+    let root = Vector6::new(
+        d.bending_stiffness_scale.sqrt(),
+        d.bending_stiffness_scale.sqrt(),
         d.bending_stiffness_scale.sqrt(),
         d.twist_stiffness_scale.sqrt(),
+        d.bending_stiffness_scale.sqrt(),
+        d.bending_stiffness_scale.sqrt(),
     );
-    let root = Vector6::new(b, b, b, t, b, b);
-    Matrix6::from_fn(|i, j| root[i] * root[j] * k[(i, j)])
+    let scaled = Matrix6::from_fn(|i, j| root[i] * root[j] * about_centre[(i, j)]);
+    let shift = shear_and_twist_shift(shear_centre_m);
+    shift.transpose() * scaled * shift
+}
+
+/// T with (strains at the point `a` of the section) = T (strains at the origin), for the shear:
+/// γ₂ − a₃κ₁ and γ₃ + a₂κ₁, so that the stiffness at the origin is Tᵀ K T. The extension's
+/// a₃κ₂ − a₂κ₃ is left out because the scales act alike on extension and bending, so it cancels
+/// in `scaled`.
+fn shear_and_twist_shift([a2, a3]: [f64; 2]) -> Matrix6<f64> {
+    let mut t = Matrix6::identity();
+    t[(1, 3)] = -a3;
+    t[(2, 3)] = a2;
+    t
 }
 
 /// The wing's lifting surface on its air stations, in still air, with Dickinson's coefficients.

@@ -109,8 +109,9 @@ pub enum SectionModel {
     /// Thin-wall sums over the membrane strip, the veins and the sleeve (`thin_section`).
     #[default]
     Thin,
-    /// The finite-element cross-sectional analysis of each station's meshed section
-    /// (`fe_section`, `crate::section`): the full 6×6 stiffness with its couplings.
+    /// The finite-element cross-sectional analysis of each beam element's midpoint section,
+    /// meshed by `fe_section` and analysed by `crate::section`: the full 6×6 stiffness with its
+    /// couplings.
     Fe,
 }
 
@@ -205,7 +206,9 @@ pub struct Design {
     /// Stiffness-proportional damping of the beams.
     pub structural_damping_s: f64,
     /// Multiplies every stiffness of the rod and the main wing but the main wing's twist (axial,
-    /// shear and bending): 1 for the wing as built, large for a wing stiff in bending.
+    /// shear and bending): 1 for the wing as built, large for a wing stiff in bending. With
+    /// `section_model = "fe"` both scales act about the section's shear centre, which they leave
+    /// where it is.
     pub bending_stiffness_scale: f64,
     /// Multiplies the main wing's twist stiffness (St-Venant and trapeze): 1 for the wing as
     /// built, large for a wing that pitches as one piece on its root attachment.

@@ -41,12 +41,16 @@ pub enum VehicleError {
     #[error("building the model: {0}")]
     Model(String),
     /// The finite-element analysis of a main-wing section failed (`section_model = "fe"`).
-    #[error("section_model = fe: the main wing's section at {x:.4} of the span: {source}")]
+    // The cause is in the message and not a `source`, so that a chain printed whole (anyhow's
+    // `{:#}`) does not repeat it.
+    #[error(
+        "section_model = fe: the main wing's section at {span_fraction:.4} of the span: {error}"
+    )]
     Section {
         /// Span fraction of the section.
-        x: f64,
+        span_fraction: f64,
         /// What the mesh or the analysis refused.
-        source: crate::section::SectionError,
+        error: crate::section::SectionError,
     },
     /// No stroke amplitude gives the calibration point's thrust.
     #[error("no stroke amplitude up to {largest_deg}° gives {target_gf} gf at 10.6 Hz: the most it gives is {best_gf:.2} gf at {best_deg:.1}°")]
