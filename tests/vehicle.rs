@@ -643,3 +643,23 @@ fn simulate_command_prints_the_documented_json() {
     let message = String::from_utf8_lossy(&bad.stderr);
     assert!(message.contains("frequency_hz = -1"), "{message}");
 }
+
+/// The work bound counts the fe sections once per run: the seed's twelve add 0.571 G
+/// instructions to a bound of 4000 steps of 11.85 M (docs/performance.md), 1.2046e-2 seed
+/// points by hand; the rigid wing has no sections to analyse (a consistency check of the bound's
+/// arithmetic against the measured figures it rests on).
+#[test]
+fn the_work_bound_counts_the_fe_sections() {
+    let seed = Design::default();
+    assert!((seed.work_relative_to_seed() - 1.0).abs() < 1e-12);
+    let fe = Design {
+        section_model: SectionModel::Fe,
+        ..seed.clone()
+    };
+    assert!((fe.work_relative_to_seed() - 1.012046).abs() < 1e-6);
+    let rigid = Design {
+        rigid_wing: true,
+        ..fe
+    };
+    assert!((rigid.work_relative_to_seed() - 1.0).abs() < 1e-12);
+}

@@ -672,14 +672,22 @@ impl Design {
     /// point's: its most time steps (steps per cycle × `max_cycles`) times the cost of a step.
     /// A step's cost is the structure's, proportional to the elements, plus the surfaces',
     /// proportional to the stations; the two shares are the seed's measured ones
-    /// (docs/performance.md: 1.42 M instructions of a 2.70 M step are the structure's).
+    /// (docs/performance.md: 1.42 M instructions of a 2.70 M step are the structure's). With
+    /// `section_model = "fe"` each element's section adds its meshing and analysis, once.
     pub fn work_relative_to_seed(&self) -> f64 {
         const STRUCTURE_SHARE: f64 = 1.422 / 2.698;
+        // One main-wing section meshed and analysed, in seed steps: twelve took 0.571 G
+        // instructions where a seed step takes 11.85 M (docs/performance.md).
+        const FE_SECTION_IN_SEED_STEPS: f64 = 0.571e9 / 12.0 / 11.85e6;
         let seed = Design::default();
         let steps = |d: &Design| (d.steps_per_cycle * d.max_cycles) as f64;
         let step_cost = STRUCTURE_SHARE * self.elements as f64 / seed.elements as f64
             + (1.0 - STRUCTURE_SHARE) * self.aero_stations as f64 / seed.aero_stations as f64;
-        steps(self) / steps(&seed) * step_cost
+        let sections = match (self.section_model, self.rigid_wing) {
+            (SectionModel::Fe, false) => self.elements as f64 * FE_SECTION_IN_SEED_STEPS,
+            _ => 0.0,
+        };
+        (steps(self) * step_cost + sections) / steps(&seed)
     }
 
     /// The numerical field that drives [`Self::work_relative_to_seed`] most: the one furthest
