@@ -9,6 +9,7 @@
 //! `service` feature, whose plots it uses). The stiffnesses are the builder's, the design's
 //! scales included.
 
+use flapsweep::section::shear_centre_m;
 use flapsweep::vehicle::builder::{build, fe_wing_section};
 use flapsweep::vehicle::design::{Design, SectionModel};
 use flapsweep::vehicle::fe_section::wing_mesh;
@@ -55,11 +56,6 @@ fn stations(d: &Design) -> Result<Vec<Station>, String> {
             let section = fe_wing_section(d, x, 1.0);
             let (mesh, _) = wing_mesh(&section).map_err(|e| e.to_string())?;
             let compliance = fe[e].try_inverse().ok_or("a singular fe stiffness")?;
-            // The shear centre as the section analysis defines it, from the compliance.
-            let shear_centre_m = [
-                -compliance[(3, 2)] / compliance[(3, 3)],
-                compliance[(3, 1)] / compliance[(3, 3)],
-            ];
             Ok(Station {
                 x,
                 veins: section.veins.len(),
@@ -67,7 +63,7 @@ fn stations(d: &Design) -> Result<Vec<Station>, String> {
                 thin: diagonal(&thin[e]),
                 fe: diagonal(&fe[e]),
                 free_shear_torsion: 1.0 / compliance[(3, 3)],
-                shear_centre_mm: shear_centre_m.map(|c| 1e3 * c),
+                shear_centre_mm: shear_centre_m(&compliance).map(|c| 1e3 * c),
             })
         })
         .collect()

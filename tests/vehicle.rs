@@ -6,7 +6,7 @@ use std::process::Command;
 use nalgebra::{Matrix3, Vector3};
 
 use flapsweep::aero::surface::LiftingSurface;
-use flapsweep::section::analyse;
+use flapsweep::section::{analyse, shear_centre_m};
 use flapsweep::solver::model::{Model, NodeInertia};
 use flapsweep::solver::system::State;
 use flapsweep::vehicle::builder::{build, fe_wing_section, span_inertia, wing_section_properties};
@@ -561,8 +561,8 @@ fn check_fe_element(built: &nalgebra::Matrix6<f64>, k: &nalgebra::Matrix6<f64>, 
     assert!(error < 1e-4, "{what}: {error:e}");
 }
 
-/// The scaled stiffness's compliance against the unscaled one's: the shear centre
-/// (−F₄₃/F₄₄, F₄₂/F₄₄, as the section analysis defines it) kept to 1e-9 m, the extension and
+/// The scaled stiffness's compliance against the unscaled one's: the shear centre (as the section
+/// analysis defines it) kept to 1e-9 m, the extension and
 /// bending block (rows 1, 5, 6) divided by b and the twist compliance by t, to 1e-9.
 fn check_scales(
     unscaled: &nalgebra::Matrix6<f64>,
@@ -572,8 +572,7 @@ fn check_scales(
 ) {
     let f = unscaled.try_inverse().expect("positive definite");
     let g = scaled.try_inverse().expect("positive definite");
-    let centre = |f: &nalgebra::Matrix6<f64>| [-f[(3, 2)] / f[(3, 3)], f[(3, 1)] / f[(3, 3)]];
-    let (before, after) = (centre(&f), centre(&g));
+    let (before, after) = (shear_centre_m(&f), shear_centre_m(&g));
     for axis in 0..2 {
         assert!(
             (after[axis] - before[axis]).abs() < 1e-9,

@@ -394,15 +394,21 @@ pub fn analyse(
         mass,
         euler_bernoulli_stiffness,
         tension_centre_m,
-        shear_centre_m: [
-            -compliance[(3, 2)] / compliance[(3, 3)],
-            compliance[(3, 1)] / compliance[(3, 3)],
-        ],
+        shear_centre_m: shear_centre_m(&compliance),
         mass_centre_m,
         principal_axis_rad: principal.0,
         principal_bending_stiffness_n_m2: principal.1,
         torsion_warping_m2,
     })
+}
+
+/// Where a shear force twists nothing, (x₂, x₃) in m, from a compliance in [`ORDER`] about the
+/// origin: the point whose twist rate the shear forces leave alone.
+pub fn shear_centre_m(compliance: &Matrix6<f64>) -> [f64; 2] {
+    [
+        -compliance[(3, 2)] / compliance[(3, 3)],
+        compliance[(3, 1)] / compliance[(3, 3)],
+    ]
 }
 
 /// Each element's material stiffness in the beam's axes. Regions share a material frame, so each

@@ -16,7 +16,7 @@ pub mod material;
 pub mod mesh;
 pub mod mesh_file;
 
-pub use analysis::{analyse, SectionProperties, ORDER};
+pub use analysis::{analyse, shear_centre_m, SectionProperties, ORDER};
 
 /// What is wrong with a section, naming the part it concerns.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

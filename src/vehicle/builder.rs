@@ -669,13 +669,16 @@ fn graded_wing_sections(
     fe_stiffness: Option<&[Matrix6<f64>]>,
 ) -> Vec<(f64, Section)> {
     let n = d.elements;
+    debug_assert!(
+        fe_stiffness.is_none_or(|k| k.len() == n),
+        "one fe stiffness per element"
+    );
     (0..n)
         .map(|e| {
             let x = element_midpoint(n, e);
             let mut section =
                 wing_section_properties(d, x, side).to_section(d.structural_damping_s);
             if let Some(stiffness) = fe_stiffness {
-                debug_assert_eq!(stiffness.len(), n, "one fe stiffness per element");
                 let k = stiffness[e];
                 section.stiffness = if side > 0.0 { k } else { mirrored(&k) };
             }
@@ -734,14 +737,11 @@ fn scaled(k: &Matrix6<f64>, shear_centre_m: [f64; 2], d: &Design) -> Matrix6<f64
         let back = shear_and_twist_shift([-a2, -a3]);
         back.transpose() * k * back
     };
-    let root = Vector6::new(
-        d.bending_stiffness_scale.sqrt(),
-        d.bending_stiffness_scale.sqrt(),
+    let (b, t) = (
         d.bending_stiffness_scale.sqrt(),
         d.twist_stiffness_scale.sqrt(),
-        d.bending_stiffness_scale.sqrt(),
-        d.bending_stiffness_scale.sqrt(),
     );
+    let root = Vector6::new(b, b, b, t, b, b);
     let scaled = Matrix6::from_fn(|i, j| root[i] * root[j] * about_centre[(i, j)]);
     let shift = shear_and_twist_shift(shear_centre_m);
     shift.transpose() * scaled * shift
